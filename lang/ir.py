@@ -1,0 +1,400 @@
+"""The typed scene IR: frozen dataclasses, fully resolved, knowing nothing of lark or Numba.
+
+Every node carries `pos`, its source position. Positions are excluded from equality so that a
+scene and its canonical re-print compare equal. Vectors are `(x, y, z)` tuples of floats in
+POV-Ray's left-handed frame (x right, y up, z into the screen); angles are degrees.
+Defaults live in `lang/defaults.py`, not here: the builder fills every field.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Union
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Pos:
+    file: str
+    line: int
+    col: int
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.col}"
+
+
+NOWHERE = Pos("<generated>", 0, 0)
+
+
+def _pos() -> Pos:
+    return field(default=NOWHERE, compare=False, repr=False)
+
+
+@dataclass(frozen=True)
+class Color:
+    """Linear RGB with POV-Ray's filter (tinted pass-through) and transmit (untinted)."""
+
+    r: float
+    g: float
+    b: float
+    filter: float = 0.0
+    transmit: float = 0.0
+
+    @property
+    def rgb(self) -> Vec3:
+        return (self.r, self.g, self.b)
+
+
+# ---------------------------------------------------------------------------------- transforms
+@dataclass(frozen=True)
+class Translate:
+    v: Vec3
+    pos: Pos = _pos()
+
+
+@dataclass(frozen=True)
+class Rotate:
+    """Degrees about x, then y, then z (POV-Ray's order)."""
+
+    v: Vec3
+    pos: Pos = _pos()
+
+
+@dataclass(frozen=True)
+class Scale:
+    v: Vec3
+    pos: Pos = _pos()
+
+
+@dataclass(frozen=True)
+class Matrix:
+    """POV-Ray's row-major 4x3 matrix: p' = (x, y, z, 1) * M; the last row is the translation."""
+
+    m: tuple[float, ...]  # 12 values
+    pos: Pos = _pos()
+
+
+Transform = Union[Translate, Rotate, Scale, Matrix]
+
+
+# ------------------------------------------------------------------------------------ pigments
+@dataclass(frozen=True)
+class Solid:
+    color: Color
+    pos: Pos = _pos()
+
+
+@dataclass(frozen=True)
+class Checker:
+    """POV-Ray's checker: cell parity of floor(x)+floor(y)+floor(z); even cells get `even`."""
+
+    even: "Pigment"
+    odd: "Pigment"
+    transforms: tuple[Transform, ...] = ()
+    pos: Pos = _pos()
+
+
+@dataclass(frozen=True)
+class Gradient:
+    """Ramp along a unit `direction`; `color_map` is sorted (value, colour) entries in [0, 1]."""
+
+    direction: Vec3
+    color_map: tuple[tuple[float, Color], ...]
+    transforms: tuple[Transform, ...] = ()
+    pos: Pos = _pos()
+
+
+@dataclass(frozen=True)
+class ImageMap:
+    """Planar image map onto the unit square of the x-y plane, top row at y = 1."""
+
+    file: str  # absolute path, resolved against the scene file
+    interpolate: str = "nearest"  # "nearest" | "bilinear"
+    once: bool = False
+    transforms: tuple[Transform, ...] = ()
+    pos: Pos = _pos()
+
+
+Pigment = Union[Solid, Checker, Gradient, ImageMap]
+
+
+# ------------------------------------------------------------------------------------ finishes
+@dataclass(frozen=True)
+class Reflection:
+    """POV-Ray's reflection block: min/max colours, falloff exponent, exact Fresnel on request."""
+
+    min: Vec3
+    max: Vec3
+    falloff: float
+    fresnel: bool
+    pos: Pos = _pos()
+
+
+@dataclass(frozen=True)
+class Finish:
+    ambient: Vec3
+    emission: Vec3
+    diffuse: float
+    brilliance: float
+    phong: float
+    phong_size: float
+    specular: float
+    roughness: float
+    metallic: float
+    reflection: Reflection
+    conserve_energy: bool
+    pos: Pos = _pos()
+
+
+@dataclass(frozen=True)
+class Interior:
+    ior: float
+    fade_distance: float
+    fade_power: float
+    fade_color: Vec3
+    pos: Pos = _pos()
+
+
+@dataclass(frozen=True)
+class Material:
+    pigment: Pigment
+    finish: Finish
+    interior: Interior
+    name: str | None = None  # set when the material is a named one used unchanged
+    pos: Pos = _pos()
+
+
+# ---------------------------------------------------------------------------------- primitives
+@dataclass(frozen=True)
+class Sphere:
+    center: Vec3
+    radius: float
+    pos: Pos = _pos()
+
+
+@dataclass(frozen=True)
+class Plane:
+    """The surface dot(normal, p) = offset with a unit normal; inside is dot(normal, p) < offset."""
+
+    normal: Vec3
+    offset: float
+    pos: Pos = _pos()
+
+
+@dataclass(frozen=True)
+class Box:
+    corner1: Vec3
+    corner2: Vec3
+    pos: Pos = _pos()
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    base: Vec3
+    cap: Vec3
+    radius: float
+    open: bool = False
+    pos: Pos = _pos()
+
+
+@dataclass(frozen=True)
+class Cone:
+    base: Vec3
+    base_radius: float
+    cap: Vec3
+    cap_radius: float
+    open: bool = False
+    pos: Pos = _pos()
+
+
+@dataclass(frozen=True)
+class Disc:
+    """Flat disc with a unit normal; inside (for CSG) is the half-space behind the normal."""
+
+    center: Vec3
+    normal: Vec3
+    radius: float
+    hole_radius: float = 0.0
+    pos: Pos = _pos()
+
+
+@dataclass(frozen=True)
+class Torus:
+    """In the x-z plane around the y axis, centred at the origin (POV-Ray's placement)."""
+
+    major: float
+    minor: float
+    pos: Pos = _pos()
+
+
+@dataclass(frozen=True)
+class Triangle:
+    a: Vec3
+    b: Vec3
+    c: Vec3
+    pos: Pos = _pos()
+
+
+@dataclass(frozen=True)
+class SmoothTriangle:
+    a: Vec3
+    b: Vec3
+    c: Vec3
+    na: Vec3  # unit vertex normals
+    nb: Vec3
+    nc: Vec3
+    pos: Pos = _pos()
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """Inline triangles (`vertices`, `faces`, optional per-vertex unit `normals`), or a `file`.
+
+    A file mesh keeps only its resolved path here; loading it is the mesh-file issue's work.
+    """
+
+    vertices: tuple[Vec3, ...] = ()
+    faces: tuple[tuple[int, int, int], ...] = ()
+    normals: tuple[Vec3, ...] = ()
+    file: str | None = None
+    pos: Pos = _pos()
+
+
+CSG_OPS = ("group", "union", "intersection", "difference", "merge")
+
+
+@dataclass(frozen=True)
+class Csg:
+    """`group` and `union` keep every surface; `merge` drops inner ones; `difference` is the
+    first child minus the rest; `intersection` keeps what is inside all children."""
+
+    op: str
+    children: tuple["Object", ...]
+    pos: Pos = _pos()
+
+
+Shape = Union[Sphere, Plane, Box, Cylinder, Cone, Disc, Torus, Triangle, SmoothTriangle, Mesh, Csg]
+
+PRIMITIVE_KINDS = ("sphere", "plane", "box", "cylinder", "cone", "disc", "torus",
+                   "triangle", "smooth_triangle", "mesh")
+
+
+def shape_kind(shape: Shape) -> str:
+    """The language's keyword for a shape."""
+    if isinstance(shape, Csg):
+        return shape.op
+    return _KIND_OF[type(shape)]
+
+
+_KIND_OF = {Sphere: "sphere", Plane: "plane", Box: "box", Cylinder: "cylinder", Cone: "cone",
+            Disc: "disc", Torus: "torus", Triangle: "triangle",
+            SmoothTriangle: "smooth_triangle", Mesh: "mesh"}
+
+
+@dataclass(frozen=True)
+class Object:
+    """A shape placed in the scene.
+
+    `transforms` apply in the order written, to the shape and to its material's patterns.
+    `material` None means: inherit the parent's (POV-Ray's CSG rule), or the default material
+    at the top level. `name` is the named object this one was instanced from, if any.
+    """
+
+    shape: Shape
+    material: Material | None = None
+    transforms: tuple[Transform, ...] = ()
+    inverse: bool = False
+    no_shadow: bool = False
+    name: str | None = None
+    pos: Pos = _pos()
+
+
+# ------------------------------------------------------------------------- camera and lights
+@dataclass(frozen=True)
+class Camera:
+    """POV-Ray's camera. `right` None means x * width/height of the rendered image (POV-Ray's own
+    default is 1.33 x; the translator always writes it out). `angle` None keeps `direction`."""
+
+    kind: str  # "perspective" | "orthographic"
+    location: Vec3
+    look_at: Vec3
+    angle: float | None
+    up: Vec3
+    right: Vec3 | None
+    sky: Vec3
+    direction: Vec3
+    pos: Pos = _pos()
+
+
+LIGHT_KINDS = ("point", "spot", "parallel", "area")
+
+
+@dataclass(frozen=True)
+class Light:
+    """A light source. `spot` uses point_at/radius/falloff/tightness (degrees); `parallel` shines
+    along point_at - location everywhere; `area` is a point light whose shadows are sampled over
+    a size1 x size2 grid spanning axis1 and axis2 (optional jitter from a fixed seed)."""
+
+    kind: str
+    location: Vec3
+    color: Vec3
+    point_at: Vec3
+    radius: float
+    falloff: float
+    tightness: float
+    axis1: Vec3
+    axis2: Vec3
+    size1: int
+    size2: int
+    jitter: bool
+    seed: int
+    shadowless: bool
+    fade_distance: float
+    fade_power: float
+    pos: Pos = _pos()
+
+
+# ----------------------------------------------------------------------------------- settings
+AA_METHODS = ("none", "grid", "pov", "adaptive")
+
+
+@dataclass(frozen=True)
+class Antialias:
+    """`grid`: n x n samples per pixel, box-averaged. `pov`: POV-Ray's method 1 weighting,
+    (centre + n x n grid) / (n*n + 1). `adaptive`: POV-Ray's method 2, corner samples recursively
+    subdivided where they differ by `threshold`, down to `depth`."""
+
+    method: str
+    samples: int = 1
+    threshold: float = 0.0
+    depth: int = 1
+    pos: Pos = _pos()
+
+
+@dataclass(frozen=True)
+class Settings:
+    width: int
+    height: int
+    antialias: Antialias
+    background: Color
+    ambient_light: Vec3
+    max_trace_level: int
+    adc_bailout: float
+    pos: Pos = _pos()
+
+
+@dataclass(frozen=True)
+class Scene:
+    settings: Settings
+    camera: Camera
+    lights: tuple[Light, ...]
+    objects: tuple[Object, ...]
+    materials: tuple[Material, ...] = ()  # the named materials, in definition order
+    file: str = "<string>"
+    pos: Pos = _pos()
+
+    @property
+    def features(self) -> frozenset[str]:
+        from lang.features import scene_features
+        return scene_features(self)
