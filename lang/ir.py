@@ -306,7 +306,7 @@ class Object:
     transforms: tuple[Transform, ...] = ()
     inverse: bool = False
     no_shadow: bool = False
-    name: str | None = None
+    name: str | None = field(default=None, compare=False)  # provenance, like pos
     pos: Pos = _pos()
 
 
@@ -391,7 +391,7 @@ class Scene:
     lights: tuple[Light, ...]
     objects: tuple[Object, ...]
     materials: tuple[Material, ...] = ()  # the named materials, in definition order
-    file: str = "<string>"
+    file: str = field(default="<string>", compare=False)
     pos: Pos = _pos()
 
     @property

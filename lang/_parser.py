@@ -1,0 +1,395 @@
+"""The only module that knows lark: scene text -> a plain syntax tree (lang.syntax), or a
+SceneError with the position and a message a person can act on."""
+
+from __future__ import annotations
+
+import difflib
+from functools import lru_cache
+from pathlib import Path
+
+import lark
+from lark import Token, Transformer_NonRecursive, v_args
+from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+
+from lang.errors import Diagnostic, SceneError
+from lang.ir import Pos
+from lang.syntax import Block, Expr, Param, Stmt
+
+GRAMMAR = Path(__file__).with_name("scene.lark")
+
+# Brackets, braces and parentheses may nest this deep. Far beyond any real scene, and low
+# enough that building the IR never nears Python's recursion limit.
+MAX_NESTING = 100
+
+_OPENERS = {"LBRACE", "LPAR", "LESSTHAN", "LSQB"}
+_CLOSERS = {"RBRACE", "RPAR", "MORETHAN", "RSQB"}
+
+
+class _NestingLimit(Exception):
+    def __init__(self, token):
+        self.token = token
+
+
+class _DepthGuard:
+    """A lark post-lexer that refuses nesting deeper than MAX_NESTING."""
+
+    always_accept = ()
+
+    def process(self, stream):
+        depth = 0
+        for token in stream:
+            if token.type in _OPENERS:
+                depth += 1
+                if depth > MAX_NESTING:
+                    raise _NestingLimit(token)
+            elif token.type in _CLOSERS:
+                depth -= 1
+            yield token
+
+
+@lru_cache(maxsize=1)
+def _lark() -> lark.Lark:
+    return lark.Lark(GRAMMAR.read_text(), parser="lalr", propagate_positions=True,
+                     maybe_placeholders=True, postlex=_DepthGuard())
+
+
+def parse_syntax(text: str, filename: str) -> list[Stmt]:
+    """Parse scene text into statements; raise SceneError on a syntax error."""
+    try:
+        tree = _lark().parse(text)
+    except _NestingLimit as e:
+        raise _error(text, filename, e.token.line, e.token.column,
+                     f"nesting deeper than {MAX_NESTING} levels") from None
+    except UnexpectedInput as e:
+        raise _syntax_error(e, text, filename) from None
+    return Transformer_NonRecursive.transform(_ToSyntax(filename), tree)
+
+
+def tokens_of(text: str) -> list[str]:
+    """The token texts of a scene, for tests that build token soup."""
+    return [t.value for t in _lark().lex(text, dont_ignore=False)]
+
+
+# --------------------------------------------------------------------------------- errors
+def _error(text: str, filename: str, line: int, col: int, message: str) -> SceneError:
+    lines = text.splitlines()
+    source = lines[line - 1] if 1 <= line <= len(lines) else None
+    return SceneError([Diagnostic(Pos(filename, line, col), message, source)])
+
+
+def _describe_terminal(name: str) -> str:
+    term = next((t for t in _lark().terminals if t.name == name), None)
+    if name == "$END":
+        return "end of file"
+    if term is None:
+        return name.lower()
+    if term.pattern.type == "str":
+        return f"'{term.pattern.value}'"
+    return {"NAME": "a name", "NUMBER": "a number", "STRING": "a string",
+            "BOOL": "on/off", "COLOR_KW": "a colour"}.get(name, _pattern_words(term))
+
+
+def _pattern_words(term) -> str:
+    raw = term.pattern.value
+    if raw.startswith("(") and ")" in raw:
+        words = raw[1:raw.index(")")].split("|")
+        return " or ".join(f"'{w}'" for w in words)
+    return term.name.lower()
+
+
+_EXPR_START = {"NUMBER", "NAME", "LESSTHAN", "LPAR", "MINUS", "PLUS", "COLOR_KW", "BOOL"}
+
+
+def _keywords(expected) -> list[str]:
+    words = []
+    for name in expected:
+        term = next((t for t in _lark().terminals if t.name == name), None)
+        if term is None:
+            continue
+        if term.pattern.type == "str" and term.pattern.value.isidentifier():
+            words.append(term.pattern.value)
+        elif term.pattern.type == "re" and name not in _EXPR_START and name != "STRING":
+            desc = _pattern_words(term)
+            words += [w.strip("'") for w in desc.split(" or ") if w.startswith("'")]
+    return sorted(set(words))
+
+
+def _context(state) -> str | None:
+    """The block the parser is inside, e.g. 'sphere' or 'light spot', from the value stack."""
+    if state is None:
+        return None
+    stack = list(state.value_stack)
+    for i in range(len(stack) - 1, -1, -1):
+        v = stack[i]
+        if isinstance(v, Token) and v.type == "LBRACE":
+            words = []
+            j = i - 1
+            while j >= 0 and isinstance(stack[j], Token) and stack[j].type not in (
+                    "LBRACE", "RBRACE", "EQUAL") and len(words) < 3:
+                words.insert(0, stack[j].value)
+                j -= 1
+            if j >= 0 and isinstance(stack[j], Token) and stack[j].type == "EQUAL":
+                words = [w for w in words]  # `material a = b {`: the base name is enough
+            return " ".join(words) if words else None
+    return None
+
+
+def _syntax_error(e: UnexpectedInput, text: str, filename: str) -> SceneError:
+    line, col = getattr(e, "line", 1) or 1, getattr(e, "column", 1) or 1
+    if isinstance(e, UnexpectedCharacters):
+        ch = text[e.pos_in_stream] if e.pos_in_stream < len(text) else ""
+        if ch == '"':
+            return _error(text, filename, line, col, "unterminated string")
+        if text.startswith("/*", e.pos_in_stream):
+            return _error(text, filename, line, col, "unterminated comment '/*'")
+        return _error(text, filename, line, col, f"unexpected character {ch!r}")
+    if isinstance(e, UnexpectedEOF):
+        return _error(text, filename, line, col, "unexpected end of file")
+    assert isinstance(e, UnexpectedToken)
+    token, expected = e.token, set(e.expected)
+    if token.type == "$END":
+        opened = _last_open_brace(e.state)
+        where = text.count("\n") + 1, len(text.rsplit("\n", 1)[-1]) + 1
+        if opened is not None:
+            return _error(text, filename, where[0], where[1],
+                          f"unexpected end of file: '{{' at line {opened.line}, column "
+                          f"{opened.column} is never closed")
+        return _error(text, filename, where[0], where[1],
+                      f"unexpected end of file; expected {_expected_list(expected)}")
+    # An unterminated /* comment lexes as '/' '*'.
+    start = token.start_pos if token.start_pos is not None else 0
+    if token.type == "STAR" and start > 0 and text[start - 1] == "/":
+        return _error(text, filename, token.line, token.column - 1,
+                      "unterminated comment '/*'")
+    keywords = _keywords(expected)
+    context = _context(e.state)
+    if token.type == "NAME" and keywords and not expected & {"NAME"}:
+        what = f"unknown parameter '{token.value}' in {context}" if context else \
+            f"unknown statement '{token.value}'"
+        return _error(text, filename, token.line, token.column,
+                      what + _did_you_mean(token.value, keywords, context))
+    if token.type == "RBRACE" and context is None:
+        return _error(text, filename, token.line, token.column, "unmatched '}'")
+    got = "end of file" if token.type == "$END" else f"'{token.value}'"
+    where = f" in {context}" if context else ""
+    return _error(text, filename, token.line, token.column,
+                  f"unexpected {got}{where}; expected {_expected_list(expected)}")
+
+
+def _did_you_mean(word: str, candidates, context) -> str:
+    close = difflib.get_close_matches(word, candidates, n=1, cutoff=0.6)
+    if close:
+        return f"; did you mean '{close[0]}'?"
+    if context:
+        return "; expected one of: " + ", ".join(candidates)
+    return ""
+
+
+def _expected_list(expected) -> str:
+    names = sorted({_describe_terminal(n) for n in expected})
+    if len(names) > 8:
+        names = names[:8] + ["..."]
+    return names[0] if len(names) == 1 else "one of: " + ", ".join(names)
+
+
+def _last_open_brace(state):
+    if state is None:
+        return None
+    depth = 0
+    for v in reversed(list(state.value_stack)):
+        if isinstance(v, Token):
+            if v.type == "RBRACE":
+                depth += 1
+            elif v.type == "LBRACE":
+                if depth == 0:
+                    return v
+                depth -= 1
+    return None
+
+
+# ------------------------------------------------------------------------ tree -> syntax
+def _pos_of(filename: str, item) -> Pos:
+    return Pos(filename, item.line, item.column)
+
+
+@v_args(meta=True)
+class _ToSyntax(Transformer_NonRecursive):
+    """Shape lark's tree into lang.syntax nodes. Expressions stay unevaluated."""
+
+    def __init__(self, filename: str):
+        super().__init__()
+        self.filename = filename
+
+    def _pos(self, meta) -> Pos:
+        return Pos(self.filename, getattr(meta, "line", 0), getattr(meta, "column", 0))
+
+    def _tpos(self, token: Token) -> Pos:
+        return Pos(self.filename, token.line, token.column)
+
+    # statements
+    def start(self, meta, children):
+        return list(children)
+
+    def include(self, meta, children):
+        return Stmt("include", self._pos(meta), (children[0].value[1:-1],))
+
+    def let(self, meta, children):
+        name, expr = children
+        return Stmt("let", self._pos(meta), (name.value, expr), self._tpos(name))
+
+    def material_def(self, meta, children):
+        name, base, *items = children
+        body = Block("material", self._pos(meta), items,
+                     name=base.value if base is not None else None,
+                     name_pos=self._tpos(base) if base is not None else None)
+        return Stmt("material_def", self._pos(meta), (name.value, body), self._tpos(name))
+
+    def object_def(self, meta, children):
+        name, obj = children
+        return Stmt("object_def", self._pos(meta), (name.value, obj), self._tpos(name))
+
+    # blocks
+    def _block(kind):
+        def build(self, meta, children):
+            return Block(kind, self._pos(meta), [c for c in children if c is not None])
+        return build
+
+    settings = _block("settings")
+    antialias_block = _block("antialias")
+    camera = _block("camera")
+    finish = _block("finish")
+    interior = _block("interior")
+    material_inline = _block("material")
+    gradient = _block("gradient")
+    image_map = _block("image_map")
+    sphere = _block("sphere")
+    plane = _block("plane")
+    box = _block("box")
+    cylinder = _block("cylinder")
+    cone = _block("cone")
+    disc = _block("disc")
+    torus = _block("torus")
+    triangle = _block("triangle")
+    smooth_triangle = _block("smooth_triangle")
+    mesh = _block("mesh")
+    del _block
+
+    def light(self, meta, children):
+        kind, *items = children
+        return Block("light", self._pos(meta), items, name=kind.value)
+
+    def material_ref(self, meta, children):
+        name, *items = children
+        return Block("material_ref", self._pos(meta), [i for i in items if i is not None],
+                     name=name.value, name_pos=self._tpos(name))
+
+    def pigment(self, meta, children):
+        return Block("pigment", self._pos(meta), [children[0]])
+
+    def solid_pigment(self, meta, children):
+        return Block("solid", self._pos(meta), [children[0]])
+
+    def checker(self, meta, children):
+        even, odd, *transforms = children[0]
+        return Block("checker", self._pos(meta), transforms,
+                     args=[p for p in (even, odd) if p is not None])
+
+    def checker_body(self, meta, children):
+        return list(children)
+
+    def nested_pigment(self, meta, children):
+        return children[0]
+
+    def reflection_block(self, meta, children):
+        lo, hi, *items = children
+        return Block("reflection", self._pos(meta), items,
+                     args=[a for a in (lo, hi) if a is not None])
+
+    def map_entry(self, meta, children):
+        return Param("entry", self._pos(meta), list(children))
+
+    def csg(self, meta, children):
+        op, *items = children
+        return Block(op.value, self._pos(meta), items)
+
+    def use(self, meta, children):
+        name, *items = children
+        return Block("use", self._pos(meta), [i for i in items if i is not None],
+                     name=name.value, name_pos=self._tpos(name))
+
+    def object(self, meta, children):
+        return children[0]
+
+    def transform(self, meta, children):
+        op, expr = children
+        return Param(op.value, self._tpos(op), [expr])
+
+    # parameters: the first child is the keyword token
+    def _param(self, meta, children):
+        keyword, *args = children
+        values = []
+        for a in args:
+            if a is None or (isinstance(a, Token) and a.type in ("COMMA", "LBRACE", "RBRACE")):
+                continue
+            if isinstance(a, Token):  # on/off, a method or interpolation word, a string
+                values.append(Expr(_token_kind(a), self._tpos(a), _token_value(a)))
+            else:
+                values.append(a)
+        return Param(keyword.value, self._tpos(keyword), values)
+
+    settings_item = antialias_item = camera_item = light_item = gradient_item = _param
+    image_map_item = finish_item = reflection_item = interior_item = flag = _param
+    sphere_item = plane_item = box_item = cylinder_item = cone_item = disc_item = _param
+    torus_item = triangle_item = smooth_triangle_item = mesh_item = _param
+
+    # expressions
+    def number(self, meta, children):
+        return Expr("number", self._tpos(children[0]), children[0].value)
+
+    def vector(self, meta, children):
+        return Expr("vector", self._pos(meta), _exprs(children))
+
+    def color(self, meta, children):
+        kw, value = children
+        return Expr("color", self._tpos(kw), (kw.value, value))
+
+    def call(self, meta, children):
+        name, *args = children
+        return Expr("call", self._tpos(name), (name.value, _exprs(args)))
+
+    def ref(self, meta, children):
+        return Expr("ref", self._tpos(children[0]), children[0].value)
+
+    def boolean(self, meta, children):
+        return Expr("bool", self._tpos(children[0]), children[0].value in ("true", "on"))
+
+    def _binary(op):
+        def build(self, meta, children):
+            return Expr(op, self._pos(meta), (children[0], children[1]))
+        return build
+
+    add, sub, mul, div = _binary("add"), _binary("sub"), _binary("mul"), _binary("div")
+    del _binary
+
+    def neg(self, meta, children):
+        return Expr("neg", self._pos(meta), (children[0],))
+
+
+def _exprs(children) -> tuple:
+    return tuple(c for c in children if c is not None and not isinstance(c, Token))
+
+
+def _token_kind(token: Token) -> str:
+    if token.type == "BOOL":
+        return "bool"
+    if token.type == "STRING":
+        return "string"
+    return "word"
+
+
+def _token_value(token: Token):
+    if token.type == "BOOL":
+        return token.value in ("true", "on")
+    if token.type == "STRING":
+        return token.value[1:-1]
+    return token.value

@@ -1,0 +1,847 @@
+"""Syntax tree -> validated IR: names and includes resolved, defaults filled, every value
+checked. Problems are collected and raised together as one SceneError."""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+from pathlib import Path
+
+from lang import defaults
+from lang._parser import parse_syntax
+from lang.errors import Diagnostic, SceneError
+from lang.evaluate import EvalError, Poisoned, Vector, Word, evaluate, type_name, BUILTINS
+from lang.ir import (Antialias, Box, Camera, Checker, Color, Cone, Csg, Cylinder, Disc,
+                     Finish, Gradient, ImageMap, Interior, Light, Material, Matrix, Mesh,
+                     Object, Plane, Pos, Reflection, Rotate, Scale, Scene, Settings,
+                     SmoothTriangle, Solid, Sphere, Torus, Translate, Triangle)
+from lang.syntax import Block, Expr, Param, Stmt
+
+# Geometry is degenerate when a length falls below this fraction of the sizes involved:
+# a relative test, so a scene in millimetres and one in kilometres are judged alike.
+DEGENERATE_REL = 1e-12
+
+SHAPE_KINDS = ("sphere", "plane", "box", "cylinder", "cone", "disc", "torus", "triangle",
+               "smooth_triangle", "mesh")
+CSG_KINDS = ("group", "union", "intersection", "difference", "merge")
+OBJECT_KINDS = SHAPE_KINDS + CSG_KINDS + ("use",)
+TRANSFORMS = ("translate", "rotate", "scale", "matrix")
+FLAGS = ("inverse", "no_shadow")
+NO_INSIDE = ("triangle", "smooth_triangle", "mesh")
+
+LIGHT_PARAMS = {
+    "point": ("location", "color", "shadowless", "fade_distance", "fade_power"),
+    "spot": ("location", "color", "shadowless", "fade_distance", "fade_power",
+             "point_at", "radius", "falloff", "tightness"),
+    "parallel": ("location", "color", "shadowless", "fade_distance", "fade_power",
+                 "point_at"),
+    "area": ("location", "color", "shadowless", "fade_distance", "fade_power",
+             "axis1", "axis2", "samples", "jitter", "seed"),
+}
+LIGHT_REQUIRED = {"point": ("location",), "spot": ("location", "point_at"),
+                  "parallel": ("location", "point_at"),
+                  "area": ("location", "axis1", "axis2", "samples")}
+
+MAX_IMAGE_SIDE = 1 << 15  # larger images are a typo, not a render
+MAX_AA_SAMPLES = 16
+MAX_AREA_SAMPLES = 64
+
+
+class _Failed(Exception):
+    """A node could not be built; its diagnostics are already recorded."""
+
+
+@dataclasses.dataclass
+class _Binding:
+    kind: str  # value | material | object
+    value: object
+    pos: Pos
+
+
+def build_file(path) -> Scene:
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise SceneError([Diagnostic(Pos(str(path), 0, 0), "file not found")]) from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise SceneError([Diagnostic(Pos(str(path), 0, 0), f"cannot read file: {e}")]) from None
+    return build_scene(text, str(path))
+
+
+def build_scene(text: str, filename: str = "<string>") -> Scene:
+    return _Builder(filename).build(text)
+
+
+class _Builder:
+    def __init__(self, filename: str):
+        self.filename = filename
+        self.sources: dict[str, str] = {}
+        self.diagnostics: list[Diagnostic] = []
+        self.env: dict[str, _Binding] = {}
+        self.poisoned: set[str] = set()
+        self.include_stack: list[Path] = []
+        self.settings: Settings | None = None
+        self.settings_pos: Pos | None = None
+        self.camera: Camera | None = None
+        self.camera_pos: Pos | None = None
+        self.lights: list[Light] = []
+        self.objects: list[Object] = []
+        self.materials: list[Material] = []
+
+    # ------------------------------------------------------------------ reporting
+    def error(self, pos: Pos, message: str) -> None:
+        text = self.sources.get(pos.file)
+        line = None
+        if text is not None and pos.line >= 1:
+            lines = text.splitlines()
+            if pos.line <= len(lines):
+                line = lines[pos.line - 1]
+        self.diagnostics.append(Diagnostic(pos, message, line))
+
+    def fail(self, pos: Pos, message: str):
+        self.error(pos, message)
+        raise _Failed
+
+    def at(self, pos: Pos) -> str:
+        return f"line {pos.line}, column {pos.col}" if pos.file == self.filename else str(pos)
+
+    # ------------------------------------------------------------------ top level
+    def build(self, text: str) -> Scene:
+        self._run_file(text, self.filename)
+        if self.diagnostics:
+            raise SceneError(self.diagnostics)
+        scene = Scene(settings=self.settings or defaults.SETTINGS,
+                      camera=self.camera or Camera(**defaults.CAMERA),
+                      lights=tuple(self.lights), objects=tuple(self.objects),
+                      materials=tuple(self.materials), file=self.filename,
+                      pos=Pos(self.filename, 1, 1))
+        return scene
+
+    def _run_file(self, text: str, filename: str) -> None:
+        self.sources[filename] = text
+        try:
+            statements = parse_syntax(text, filename)
+        except SceneError as e:
+            self.diagnostics.extend(e.diagnostics)
+            return
+        for stmt in statements:
+            try:
+                self.statement(stmt, filename)
+            except _Failed:
+                pass
+
+    def statement(self, stmt, filename: str) -> None:
+        if isinstance(stmt, Stmt):
+            if stmt.kind == "include":
+                return self.include(stmt, filename)
+            if stmt.kind == "let":
+                name, expr = stmt.value
+                self.check_new_name(name, stmt.name_pos)
+                try:
+                    value = self.eval(expr)
+                except _Failed:
+                    self.poisoned.add(name)
+                    raise
+                self.env[name] = _Binding("value", value, stmt.name_pos)
+                return
+            if stmt.kind == "material_def":
+                name, body = stmt.value
+                self.check_new_name(name, stmt.name_pos)
+                try:
+                    base = defaults.MATERIAL
+                    if body.name is not None:
+                        base = self.lookup_material(body.name, body.name_pos)
+                    material = dataclasses.replace(
+                        self.material_items(body.items, base, "material"), name=name,
+                        pos=stmt.pos)
+                except _Failed:
+                    self.poisoned.add(name)
+                    raise
+                self.env[name] = _Binding("material", material, stmt.name_pos)
+                self.materials.append(material)
+                return
+            if stmt.kind == "object_def":
+                name, body = stmt.value
+                self.check_new_name(name, stmt.name_pos)
+                try:
+                    obj = dataclasses.replace(self.object(body), name=name)
+                except _Failed:
+                    self.poisoned.add(name)
+                    raise
+                self.env[name] = _Binding("object", obj, stmt.name_pos)
+                return
+        assert isinstance(stmt, Block), stmt
+        if stmt.kind == "settings":
+            if self.settings is not None:
+                self.fail(stmt.pos, f"settings given twice; first at {self.at(self.settings_pos)}")
+            self.settings, self.settings_pos = self.build_settings(stmt), stmt.pos
+        elif stmt.kind == "camera":
+            if self.camera is not None:
+                self.fail(stmt.pos, f"camera given twice; first at {self.at(self.camera_pos)}")
+            self.camera, self.camera_pos = self.build_camera(stmt), stmt.pos
+        elif stmt.kind == "light":
+            self.lights.append(self.build_light(stmt))
+        else:
+            self.objects.append(self.object(stmt))
+
+    def include(self, stmt: Stmt, filename: str) -> None:
+        base = Path(filename).parent if not filename.startswith("<") else Path.cwd()
+        path = (base / stmt.value[0]).resolve()
+        here = Path(filename).resolve() if not filename.startswith("<") else None
+        chain = self.include_stack or ([here] if here else [])
+        if path in chain or path == here:
+            names = [p.name for p in chain[chain.index(path):]] if path in chain else [path.name]
+            self.fail(stmt.pos, "include cycle: " + " -> ".join(names + [path.name]))
+        if not path.is_file():
+            self.fail(stmt.pos, f"include file not found: '{stmt.value[0]}'")
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as e:
+            self.fail(stmt.pos, f"cannot read include file '{stmt.value[0]}': {e}")
+        display = str(Path(filename).parent / stmt.value[0]) if not filename.startswith("<") \
+            else stmt.value[0]
+        if not self.include_stack and here:
+            self.include_stack.append(here)
+        self.include_stack.append(path)
+        try:
+            self._run_file(text, display)
+        finally:
+            self.include_stack.pop()
+
+    # ------------------------------------------------------------------ names
+    def check_new_name(self, name: str, pos: Pos) -> None:
+        if name in BUILTINS:
+            self.fail(pos, f"'{name}' is built in and cannot be redefined")
+        if name in self.env:
+            self.fail(pos, f"'{name}' is already defined (at {self.at(self.env[name].pos)})")
+        if name in self.poisoned:
+            raise _Failed
+
+    def lookup_value(self, name: str, pos: Pos):
+        b = self.env.get(name)
+        if b is None:
+            if name in self.poisoned:
+                raise Poisoned
+            values = [n for n, v in self.env.items() if v.kind == "value"] + list(BUILTINS)
+            close = difflib.get_close_matches(name, values, n=1)
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            raise EvalError(pos, f"undefined name '{name}'{hint}")
+        if b.kind != "value":
+            raise EvalError(pos, f"'{name}' is {'a material' if b.kind == 'material' else 'an object'}, not a value")
+        return b.value
+
+    def _lookup(self, kind: str, name: str, pos: Pos):
+        b = self.env.get(name)
+        if b is not None and b.kind == kind:
+            return b.value
+        if b is None and name in self.poisoned:
+            raise _Failed
+        if b is not None:
+            self.fail(pos, f"'{name}' is {'a value' if b.kind == 'value' else 'a ' + b.kind}, not {'an' if kind == 'object' else 'a'} {kind}")
+        known = [n for n, v in self.env.items() if v.kind == kind]
+        close = difflib.get_close_matches(name, known, n=1)
+        if close:
+            hint = f"; did you mean '{close[0]}'?"
+        elif known:
+            hint = f"; defined {kind}s: " + ", ".join(known)
+        else:
+            hint = f"; no {kind}s are defined"
+        self.fail(pos, f"{kind} '{name}' is not defined{hint}")
+
+    def lookup_material(self, name: str, pos: Pos) -> Material:
+        return self._lookup("material", name, pos)
+
+    def lookup_object(self, name: str, pos: Pos) -> Object:
+        return self._lookup("object", name, pos)
+
+    # ------------------------------------------------------------------ values
+    def eval(self, expr: Expr):
+        try:
+            return evaluate(expr, self.lookup_value)
+        except Poisoned:
+            raise _Failed from None
+        except EvalError as e:
+            self.fail(e.pos, e.message)
+
+    def params(self, block: Block, allowed, what: str | None = None,
+               repeatable=()) -> dict[str, Param]:
+        """The block's parameters by name; duplicates and parameters not in `allowed` are
+        reported (the grammar already refuses unknown words)."""
+        what = what or block.kind
+        out: dict[str, Param] = {}
+        bad = False
+        for item in block.items:
+            if not isinstance(item, Param) or item.name in repeatable:
+                continue
+            if item.name not in allowed:
+                self.error(item.pos, f"'{item.name}' does not apply to {what}")
+                bad = True
+                continue
+            if item.name in out:
+                first = out[item.name].pos
+                self.error(item.pos, f"'{item.name}' given twice in {what} (first at {self.at(first)})")
+                bad = True
+                continue
+            out[item.name] = item
+        if bad:
+            raise _Failed
+        return out
+
+    def require(self, block: Block, params: dict, names, what: str | None = None) -> None:
+        missing = [n for n in names if n not in params]
+        if missing:
+            listed = ", ".join(f"'{n}'" for n in missing)
+            self.fail(block.pos, f"{what or block.kind} is missing {listed}")
+
+    def value(self, p: Param, index: int = 0):
+        return self.eval(p.args[index])
+
+    def number(self, p: Param, index: int = 0, lo=None, hi=None, lo_open=False) -> float:
+        v = self.value(p, index)
+        if isinstance(v, bool) or not isinstance(v, float):
+            self.fail(p.args[index].pos, f"'{p.name}' expects a number, got {type_name(v)}")
+        self.check_range(p, v, lo, hi, lo_open, p.args[index].pos)
+        return v
+
+    def check_range(self, p: Param, v: float, lo, hi, lo_open, pos: Pos) -> None:
+        if lo is not None and (v < lo or (lo_open and v == lo)):
+            self.fail(pos, f"'{p.name}' must be {'>' if lo_open else '>='} {_num(lo)}, got {_num(v)}")
+        if hi is not None and v > hi:
+            self.fail(pos, f"'{p.name}' must be <= {_num(hi)}, got {_num(v)}")
+
+    def integer(self, p: Param, index: int = 0, lo=None, hi=None) -> int:
+        v = self.number(p, index)
+        if v != int(v):
+            self.fail(p.args[index].pos, f"'{p.name}' expects a whole number, got {_num(v)}")
+        self.check_range(p, v, lo, hi, False, p.args[index].pos)
+        return int(v)
+
+    def vec3(self, p: Param, index: int = 0, nonzero=False) -> tuple[float, float, float]:
+        v = self.value(p, index)
+        if isinstance(v, float) and not isinstance(v, bool):
+            out = (v, v, v)  # POV-Ray promotes a number to <n, n, n>
+        elif isinstance(v, Vector) and len(v.v) == 3:
+            out = v.v
+        else:
+            self.fail(p.args[index].pos, f"'{p.name}' expects a vector, got {type_name(v)}")
+        if nonzero and _length(out) == 0.0:
+            self.fail(p.args[index].pos, f"'{p.name}' must not be a zero vector")
+        return out
+
+    def color(self, p: Param, index: int = 0, rgb_only=False) -> Color:
+        v = self.value(p, index)
+        pos = p.args[index].pos
+        if isinstance(v, float) and not isinstance(v, bool):
+            c = Color(v, v, v)
+        elif isinstance(v, Vector) and len(v.v) == 3:
+            c = Color(*v.v)
+        elif isinstance(v, Color):
+            c = v
+        else:
+            self.fail(pos, f"'{p.name}' expects a colour, got {type_name(v)}")
+        if rgb_only and (c.filter != 0.0 or c.transmit != 0.0):
+            self.fail(pos, f"'{p.name}' takes an rgb colour; filter and transmit mean nothing here")
+        for name in ("filter", "transmit"):
+            x = getattr(c, name)
+            if not 0.0 <= x <= 1.0:
+                self.fail(pos, f"colour {name} must be in [0, 1], got {_num(x)}")
+        return c
+
+    def rgb(self, p: Param, index: int = 0, nonnegative=False):
+        c = self.color(p, index, rgb_only=True)
+        if nonnegative and min(c.rgb) < 0:
+            self.fail(p.args[index].pos, f"'{p.name}' must not be negative")
+        return c.rgb
+
+    def flag(self, p: Param) -> bool:
+        if not p.args:
+            return True
+        v = self.value(p)
+        if not isinstance(v, bool):
+            self.fail(p.args[0].pos, f"'{p.name}' expects on or off, got {type_name(v)}")
+        return v
+
+    def string(self, p: Param) -> str:
+        return self.value(p)
+
+    # ------------------------------------------------------------------ settings, camera
+    def build_settings(self, block: Block) -> Settings:
+        ps = self.params(block, ("image", "width", "height", "antialias", "max_trace_level",
+                                 "adc_bailout", "background", "ambient_light"))
+        d = defaults
+        width, height = d.WIDTH, d.HEIGHT
+        if "image" in ps and ("width" in ps or "height" in ps):
+            other = ps.get("width") or ps.get("height")
+            self.fail(other.pos, "give the size either as 'image W H' or as 'width'/'height', not both")
+        if "image" in ps:
+            width = self.integer(ps["image"], 0, lo=1, hi=MAX_IMAGE_SIDE)
+            height = self.integer(ps["image"], 1, lo=1, hi=MAX_IMAGE_SIDE)
+        if "width" in ps:
+            width = self.integer(ps["width"], lo=1, hi=MAX_IMAGE_SIDE)
+        if "height" in ps:
+            height = self.integer(ps["height"], lo=1, hi=MAX_IMAGE_SIDE)
+        aa = self.build_antialias(ps["antialias"]) if "antialias" in ps else d.ANTIALIAS
+        return Settings(
+            width=width, height=height, antialias=aa,
+            background=self.color(ps["background"]) if "background" in ps else d.BACKGROUND,
+            ambient_light=self.rgb(ps["ambient_light"]) if "ambient_light" in ps else d.AMBIENT_LIGHT,
+            max_trace_level=self.integer(ps["max_trace_level"], lo=1, hi=d.MAX_TRACE_LEVEL_LIMIT)
+            if "max_trace_level" in ps else d.MAX_TRACE_LEVEL,
+            adc_bailout=self.number(ps["adc_bailout"], lo=0.0, hi=1.0)
+            if "adc_bailout" in ps else d.ADC_BAILOUT,
+            pos=block.pos)
+
+    def build_antialias(self, p: Param) -> Antialias:
+        arg = p.args[0]
+        if isinstance(arg, Block):
+            ps = self.params(arg, ("method", "samples", "threshold", "depth"), "antialias")
+            method = str(self.value(ps["method"])) if "method" in ps else "grid"
+            uses = {"none": (), "grid": ("samples",), "pov": ("samples",),
+                    "adaptive": ("threshold", "depth")}[method]
+            for name, q in ps.items():
+                if name != "method" and name not in uses:
+                    self.fail(q.pos, f"'{name}' does not apply to antialias method {method}")
+            return _antialias(
+                method,
+                self.integer(ps["samples"], lo=1, hi=MAX_AA_SAMPLES) if "samples" in ps else defaults.AA_SAMPLES,
+                self.number(ps["threshold"], lo=0.0) if "threshold" in ps else defaults.AA_THRESHOLD,
+                self.integer(ps["depth"], lo=1, hi=9) if "depth" in ps else defaults.AA_DEPTH,
+                arg.pos)
+        v = self.value(p)
+        if isinstance(v, bool):
+            return _antialias("grid" if v else "none", defaults.AA_SAMPLES, 0, 1, p.pos)
+        n = self.integer(p, lo=1, hi=MAX_AA_SAMPLES)
+        return _antialias("none" if n == 1 else "grid", n, 0, 1, p.pos)
+
+    def build_camera(self, block: Block) -> Camera:
+        ps = self.params(block, ("perspective", "orthographic", "location", "look_at", "angle",
+                                 "up", "right", "sky", "direction"))
+        if "perspective" in ps and "orthographic" in ps:
+            self.fail(ps["orthographic"].pos, "a camera is either perspective or orthographic")
+        c = dict(defaults.CAMERA)
+        c["kind"] = "orthographic" if "orthographic" in ps else "perspective"
+        for name in ("location", "look_at"):
+            if name in ps:
+                c[name] = self.vec3(ps[name])
+        for name in ("up", "right", "sky", "direction"):
+            if name in ps:
+                c[name] = self.vec3(ps[name], nonzero=True)
+        if "angle" in ps:
+            c["angle"] = self.number(ps["angle"], lo=0.0, lo_open=True)
+            if c["kind"] == "perspective" and c["angle"] >= 180.0:
+                self.fail(ps["angle"].args[0].pos, f"'angle' must be < 180, got {_num(c['angle'])}")
+        view = _sub(c["look_at"], c["location"])
+        scale = max(_length(c["look_at"]), _length(c["location"]), 1e-300)
+        if _length(view) <= DEGENERATE_REL * scale:
+            p = ps.get("look_at") or ps.get("location") or None
+            self.fail(p.pos if p else block.pos,
+                      "'look_at' equals 'location': the camera has no view direction")
+        if _length(_cross(c["sky"], view)) <= DEGENERATE_REL * _length(c["sky"]) * _length(view):
+            p = ps.get("sky") or ps.get("look_at") or block
+            self.fail(p.pos, "'sky' is parallel to the view direction: the camera's roll is undefined")
+        return Camera(**c, pos=block.pos)
+
+    # ------------------------------------------------------------------ lights
+    def build_light(self, block: Block) -> Light:
+        kind = block.name
+        what = f"a {kind} light"
+        allowed = LIGHT_PARAMS[kind]
+        for item in block.items:
+            if isinstance(item, Param) and item.name not in allowed:
+                owners = [k for k, names in LIGHT_PARAMS.items() if item.name in names]
+                self.fail(item.pos, f"'{item.name}' does not apply to {what} (only to "
+                          + ", ".join(f"{k}" for k in owners) + " lights)")
+        ps = self.params(block, allowed, what)
+        self.require(block, ps, LIGHT_REQUIRED[kind], f"light {kind}")
+        d = dict(defaults.LIGHT)
+        d["location"] = self.vec3(ps["location"])
+        if "color" in ps:
+            d["color"] = self.rgb(ps["color"])
+        if "point_at" in ps:
+            d["point_at"] = self.vec3(ps["point_at"])
+            if _length(_sub(d["point_at"], d["location"])) == 0.0:
+                self.fail(ps["point_at"].pos, "'point_at' equals 'location': the light has no direction")
+        if "radius" in ps:
+            d["radius"] = self.number(ps["radius"], lo=0.0, hi=90.0)
+        if "falloff" in ps:
+            d["falloff"] = self.number(ps["falloff"], lo=0.0, hi=90.0)
+        if kind == "spot" and d["falloff"] < d["radius"]:
+            p = ps.get("falloff") or ps["radius"]
+            self.fail(p.pos, f"spot 'falloff' ({_num(d['falloff'])}) must be >= 'radius' ({_num(d['radius'])})")
+        if "tightness" in ps:
+            d["tightness"] = self.number(ps["tightness"], lo=0.0)
+        for name in ("axis1", "axis2"):
+            if name in ps:
+                d[name] = self.vec3(ps[name], nonzero=True)
+        if "samples" in ps:
+            d["size1"] = self.integer(ps["samples"], 0, lo=1, hi=MAX_AREA_SAMPLES)
+            d["size2"] = self.integer(ps["samples"], 1, lo=1, hi=MAX_AREA_SAMPLES)
+        if "jitter" in ps:
+            d["jitter"] = self.flag(ps["jitter"])
+        if "seed" in ps:
+            d["seed"] = self.integer(ps["seed"], lo=0, hi=2**31 - 1)
+        if "shadowless" in ps:
+            d["shadowless"] = self.flag(ps["shadowless"])
+        if "fade_distance" in ps:
+            d["fade_distance"] = self.number(ps["fade_distance"], lo=0.0, lo_open=True)
+        if "fade_power" in ps:
+            d["fade_power"] = self.number(ps["fade_power"], lo=0.0)
+        return Light(kind=kind, **d, pos=block.pos)
+
+    # ------------------------------------------------------------------ materials
+    def material_items(self, items, base: Material, what: str) -> Material:
+        """Apply pigment/finish/interior blocks onto `base`; the result has no name unless
+        nothing was changed."""
+        seen: dict[str, Block] = {}
+        pigment, finish, interior = base.pigment, base.finish, base.interior
+        for item in items:
+            if item.kind in seen:
+                self.fail(item.pos, f"'{item.kind}' given twice in {what} (first at {self.at(seen[item.kind].pos)})")
+            seen[item.kind] = item
+            if item.kind == "pigment":
+                pigment = self.build_pigment(item.items[0])
+            elif item.kind == "finish":
+                finish = self.build_finish(item, finish)
+            elif item.kind == "interior":
+                interior = self.build_interior(item, interior)
+        if not seen:
+            return base
+        return Material(pigment, finish, interior, None, pos=items[0].pos)
+
+    def build_pigment(self, body: Block):
+        if body.kind == "solid":
+            p = Param("pigment", body.pos, body.items)
+            return Solid(self.color(p), pos=body.pos)
+        transforms = tuple(self.transform(t) for t in body.items
+                           if isinstance(t, Param) and t.name in TRANSFORMS)
+        if body.kind == "checker":
+            if body.args:
+                even, odd = (self.build_pigment(a) for a in body.args)
+            else:
+                even, odd = Solid(defaults.CHECKER_EVEN), Solid(defaults.CHECKER_ODD)
+            return Checker(even, odd, transforms, pos=body.pos)
+        if body.kind == "gradient":
+            ps = self.params(body, ("direction", "color_map"), "gradient", repeatable=TRANSFORMS)
+            self.require(body, ps, ("direction",), "gradient")
+            direction = _normalize(self.vec3(ps["direction"], nonzero=True))
+            cmap = defaults.GRADIENT_MAP
+            if "color_map" in ps:
+                cmap = self.color_map(ps["color_map"])
+            return Gradient(direction, cmap, transforms, pos=body.pos)
+        assert body.kind == "image_map"
+        ps = self.params(body, ("file", "interpolate", "once"), "image_map", repeatable=TRANSFORMS)
+        self.require(body, ps, ("file",), "image_map")
+        name = self.string(ps["file"])
+        path = (Path(body.pos.file).parent / name) if not body.pos.file.startswith("<") else Path(name)
+        if not path.is_file():
+            self.fail(ps["file"].args[0].pos, f"image file not found: '{name}'")
+        interp = str(self.value(ps["interpolate"])) if "interpolate" in ps else "nearest"
+        once = self.flag(ps["once"]) if "once" in ps else False
+        return ImageMap(str(path.resolve()), interp, once, transforms, pos=body.pos)
+
+    def color_map(self, p: Param):
+        entries = []
+        for e in p.args:
+            v = self.number(Param("color_map value", e.pos, e.args), 0, lo=0.0, hi=1.0)
+            c = self.color(Param("color_map colour", e.pos, e.args), 1)
+            if entries and v < entries[-1][0]:
+                self.fail(e.args[0].pos, f"color_map values must not decrease: {_num(v)} after {_num(entries[-1][0])}")
+            entries.append((v, c))
+        if not entries:
+            self.fail(p.pos, "color_map needs at least one entry")
+        return tuple(entries)
+
+    def build_finish(self, block: Block, base: Finish) -> Finish:
+        names = ("ambient", "emission", "diffuse", "brilliance", "phong", "phong_size",
+                 "specular", "roughness", "metallic", "reflection", "conserve_energy")
+        ps = self.params(block, names, "finish")
+        f = {}
+        for name in ("ambient", "emission"):
+            if name in ps:
+                f[name] = self.rgb(ps[name], nonnegative=True)
+        for name, lo, lo_open in (("diffuse", 0.0, False), ("brilliance", 0.0, True),
+                                  ("phong", 0.0, False), ("phong_size", 0.0, True),
+                                  ("specular", 0.0, False), ("roughness", 0.0, True)):
+            if name in ps:
+                f[name] = self.number(ps[name], lo=lo, lo_open=lo_open)
+        if "metallic" in ps:
+            f["metallic"] = self.number(ps["metallic"], lo=0.0, hi=1.0) if ps["metallic"].args else 1.0
+        if "reflection" in ps:
+            f["reflection"] = self.build_reflection(ps["reflection"])
+        if "conserve_energy" in ps:
+            f["conserve_energy"] = self.flag(ps["conserve_energy"])
+        return dataclasses.replace(base, **f, pos=block.pos)
+
+    def build_reflection(self, p: Param) -> Reflection:
+        arg = p.args[0]
+        if not isinstance(arg, Block):
+            c = self.rgb(p, nonnegative=True)
+            return Reflection(c, c, 1.0, False, pos=p.pos)
+        ps = self.params(arg, ("fresnel", "falloff"), "reflection")
+        values = [self.rgb(Param("reflection", a.pos, [a]), nonnegative=True) for a in arg.args]
+        fresnel = self.flag(ps["fresnel"]) if "fresnel" in ps else False
+        falloff = self.number(ps["falloff"], lo=0.0, lo_open=True) if "falloff" in ps else 1.0
+        if len(values) == 2:
+            lo, hi = values
+        elif fresnel:  # POV-Ray: one value with fresnel means min 0, max value
+            lo, hi = (0.0, 0.0, 0.0), values[0]
+        else:
+            lo = hi = values[0]
+        return Reflection(lo, hi, falloff, fresnel, pos=arg.pos)
+
+    def build_interior(self, block: Block, base: Interior) -> Interior:
+        ps = self.params(block, ("ior", "fade_distance", "fade_power", "fade_color"), "interior")
+        f = {}
+        if "ior" in ps:
+            f["ior"] = self.number(ps["ior"], lo=0.0, lo_open=True)
+        if "fade_distance" in ps:
+            f["fade_distance"] = self.number(ps["fade_distance"], lo=0.0, lo_open=True)
+        if "fade_power" in ps:
+            f["fade_power"] = self.number(ps["fade_power"], lo=0.0)
+        if "fade_color" in ps:
+            f["fade_color"] = self.rgb(ps["fade_color"], nonnegative=True)
+        return dataclasses.replace(base, **f, pos=block.pos)
+
+    # ------------------------------------------------------------------ objects
+    def object(self, block: Block) -> Object:
+        kind = block.kind
+        transforms, flags, mats, overrides, children, own = [], {}, [], [], [], []
+        errors = False
+        for item in block.items:
+            try:
+                if isinstance(item, Param) and item.name in TRANSFORMS:
+                    transforms.append(self.transform(item))
+                elif isinstance(item, Param) and item.name in FLAGS:
+                    if item.name in flags:
+                        self.fail(item.pos, f"'{item.name}' given twice in {kind}")
+                    flags[item.name] = self.flag(item)
+                elif isinstance(item, Block) and item.kind in ("material", "material_ref"):
+                    if mats:
+                        self.fail(item.pos, f"'material' given twice in {kind} (first at {self.at(mats[0].pos)})")
+                    mats.append(item)
+                elif isinstance(item, Block) and item.kind in ("pigment", "finish", "interior"):
+                    overrides.append(item)
+                elif isinstance(item, Block) and item.kind in OBJECT_KINDS:
+                    children.append(self.object(item))
+                else:
+                    own.append(item)
+            except _Failed:
+                errors = True
+        if errors:
+            raise _Failed
+        if kind == "use":
+            base = self.lookup_object(block.name, block.name_pos)
+            shape, material = base.shape, base.material
+            transforms = list(base.transforms) + transforms
+            inverse = base.inverse != flags.get("inverse", False)
+            no_shadow = flags.get("no_shadow", base.no_shadow)
+            name = block.name
+        else:
+            shape = self.csg(block, children) if kind in CSG_KINDS else \
+                self.shape(Block(kind, block.pos, own))
+            material, inverse, name = None, flags.get("inverse", False), None
+            no_shadow = flags.get("no_shadow", False)
+        if mats:
+            material = self.material_block(mats[0])
+        if overrides:
+            material = self.material_items(overrides, material or defaults.MATERIAL, kind)
+        return Object(shape, material, tuple(transforms), inverse, no_shadow, name, pos=block.pos)
+
+    def material_block(self, block: Block) -> Material:
+        if block.kind == "material_ref":
+            base = self.lookup_material(block.name, block.name_pos)
+            return self.material_items(block.items, base, f"material {block.name}")
+        return self.material_items(block.items, defaults.MATERIAL, "material")
+
+    def csg(self, block: Block, children: list[Object]) -> Csg:
+        if not children:
+            self.fail(block.pos, f"{block.kind} has no objects")
+        if block.kind in ("intersection", "difference"):
+            for child in children:
+                k = _kind(child.shape)
+                if k in NO_INSIDE:
+                    self.fail(child.pos, f"a {k} has no inside, so it cannot be part of {block.kind}")
+        return Csg(block.kind, tuple(children), pos=block.pos)
+
+    def shape(self, block: Block):
+        kind = block.kind
+        build = getattr(self, "shape_" + kind)
+        return build(block)
+
+    def shape_sphere(self, b: Block) -> Sphere:
+        ps = self.params(b, ("center", "radius"))
+        self.require(b, ps, ("center", "radius"))
+        return Sphere(self.vec3(ps["center"]), self.number(ps["radius"], lo=0.0, lo_open=True), pos=b.pos)
+
+    def shape_plane(self, b: Block) -> Plane:
+        ps = self.params(b, ("normal", "offset"))
+        self.require(b, ps, ("normal",))
+        n = _normalize(self.vec3(ps["normal"], nonzero=True))
+        return Plane(n, self.number(ps["offset"]) if "offset" in ps else 0.0, pos=b.pos)
+
+    def shape_box(self, b: Block) -> Box:
+        ps = self.params(b, ("corner1", "corner2"))
+        self.require(b, ps, ("corner1", "corner2"))
+        c1, c2 = self.vec3(ps["corner1"]), self.vec3(ps["corner2"])
+        for axis, (u, v) in zip("xyz", zip(c1, c2)):
+            if abs(u - v) <= DEGENERATE_REL * max(abs(u), abs(v), 1e-300):
+                self.fail(ps["corner2"].pos, f"box has zero size along {axis}")
+        lo = tuple(min(u, v) for u, v in zip(c1, c2))
+        hi = tuple(max(u, v) for u, v in zip(c1, c2))
+        return Box(lo, hi, pos=b.pos)
+
+    def _axis(self, b: Block, ps, base: tuple, cap: tuple) -> None:
+        scale = max(_length(base), _length(cap), 1e-300)
+        if _length(_sub(cap, base)) <= DEGENERATE_REL * scale:
+            self.fail(ps["cap"].pos, f"{b.kind} axis has zero length: 'base' equals 'cap'")
+
+    def shape_cylinder(self, b: Block) -> Cylinder:
+        ps = self.params(b, ("base", "cap", "radius", "open"))
+        self.require(b, ps, ("base", "cap", "radius"))
+        base, cap = self.vec3(ps["base"]), self.vec3(ps["cap"])
+        self._axis(b, ps, base, cap)
+        return Cylinder(base, cap, self.number(ps["radius"], lo=0.0, lo_open=True),
+                        self.flag(ps["open"]) if "open" in ps else False, pos=b.pos)
+
+    def shape_cone(self, b: Block) -> Cone:
+        ps = self.params(b, ("base", "base_radius", "cap", "cap_radius", "open"))
+        self.require(b, ps, ("base", "base_radius", "cap", "cap_radius"))
+        base, cap = self.vec3(ps["base"]), self.vec3(ps["cap"])
+        self._axis(b, ps, base, cap)
+        r1 = self.number(ps["base_radius"], lo=0.0)
+        r2 = self.number(ps["cap_radius"], lo=0.0)
+        if r1 == 0.0 and r2 == 0.0:
+            self.fail(ps["cap_radius"].pos, "cone has both radii zero")
+        return Cone(base, r1, cap, r2, self.flag(ps["open"]) if "open" in ps else False, pos=b.pos)
+
+    def shape_disc(self, b: Block) -> Disc:
+        ps = self.params(b, ("center", "normal", "radius", "hole_radius"))
+        self.require(b, ps, ("center", "normal", "radius"))
+        r = self.number(ps["radius"], lo=0.0, lo_open=True)
+        hole = self.number(ps["hole_radius"], lo=0.0) if "hole_radius" in ps else 0.0
+        if hole >= r:
+            self.fail(ps["hole_radius"].pos, f"'hole_radius' ({_num(hole)}) must be smaller than 'radius' ({_num(r)})")
+        return Disc(self.vec3(ps["center"]), _normalize(self.vec3(ps["normal"], nonzero=True)),
+                    r, hole, pos=b.pos)
+
+    def shape_torus(self, b: Block) -> Torus:
+        ps = self.params(b, ("major", "minor"))
+        self.require(b, ps, ("major", "minor"))
+        return Torus(self.number(ps["major"], lo=0.0, lo_open=True),
+                     self.number(ps["minor"], lo=0.0, lo_open=True), pos=b.pos)
+
+    def _corners(self, p: Param):
+        pts = tuple(self.vec3(p, i) for i in range(3))
+        a, bb, c = pts
+        scale = max(_length(_sub(bb, a)), _length(_sub(c, a)), 1e-300)
+        if _length(_cross(_sub(bb, a), _sub(c, a))) <= DEGENERATE_REL * scale * scale:
+            self.fail(p.pos, "degenerate triangle: its corners are collinear")
+        return pts
+
+    def shape_triangle(self, b: Block) -> Triangle:
+        ps = self.params(b, ("corners",))
+        self.require(b, ps, ("corners",))
+        return Triangle(*self._corners(ps["corners"]), pos=b.pos)
+
+    def shape_smooth_triangle(self, b: Block) -> SmoothTriangle:
+        ps = self.params(b, ("corners", "normals"))
+        self.require(b, ps, ("corners", "normals"))
+        pts = self._corners(ps["corners"])
+        ns = tuple(_normalize(self.vec3(ps["normals"], i, nonzero=True)) for i in range(3))
+        return SmoothTriangle(*pts, *ns, pos=b.pos)
+
+    def shape_mesh(self, b: Block) -> Mesh:
+        ps = self.params(b, ("vertices", "faces", "normals", "file"))
+        if "file" in ps:
+            for other in ("vertices", "faces", "normals"):
+                if other in ps:
+                    self.fail(ps[other].pos, f"a mesh takes either 'file' or '{other}', not both")
+            name = self.string(ps["file"])
+            path = Path(b.pos.file).parent / name if not b.pos.file.startswith("<") else Path(name)
+            if not path.is_file():
+                self.fail(ps["file"].args[0].pos, f"mesh file not found: '{name}'")
+            return Mesh(file=str(path.resolve()), pos=b.pos)
+        self.require(b, ps, ("vertices", "faces"), "mesh")
+        verts = tuple(self.vec3(ps["vertices"], i) for i in range(len(ps["vertices"].args)))
+        faces = []
+        for i, e in enumerate(ps["faces"].args):
+            v = self.eval(e)
+            if not isinstance(v, Vector) or len(v.v) != 3 or any(k != int(k) for k in v.v):
+                self.fail(e.pos, f"a mesh face is a vector of three vertex indices, got {type_name(v)}")
+            idx = tuple(int(k) for k in v.v)
+            for k in idx:
+                if not 0 <= k < len(verts):
+                    self.fail(e.pos, f"face index {k} is out of range: the mesh has {len(verts)} vertices")
+            a, bb, c = (verts[k] for k in idx)
+            scale = max(_length(_sub(bb, a)), _length(_sub(c, a)), 1e-300)
+            if _length(_cross(_sub(bb, a), _sub(c, a))) <= DEGENERATE_REL * scale * scale:
+                self.fail(e.pos, f"mesh face {i} is degenerate: its corners are collinear")
+            faces.append(idx)
+        if not faces:
+            self.fail(ps["faces"].pos, "a mesh needs at least one face")
+        normals = ()
+        if "normals" in ps:
+            normals = tuple(_normalize(self.vec3(ps["normals"], i, nonzero=True))
+                            for i in range(len(ps["normals"].args)))
+            if len(normals) != len(verts):
+                self.fail(ps["normals"].pos, f"a mesh needs one normal per vertex: {len(verts)} vertices, {len(normals)} normals")
+        return Mesh(verts, tuple(faces), normals, pos=b.pos)
+
+    # ------------------------------------------------------------------ transforms
+    def transform(self, p: Param):
+        if p.name == "translate":
+            return Translate(self.vec3(p), pos=p.pos)
+        if p.name == "rotate":
+            return Rotate(self.vec3(p), pos=p.pos)
+        if p.name == "scale":
+            v = self.vec3(p)
+            if any(c == 0.0 for c in v):
+                self.fail(p.args[0].pos, "'scale' has a zero component: the object would be flattened")
+            return Scale(v, pos=p.pos)
+        v = self.value(p)
+        if not isinstance(v, Vector) or len(v.v) != 12:
+            self.fail(p.args[0].pos, f"'matrix' expects 12 numbers <m00, m01, ..., m32>, got {type_name(v)}")
+        m = v.v
+        det = (m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6])
+               + m[2] * (m[3] * m[7] - m[4] * m[6]))
+        scale = max(abs(c) for c in m[:9]) ** 3
+        if abs(det) <= DEGENERATE_REL * scale:
+            self.fail(p.args[0].pos, "'matrix' is singular: it cannot be inverted")
+        return Matrix(m, pos=p.pos)
+
+
+def _antialias(method, samples, threshold, depth, pos) -> Antialias:
+    """A canonical Antialias: parameters a method does not use are set to neutral values."""
+    if method == "none":
+        return Antialias("none", pos=pos)
+    if method in ("grid", "pov"):
+        return Antialias(method, samples=samples, pos=pos)
+    return Antialias("adaptive", threshold=threshold, depth=depth, pos=pos)
+
+
+def _kind(shape) -> str:
+    from lang.ir import shape_kind
+    return shape_kind(shape)
+
+
+def _num(x: float) -> str:
+    return f"{x:g}"
+
+
+def _sub(a, b):
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _length(a) -> float:
+    return math.hypot(a[0], a[1], a[2])
+
+
+def _normalize(a):
+    n = _length(a)
+    return (a[0] / n, a[1] / n, a[2] / n)

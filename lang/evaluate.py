@@ -1,0 +1,227 @@
+"""Expression evaluation: numbers, vectors, colours, booleans and strings. No Python eval.
+
+Evaluation walks the expression with an explicit stack, so a very long chain such as
+`1 + 1 + ... + 1` cannot exhaust Python's recursion limit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from lang.ir import Color, Pos
+from lang.syntax import Expr
+
+
+class Word(str):
+    """A bare keyword value such as an anti-aliasing method name."""
+
+
+@dataclass(frozen=True)
+class Vector:
+    """A vector value of any arity (3 for points and directions, 12 for a matrix)."""
+
+    v: tuple[float, ...]
+
+
+class EvalError(Exception):
+    def __init__(self, pos: Pos, message: str):
+        super().__init__(message)
+        self.pos = pos
+        self.message = message
+
+
+class Poisoned(Exception):
+    """An expression used a name whose definition already failed: no second report."""
+
+
+BUILTINS = {"pi": math.pi, "x": Vector((1.0, 0.0, 0.0)), "y": Vector((0.0, 1.0, 0.0)),
+            "z": Vector((0.0, 0.0, 1.0))}
+
+COLOR_ARITY = {"rgb": 3, "rgbf": 4, "rgbt": 4, "rgbft": 5}
+
+
+def type_name(value) -> str:
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, float):
+        return "a number"
+    if isinstance(value, Vector):
+        return "a vector" if len(value.v) == 3 else f"a {len(value.v)}-vector"
+    if isinstance(value, Color):
+        return "a colour"
+    if isinstance(value, Word):
+        return f"the word '{value}'"
+    if isinstance(value, str):
+        return "a string"
+    return type(value).__name__
+
+
+def _children(e: Expr) -> tuple:
+    if e.op in ("vector", "add", "sub", "mul", "div", "neg"):
+        return e.value
+    if e.op == "color":
+        return (e.value[1],)
+    if e.op == "call":
+        return e.value[1]
+    return ()
+
+
+def evaluate(expr: Expr, lookup):
+    """The value of `expr`; `lookup(name, pos)` resolves names. Raises EvalError."""
+    results: dict[int, object] = {}
+    stack = [(expr, False)]
+    while stack:
+        e, ready = stack.pop()
+        kids = _children(e)
+        if not ready:
+            stack.append((e, True))
+            stack.extend((k, False) for k in reversed(kids))
+            continue
+        args = [results.pop(id(k)) for k in kids]
+        results[id(e)] = _apply(e, args, lookup)
+    return results[id(expr)]
+
+
+def _finite(pos: Pos, x: float) -> float:
+    if not math.isfinite(x):
+        raise EvalError(pos, "result is not a finite number")
+    return x
+
+
+def _apply(e: Expr, args: list, lookup):
+    op, pos = e.op, e.pos
+    if op == "number":
+        x = float(e.value)
+        if not math.isfinite(x):
+            raise EvalError(pos, f"number out of range: {e.value}")
+        return x
+    if op == "bool":
+        return bool(e.value)
+    if op == "string":
+        return str(e.value)
+    if op == "word":
+        return Word(e.value)
+    if op == "ref":
+        if e.value in BUILTINS:
+            return BUILTINS[e.value]
+        return lookup(e.value, pos)
+    if op == "vector":
+        for a, k in zip(args, e.value):
+            if not isinstance(a, float) or isinstance(a, bool):
+                raise EvalError(k.pos, f"a vector component must be a number, got {type_name(a)}")
+        return Vector(tuple(args))
+    if op == "color":
+        return _color(pos, e.value[0], args[0])
+    if op == "call":
+        return _call(pos, e.value[0], args)
+    if op == "neg":
+        return _arith(pos, "mul", -1.0, args[0])
+    return _arith(pos, op, args[0], args[1])
+
+
+def _color(pos: Pos, keyword: str, value) -> Color:
+    n = COLOR_ARITY[keyword]
+    if isinstance(value, float) and not isinstance(value, bool):
+        comps = [value] * n
+    elif isinstance(value, Vector):
+        if len(value.v) != n:
+            raise EvalError(pos, f"'{keyword}' needs {n} components, got {len(value.v)}")
+        comps = list(value.v)
+    else:
+        raise EvalError(pos, f"'{keyword}' expects a number or a vector, got {type_name(value)}")
+    r, g, b = comps[:3]
+    f = comps[3] if keyword in ("rgbf", "rgbft") else 0.0
+    t = comps[-1] if keyword in ("rgbt", "rgbft") else 0.0
+    return Color(r, g, b, f, t)
+
+
+_COLOR_FIELDS = ("r", "g", "b", "filter", "transmit")
+
+
+def _as_components(x):
+    if isinstance(x, bool):
+        return None
+    if isinstance(x, float):
+        return None
+    if isinstance(x, Vector):
+        return x.v
+    if isinstance(x, Color):
+        return tuple(getattr(x, f) for f in _COLOR_FIELDS)
+    return None
+
+
+def _arith(pos: Pos, op: str, a, b):
+    symbol = {"add": "+", "sub": "-", "mul": "*", "div": "/"}[op]
+    for v in (a, b):
+        if isinstance(v, (bool, str)) or not isinstance(v, (float, Vector, Color)):
+            raise EvalError(pos, f"cannot apply '{symbol}' to {type_name(v)}")
+    if isinstance(a, Vector) and isinstance(b, Color) or isinstance(a, Color) and isinstance(b, Vector):
+        raise EvalError(pos, f"cannot apply '{symbol}' to a vector and a colour")
+    ca, cb = _as_components(a), _as_components(b)
+    if ca is not None and cb is not None and len(ca) != len(cb):
+        raise EvalError(pos, f"cannot apply '{symbol}' to vectors of {len(ca)} and {len(cb)} components")
+    if ca is None and cb is None:
+        return _finite(pos, _scalar(pos, op, a, b))
+    n = len(ca if ca is not None else cb)
+    xs = ca if ca is not None else (a,) * n
+    ys = cb if cb is not None else (b,) * n
+    out = tuple(_finite(pos, _scalar(pos, op, x, y)) for x, y in zip(xs, ys))
+    if isinstance(a, Color) or isinstance(b, Color):
+        return Color(*out)
+    return Vector(out)
+
+
+def _scalar(pos: Pos, op: str, x: float, y: float) -> float:
+    if op == "add":
+        return x + y
+    if op == "sub":
+        return x - y
+    if op == "mul":
+        return x * y
+    if y == 0.0:
+        raise EvalError(pos, "division by zero")
+    return x / y
+
+
+FUNCTIONS = {"sqrt": 1, "sin": 1, "cos": 1, "tan": 1, "radians": 1, "abs": 1, "pow": 2,
+             "min": -2, "max": -2}  # -2: two or more arguments
+
+
+def _call(pos: Pos, name: str, args: list) -> float:
+    if name not in FUNCTIONS:
+        import difflib
+        close = difflib.get_close_matches(name, FUNCTIONS, n=1)
+        hint = f"; did you mean '{close[0]}'?" if close else \
+            "; functions are " + ", ".join(sorted(FUNCTIONS))
+        raise EvalError(pos, f"unknown function '{name}'{hint}")
+    arity = FUNCTIONS[name]
+    if arity > 0 and len(args) != arity:
+        raise EvalError(pos, f"'{name}' takes {arity} argument{'s' * (arity > 1)}, got {len(args)}")
+    if arity < 0 and len(args) < 2:
+        raise EvalError(pos, f"'{name}' takes two or more arguments, got {len(args)}")
+    for a in args:
+        if isinstance(a, bool) or not isinstance(a, float):
+            raise EvalError(pos, f"'{name}' expects numbers, got {type_name(a)}")
+    if name == "sqrt":
+        if args[0] < 0:
+            raise EvalError(pos, f"sqrt of a negative number ({_short(args[0])})")
+        return math.sqrt(args[0])
+    if name == "radians":
+        return math.radians(args[0])
+    if name == "abs":
+        return abs(args[0])
+    if name == "min":
+        return min(args)
+    if name == "max":
+        return max(args)
+    if name == "pow":
+        try:
+            return _finite(pos, math.pow(args[0], args[1]))
+        except (ValueError, OverflowError):
+            raise EvalError(pos, f"pow({_short(args[0])}, {_short(args[1])}) is not a real number") from None
+    return _finite(pos, getattr(math, name)(args[0]))
+
+
+def _short(x: float) -> str:
+    return f"{x:g}"

@@ -1,0 +1,50 @@
+"""The plain syntax tree between the parser and the builder: no lark types, no evaluation."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from lang.ir import Pos
+
+
+@dataclass
+class Expr:
+    """An unevaluated expression: op is number, vector, color, call, ref, bool, string, word,
+    add, sub, mul, div or neg; `value` holds the token text or the operands."""
+
+    op: str
+    pos: Pos
+    value: Any
+
+
+@dataclass
+class Param:
+    """`keyword value...` inside a block; transforms are Params named by their operation."""
+
+    name: str
+    pos: Pos
+    args: list
+
+
+@dataclass
+class Block:
+    """`kind { items }`; `name` is a light's kind, a referenced or base material, a used
+    object; `args` are positional values (checker colours, reflection min/max)."""
+
+    kind: str
+    pos: Pos
+    items: list
+    name: str | None = None
+    name_pos: Pos | None = None
+    args: list = field(default_factory=list)
+
+
+@dataclass
+class Stmt:
+    """A top-level statement that is not a block: include, let, material_def, object_def."""
+
+    kind: str
+    pos: Pos
+    value: tuple
+    name_pos: Pos | None = None
