@@ -158,6 +158,8 @@ def _syntax_error(e: UnexpectedInput, text: str, filename: str) -> SceneError:
                       f"unexpected end of file; expected {_expected_list(expected)}")
     # An unterminated /* comment lexes as '/' '*'.
     start = token.start_pos if token.start_pos is not None else 0
+    if token.type == "SLASH" and text.startswith("/*", start):
+        return _error(text, filename, token.line, token.column, "unterminated comment '/*'")
     if token.type == "STAR" and start > 0 and text[start - 1] == "/":
         return _error(text, filename, token.line, token.column - 1,
                       "unterminated comment '/*'")
@@ -170,7 +172,11 @@ def _syntax_error(e: UnexpectedInput, text: str, filename: str) -> SceneError:
                       what + _did_you_mean(token.value, keywords, context))
     if token.type == "RBRACE" and context is None:
         return _error(text, filename, token.line, token.column, "unmatched '}'")
-    got = "end of file" if token.type == "$END" else f"'{token.value}'"
+    got = f"'{token.value}'"
+    if context is None and keywords:
+        return _error(text, filename, token.line, token.column,
+                      f"unexpected {got} at the top level; expected a statement: "
+                      + ", ".join(keywords))
     where = f" in {context}" if context else ""
     return _error(text, filename, token.line, token.column,
                   f"unexpected {got}{where}; expected {_expected_list(expected)}")
@@ -186,7 +192,10 @@ def _did_you_mean(word: str, candidates, context) -> str:
 
 
 def _expected_list(expected) -> str:
-    names = sorted({_describe_terminal(n) for n in expected})
+    names = set()
+    for n in expected:
+        names.update(_describe_terminal(n).split(" or "))
+    names = sorted(names)
     if len(names) > 8:
         names = names[:8] + ["..."]
     return names[0] if len(names) == 1 else "one of: " + ", ".join(names)

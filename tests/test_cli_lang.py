@@ -1,0 +1,75 @@
+"""The `whitted` command line: check, ir and fmt, exit codes, help, and no tracebacks."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+GOOD = """settings { image 64 48 }
+camera { location <0, 1, -5> look_at 0 }
+light point { location <2, 5, -3> }
+sphere { center 0 radius 1 material { pigment rgb <1, 0, 0> } }
+"""
+
+
+def whitted(*args):
+    return subprocess.run([sys.executable, "-m", "lang.cli", *map(str, args)],
+                          capture_output=True, text=True, timeout=120)
+
+
+@pytest.fixture
+def good(tmp_path):
+    path = tmp_path / "good.scene"
+    path.write_text(GOOD)
+    return path
+
+
+def test_check_summarises(good):
+    r = whitted("check", good)
+    assert r.returncode == 0, r.stderr
+    assert "objects    1 (1 sphere)" in r.stdout and "lights     1 (1 point)" in r.stdout
+    assert "features   light_point, sphere" in r.stdout
+
+
+def test_ir_is_stable_json(good):
+    a, b = whitted("ir", good), whitted("ir", good)
+    assert a.returncode == 0 and a.stdout == b.stdout
+    data = json.loads(a.stdout)
+    assert data["type"] == "Scene" and data["objects"][0]["shape"]["type"] == "Sphere"
+    assert data["features"] == ["light_point", "sphere"]
+
+
+def test_fmt_round_trips(good, tmp_path):
+    r = whitted("fmt", good)
+    assert r.returncode == 0
+    again = tmp_path / "again.scene"
+    again.write_text(r.stdout)
+    assert whitted("fmt", again).stdout.splitlines()[1:] == r.stdout.splitlines()[1:]
+
+
+def test_scene_error_exits_1_without_traceback(tmp_path):
+    bad = tmp_path / "bad.scene"
+    bad.write_text("sphere { center 0 raduis 1 }\n")
+    r = whitted("check", bad)
+    assert r.returncode == 1 and r.stdout == ""
+    assert r.stderr == (f"{bad}:1:19: unknown parameter 'raduis' in sphere; did you mean "
+                        "'radius'?\n  sphere { center 0 raduis 1 }\n                    ^\n")
+
+
+def test_missing_file_exits_1(tmp_path):
+    r = whitted("check", tmp_path / "none.scene")
+    assert r.returncode == 1 and "file not found" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_usage_errors_exit_2():
+    assert whitted().returncode == 2
+    assert whitted("frobnicate").returncode == 2
+    assert whitted("check").returncode == 2
+
+
+def test_help():
+    r = whitted("--help")
+    assert r.returncode == 0 and "check" in r.stdout and "fmt" in r.stdout
+    r = whitted("check", "--help")
+    assert r.returncode == 0 and "FILE" in r.stdout
