@@ -53,16 +53,94 @@ def _lark() -> lark.Lark:
                      maybe_placeholders=True, postlex=_DepthGuard())
 
 
+# After this many syntax errors in one file, stop looking for more.
+MAX_SYNTAX_ERRORS = 20
+
+
 def parse_syntax(text: str, filename: str) -> list[Stmt]:
-    """Parse scene text into statements; raise SceneError on a syntax error."""
-    try:
-        tree = _lark().parse(text)
-    except _NestingLimit as e:
-        raise _error(text, filename, e.token.line, e.token.column,
-                     f"nesting deeper than {MAX_NESTING} levels") from None
-    except UnexpectedInput as e:
-        raise _syntax_error(e, text, filename) from None
+    """Parse scene text into statements; raise SceneError on syntax errors.
+
+    After a syntax error the statement holding it is blanked out (newlines kept, so positions
+    stay true) and the rest is parsed again, so independent mistakes are reported together.
+    """
+    diagnostics: list[Diagnostic] = []
+    current = text
+    while True:
+        try:
+            tree = _lark().parse(current)
+            break
+        except _NestingLimit as e:
+            diagnostics += _error(text, filename, e.token.line, e.token.column,
+                                  f"nesting deeper than {MAX_NESTING} levels").diagnostics
+            offset = e.token.start_pos
+        except UnexpectedInput as e:
+            diagnostics += _syntax_error(e, text, filename).diagnostics
+            offset = _offset_of(e, current)
+        skipped = _blank_statement(current, offset)
+        if skipped is None or len(diagnostics) >= MAX_SYNTAX_ERRORS:
+            raise SceneError(diagnostics)
+        current = skipped
+    if diagnostics:
+        raise SceneError(diagnostics)
     return Transformer_NonRecursive.transform(_ToSyntax(filename), tree)
+
+
+_STATEMENT_WORDS = frozenset(
+    "include let settings camera light material object use sphere plane box cylinder cone "
+    "disc torus triangle smooth_triangle mesh group union intersection difference merge".split())
+
+
+def _offset_of(e: UnexpectedInput, text: str) -> int:
+    token = getattr(e, "token", None)
+    if token is not None and token.start_pos is not None:
+        return token.start_pos
+    pos = getattr(e, "pos_in_stream", None)
+    return len(text) if pos is None else pos
+
+
+def _top_level_words(text: str):
+    """(offset, word) of every word outside comments, strings and brackets."""
+    i, depth, n = 0, 0, len(text)
+    while i < n:
+        c = text[i]
+        if text.startswith("//", i):
+            j = text.find("\n", i)
+            i = n if j < 0 else j
+        elif text.startswith("/*", i):
+            j = text.find("*/", i + 2)
+            i = n if j < 0 else j + 2
+        elif c == '"':
+            j = text.find('"', i + 1)
+            i = n if j < 0 else j + 1
+        elif c in "{(<[":
+            depth += 1
+            i += 1
+        elif c in "})>]":
+            depth = max(depth - 1, 0)
+            i += 1
+        elif c.isalpha() or c == "_":
+            j = i
+            while j < n and (text[j].isalnum() or text[j] == "_"):
+                j += 1
+            if depth == 0:
+                yield i, text[i:j]
+            i = j
+        else:
+            i += 1
+
+
+def _blank_statement(text: str, offset: int) -> str | None:
+    """`text` with the statement around `offset` replaced by spaces, or None if that would
+    not make progress."""
+    starts = [i for i, w in _top_level_words(text) if w in _STATEMENT_WORDS]
+    start = max((i for i in starts if i <= offset), default=None)
+    end = min((i for i in starts if i > offset), default=len(text))
+    if start is None:
+        start = 0
+    if end <= start or not text[start:end].strip():
+        return None
+    blank = "".join(c if c == "\n" else " " for c in text[start:end])
+    return text[:start] + blank + text[end:]
 
 
 def tokens_of(text: str) -> list[str]:
@@ -173,6 +251,15 @@ def _syntax_error(e: UnexpectedInput, text: str, filename: str) -> SceneError:
     if token.type == "RBRACE" and context is None:
         return _error(text, filename, token.line, token.column, "unmatched '}'")
     got = f"'{token.value}'"
+    if keywords and context and token.type in ("LESSTHAN", "NUMBER", "MINUS"):
+        return _error(text, filename, token.line, token.column,
+                      f"unexpected value {got} in {context}: parameters are named; expected "
+                      + _expected_list(expected))
+    previous = _previous_token(e.state)
+    if context is None and previous is not None and keywords:
+        return _error(text, filename, token.line, token.column,
+                      f"unexpected {got} after '{previous.value}'; expected "
+                      + _expected_list(expected))
     if context is None and keywords:
         return _error(text, filename, token.line, token.column,
                       f"unexpected {got} at the top level; expected a statement: "
@@ -191,7 +278,14 @@ def _did_you_mean(word: str, candidates, context) -> str:
     return ""
 
 
+def _previous_token(state):
+    stack = list(state.value_stack) if state is not None else []
+    return stack[-1] if stack and isinstance(stack[-1], Token) else None
+
+
 def _expected_list(expected) -> str:
+    if expected and expected <= _EXPR_START and {"NUMBER", "LESSTHAN"} <= expected:
+        return "a value"
     names = set()
     for n in expected:
         names.update(_describe_terminal(n).split(" or "))

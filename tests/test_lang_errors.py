@@ -87,7 +87,7 @@ CASES = [
     ('sphere { center 0 radius 1 } $',
      1, 30, "unexpected character '$'"),
     ('let a = 1 +',
-     1, 12, "unexpected end of file; expected one of: '(', '+', '-', '<', a colour, a name, a number, on/off"),
+     1, 12, 'unexpected end of file; expected a value'),
     ('sphere { center 0 radius 1 finish { phong 1 phong 2 } }',
      1, 45, "'phong' given twice in finish (first at line 1, column 37)"),
     ('sphere { center 0 radius 1 finish { metallic 2 } }',
@@ -123,7 +123,7 @@ CASES = [
     (NESTED,
      1, 109, 'nesting deeper than 100 levels'),
     ('sphere { center 0 radius 1 translate }',
-     1, 38, "unexpected '}' in sphere; expected one of: '(', '+', '-', '<', a colour, a name, a number, on/off"),
+     1, 38, "unexpected '}' in sphere; expected a value"),
     ('light spot { location 0 point_at 1 radius 50 }',
      1, 36, "spot 'falloff' (45) must be >= 'radius' (50)"),
     ('settings { image 640 480 width 10 }',
@@ -236,3 +236,32 @@ def test_missing_file_is_a_scene_error(tmp_path):
     with pytest.raises(SceneError) as info:
         lang.parse_file(tmp_path / "nope.scene")
     assert info.value.first.message == "file not found"
+
+
+def test_independent_syntax_errors_are_reported_together():
+    source = ("let R = 1\n"
+              "sphere { center 0 raduis 1 }\n"
+              "box { corner1 0 corner2 <1 1 1> }\n"
+              "sphere { center 0 radius R }\n"
+              "camera { location <0, 0, -5> look_at 0 angle }\n")
+    with pytest.raises(SceneError) as info:
+        lang.parse_text(source, "t.scene")
+    assert [(d.pos.line, d.pos.col, d.message) for d in info.value.diagnostics] == [
+        (2, 19, "unknown parameter 'raduis' in sphere; did you mean 'radius'?"),
+        (3, 28, "unexpected '1' in box; expected ','"),
+        (5, 46, "unexpected '}' in camera; expected a value"),
+    ]
+
+
+@pytest.mark.parametrize("source,message", [
+    ("sphere { <0, 0, 0>, 1 }", "unexpected value '<' in sphere: parameters are named; "
+     "expected one of: 'center', 'finish', 'interior', 'inverse', 'material', 'matrix', "
+     "'no_shadow', 'pigment', ..."),
+    ("light { location 0 }",
+     "unexpected '{' after 'light'; expected one of: 'area', 'parallel', 'point', 'spot'"),
+    ("sphere { radius = 1 }", "unexpected '=' in sphere; expected a value"),
+])
+def test_common_mistakes_get_friendly_messages(source, message):
+    with pytest.raises(SceneError) as info:
+        lang.parse_text(source, "t.scene")
+    assert info.value.first.message == message
