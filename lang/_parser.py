@@ -8,7 +8,8 @@ from functools import lru_cache
 from pathlib import Path
 
 import lark
-from lark import Token, Transformer_NonRecursive, v_args
+import numpy as np
+from lark import Token, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
 from lang.errors import Diagnostic, SceneError
@@ -25,32 +26,40 @@ _OPENERS = {"LBRACE", "LPAR", "LESSTHAN", "LSQB"}
 _CLOSERS = {"RBRACE", "RPAR", "MORETHAN", "RSQB"}
 
 
-class _NestingLimit(Exception):
-    def __init__(self, token):
-        self.token = token
+_BRACKET_STEP = np.zeros(256, dtype=np.int8)
+_BRACKET_STEP[[ord(c) for c in "{(<["]] = 1
+_BRACKET_STEP[[ord(c) for c in "})>]"]] = -1
 
 
-class _DepthGuard:
-    """A lark post-lexer that refuses nesting deeper than MAX_NESTING."""
+def _too_deep(text: str):
+    """The first token nested deeper than MAX_NESTING, or None.
 
-    always_accept = ()
-
-    def process(self, stream):
-        depth = 0
-        for token in stream:
+    Counting bracket characters anywhere (comments and strings too) can only overstate the
+    depth, so the exact token-by-token count runs only when that quick count is over.
+    """
+    data = np.frombuffer(text.encode("utf-8", "replace"), dtype=np.uint8)
+    if data.size == 0 or np.cumsum(_BRACKET_STEP[data], dtype=np.int64).max() <= MAX_NESTING:
+        return None
+    depth = 0
+    try:
+        for token in _lark().lex(text):
             if token.type in _OPENERS:
                 depth += 1
                 if depth > MAX_NESTING:
-                    raise _NestingLimit(token)
+                    return token
             elif token.type in _CLOSERS:
                 depth -= 1
-            yield token
+    except UnexpectedInput:
+        return None  # a lexical error comes first; the parser reports it
+    return None
 
 
 @lru_cache(maxsize=1)
 def _lark() -> lark.Lark:
-    return lark.Lark(GRAMMAR.read_text(), parser="lalr", propagate_positions=True,
-                     maybe_placeholders=True, postlex=_DepthGuard())
+    # The transformer runs inside the LALR parser as rules reduce: no tree is built and
+    # nothing recurses. Positions come from the tokens, which are all kept for that.
+    return lark.Lark(GRAMMAR.read_text(), parser="lalr", keep_all_tokens=True,
+                     maybe_placeholders=True, transformer=_TO_SYNTAX)
 
 
 # After this many syntax errors in one file, stop looking for more.
@@ -65,24 +74,28 @@ def parse_syntax(text: str, filename: str) -> list[Stmt]:
     """
     diagnostics: list[Diagnostic] = []
     current = text
+    parser = _lark()
+    _TO_SYNTAX.filename = filename
     while True:
-        try:
-            tree = _lark().parse(current)
-            break
-        except _NestingLimit as e:
-            diagnostics += _error(text, filename, e.token.line, e.token.column,
+        deep = _too_deep(current)
+        if deep is not None:
+            diagnostics += _error(text, filename, deep.line, deep.column,
                                   f"nesting deeper than {MAX_NESTING} levels").diagnostics
-            offset = e.token.start_pos
-        except UnexpectedInput as e:
-            diagnostics += _syntax_error(e, text, filename).diagnostics
-            offset = _offset_of(e, current)
+            offset = deep.start_pos
+        else:
+            try:
+                statements = parser.parse(current)
+                break
+            except UnexpectedInput as e:
+                diagnostics += _syntax_error(e, text, filename).diagnostics
+                offset = _offset_of(e, current)
         skipped = _blank_statement(current, offset)
         if skipped is None or len(diagnostics) >= MAX_SYNTAX_ERRORS:
             raise SceneError(diagnostics)
         current = skipped
     if diagnostics:
         raise SceneError(diagnostics)
-    return Transformer_NonRecursive.transform(_ToSyntax(filename), tree)
+    return statements
 
 
 _STATEMENT_WORDS = frozenset(
@@ -311,20 +324,60 @@ def _last_open_brace(state):
 
 
 # ------------------------------------------------------------------------ tree -> syntax
-def _pos_of(filename: str, item) -> Pos:
-    return Pos(filename, item.line, item.column)
+class _Start:
+    """Where a rule starts: its first token's or first node's position."""
+
+    __slots__ = ("line", "column")
+
+    def __init__(self, line: int, column: int):
+        self.line, self.column = line, column
 
 
-@v_args(meta=True)
-class _ToSyntax(Transformer_NonRecursive):
-    """Shape lark's tree into lang.syntax nodes. Expressions stay unevaluated."""
+def _start_of(children) -> _Start:
+    for c in children:
+        if isinstance(c, Token):
+            return _Start(c.line, c.column)
+        pos = getattr(c, "pos", None)
+        if pos is not None:
+            return _Start(pos.line, pos.col)
+    return _Start(0, 0)
 
-    def __init__(self, filename: str):
+
+@lru_cache(maxsize=1)
+def _punctuation() -> frozenset[str]:
+    """Terminals written as literal strings in the grammar (keywords and punctuation)."""
+    grammar = lark.Lark(GRAMMAR.read_text(), parser="lalr")
+    return frozenset(t.name for t in grammar.terminals if t.pattern.type == "str")
+
+
+def _shape(f, data, children, meta):
+    """Call a rule's method with its start and its children less keywords and punctuation;
+    parameter rules keep their leading keyword."""
+    punct = _punctuation()
+    start = _start_of(children)
+    is_param = data.endswith("_item") or data == "flag"
+    head = [children[0]] if is_param and children else []
+    rest = children[1:] if head else children
+    kept = head + [c for c in rest if not (isinstance(c, Token) and c.type in punct)]
+    return f(start, kept)
+
+
+@v_args(wrapper=_shape)
+class _ToSyntax(lark.Transformer):
+    """Shape lark's parse into lang.syntax nodes. Expressions stay unevaluated."""
+
+    def __init__(self):
         super().__init__()
-        self.filename = filename
+        self.filename = "<string>"
 
     def _pos(self, meta) -> Pos:
-        return Pos(self.filename, getattr(meta, "line", 0), getattr(meta, "column", 0))
+        return Pos(self.filename, meta.line, meta.column)
+
+    # rules that only pass a child through
+    def _through(self, meta, children):
+        return children[0]
+
+    atom = unary = pigment_arg = object = _through
 
     def _tpos(self, token: Token) -> Pos:
         return Pos(self.filename, token.line, token.column)
@@ -341,7 +394,9 @@ class _ToSyntax(Transformer_NonRecursive):
         return Stmt("let", self._pos(meta), (name.value, expr), self._tpos(name))
 
     def material_def(self, meta, children):
-        name, base, *items = children
+        name, rest = children[0], children[1:]
+        items = [c for c in rest if isinstance(c, Block)]
+        base = next((c for c in rest if isinstance(c, Token)), None)
         body = Block("material", self._pos(meta), items,
                      name=base.value if base is not None else None,
                      name_pos=self._tpos(base) if base is not None else None)
@@ -393,20 +448,16 @@ class _ToSyntax(Transformer_NonRecursive):
         return Block("solid", self._pos(meta), [children[0]])
 
     def checker(self, meta, children):
-        even, odd, *transforms = children[0]
-        return Block("checker", self._pos(meta), transforms,
-                     args=[p for p in (even, odd) if p is not None])
+        body = children[0]
+        return Block("checker", self._pos(meta), [c for c in body if isinstance(c, Param)],
+                     args=[c for c in body if isinstance(c, Block)])
 
     def checker_body(self, meta, children):
         return list(children)
 
-    def nested_pigment(self, meta, children):
-        return children[0]
-
     def reflection_block(self, meta, children):
-        lo, hi, *items = children
-        return Block("reflection", self._pos(meta), items,
-                     args=[a for a in (lo, hi) if a is not None])
+        return Block("reflection", self._pos(meta), [c for c in children if isinstance(c, Param)],
+                     args=[c for c in children if isinstance(c, Expr)])
 
     def map_entry(self, meta, children):
         return Param("entry", self._pos(meta), list(children))
@@ -419,9 +470,6 @@ class _ToSyntax(Transformer_NonRecursive):
         name, *items = children
         return Block("use", self._pos(meta), [i for i in items if i is not None],
                      name=name.value, name_pos=self._tpos(name))
-
-    def object(self, meta, children):
-        return children[0]
 
     def transform(self, meta, children):
         op, expr = children
@@ -476,6 +524,9 @@ class _ToSyntax(Transformer_NonRecursive):
 
     def neg(self, meta, children):
         return Expr("neg", self._pos(meta), (children[0],))
+
+
+_TO_SYNTAX = _ToSyntax()
 
 
 def _exprs(children) -> tuple:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+import sys
 from pathlib import Path
 
 from lang import defaults
@@ -842,6 +843,13 @@ def _length(a) -> float:
     return math.hypot(a[0], a[1], a[2])
 
 
+# A vector this close to unit length is kept as it is, so that normalising is idempotent and
+# the canonical printer's output parses back to the very same floats.
+UNIT_TOLERANCE = 4 * sys.float_info.epsilon
+
+
 def _normalize(a):
     n = _length(a)
+    if abs(n - 1.0) <= UNIT_TOLERANCE:
+        return a
     return (a[0] / n, a[1] / n, a[2] / n)

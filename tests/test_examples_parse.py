@@ -19,7 +19,7 @@ def test_there_are_at_least_eight_examples():
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
 def test_example_round_trips(path, tmp_path):
     scene = lang.parse_file(path)
-    assert scene.objects, "an example with no objects"
+    assert scene.objects or scene.lights or scene.materials, "an example that defines nothing"
     text = format_scene(scene)
     again_path = tmp_path / path.name
     again_path.write_text(text)

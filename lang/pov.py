@@ -1,0 +1,716 @@
+"""Scene IR -> POV-Ray 3.7 scene description (SDL): a pure, deterministic translation.
+
+`to_pov(scene)` writes every construct of the IR so that POV-Ray 3.7.0.10 renders what the IR
+means, relying on none of POV-Ray's defaults (`../shared/pov-semantics.md`, section 13 is the
+recipe). What POV-Ray cannot express exactly is reported: a SceneError listing every such
+place, or, with `approximate=True`, one warning per difference. Never a silent difference.
+
+Layout of the output: `#version`, global settings, camera, background, lights, declared
+materials and named objects, then the objects. Numbers are written with `repr` (shortest
+round-trip), so the values POV-Ray reads are exactly the IR's doubles.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from pathlib import PurePath
+from typing import Callable, Iterable
+
+import numpy as np
+
+from lang.defaults import MATERIAL
+from lang.errors import Diagnostic, SceneError
+from lang.features import material_features
+from lang.ir import (Box, Camera, Checker, Color, Cone, Csg, Cylinder, Disc, Finish, Gradient,
+                     ImageMap, Interior, Light, Material, Matrix, Mesh, Object, Pigment, Plane,
+                     Pos, Rotate, Scale, Scene, SmoothTriangle, Solid, Sphere, Torus,
+                     Translate, Triangle)
+from lang.transform import compose
+
+INDENT = "  "
+ONE_LINE_LIMIT = 96  # a block whose body is one item stays on one line up to this width
+MAX_BLEND_MAP_ENTRIES = 256  # POV-Ray's MAX_BLEND_MAP_ENTRIES: longer color_maps are rejected
+INTERPOLATE_BILINEAR = 2  # image_map `interpolate 2` (imageutil.h BILINEAR); 0 is rejected,
+#                           so nearest-pixel lookup is written as no `interpolate` at all
+AREA_ADAPTIVE_FULL = 100  # LightSource's default Adaptive_Level: always subdivide fully
+POV_EPSILON = 1e-10  # POV-Ray's EPSILON: its zero test for camera vectors
+MAX_CAMERA_ANGLE = 180.0  # Parse_Camera: "Viewing angle has to be smaller than 180 degrees"
+MAP_TYPE_PLANAR = 0  # image_map `map_type 0`: projected along z onto the unit square
+
+# image_map file-type keywords by file extension (Parse_Image in parstxtr.cpp).
+IMAGE_TYPES = {".png": "png", ".jpg": "jpeg", ".jpeg": "jpeg", ".tif": "tiff",
+               ".tiff": "tiff", ".exr": "exr", ".hdr": "hdr", ".ppm": "ppm", ".pgm": "pgm",
+               ".tga": "tga", ".gif": "gif", ".bmp": "bmp", ".iff": "iff"}
+
+# Identifier prefixes for #declare: capitalised, so they can never be a POV-Ray keyword
+# (all of which are lower case), and distinct per kind so names cannot collide.
+TEXTURE_PREFIX = "Tex_"
+INTERIOR_PREFIX = "Int_"
+OBJECT_PREFIX = "Obj_"
+DEFAULT_TEXTURE = "Default_texture"
+DEFAULT_INTERIOR = "Default_interior"
+MAX_IDENTIFIER = 40  # keep declared names short; longer names are written inline instead
+
+
+def to_pov(scene: Scene, width: int | None = None, height: int | None = None,
+           approximate: bool = False) -> tuple[str, list[Diagnostic]]:
+    """The POV-Ray 3.7 SDL text for `scene`, and the list of differences.
+
+    width/height: the image size the text is for (default: the scene's settings); they only
+    fix the camera's `right` vector when the IR leaves it to the image's aspect ratio.
+    approximate: False raises SceneError listing every construct POV-Ray cannot express
+    exactly; True writes the nearest equivalent and returns one warning per difference.
+    """
+    return translate(scene, width, height, approximate)
+
+
+def translate(scene: Scene, width: int | None = None, height: int | None = None,
+              approximate: bool = False,
+              image_path: Callable[[str], str] | None = None) -> tuple[str, list[Diagnostic]]:
+    """`to_pov` with a hook: `image_path` maps an image_map's file to the name written
+    (lang.povray copies images next to the scene, because POV-Ray reads files only there)."""
+    w = _Writer(scene, width or scene.settings.width, height or scene.settings.height,
+                image_path or (lambda path: path))
+    text = w.scene()
+    if w.differences and not approximate:
+        raise SceneError(w.differences)
+    return text, list(w.differences)
+
+
+# ------------------------------------------------------------------------------ formatting
+class _NonFinite(ValueError):
+    pass
+
+
+def num(x: float) -> str:
+    """A float exactly as POV-Ray should read it: shortest round-trip, '1' rather than '1.0'."""
+    x = float(x)
+    if not math.isfinite(x):
+        raise _NonFinite(x)
+    if x == 0.0:
+        return "0"  # also -0.0: the sign of zero means nothing to POV-Ray's parser
+    text = repr(x)
+    return text[:-2] if text.endswith(".0") else text
+
+
+def vec(v: Iterable[float]) -> str:
+    return "<" + ", ".join(num(c) for c in v) + ">"
+
+
+def rgb(v: Iterable[float]) -> str:
+    return "rgb " + vec(v)
+
+
+def color(c: Color) -> str:
+    """The shortest colour keyword that carries every channel."""
+    if c.filter == 0.0 and c.transmit == 0.0:
+        return "rgb " + vec(c.rgb)
+    if c.transmit == 0.0:
+        return "rgbf " + vec(c.rgb + (c.filter,))
+    if c.filter == 0.0:
+        return "rgbt " + vec(c.rgb + (c.transmit,))
+    return "rgbft " + vec(c.rgb + (c.filter, c.transmit))
+
+
+def pov_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def block(head: str, body: list[str]) -> list[str]:
+    """`head { body }`, on one line when the body is one short line."""
+    if not body:
+        return [head + " { }"]
+    if len(body) == 1 and len(head) + len(body[0]) + 4 <= ONE_LINE_LIMIT:
+        return [f"{head} {{ {body[0]} }}"]
+    return [head + " {"] + [INDENT + line for line in body] + ["}"]
+
+
+def transform_lines(transforms, inexact=None) -> list[str]:
+    """Transforms in the order written; `inexact(pos, message)` hears of zero scales."""
+    out = []
+    for t in transforms:
+        if isinstance(t, Translate):
+            out.append("translate " + vec(t.v))
+        elif isinstance(t, Rotate):
+            out.append("rotate " + vec(t.v))
+        elif isinstance(t, Scale):
+            if inexact is not None and 0.0 in t.v:
+                inexact(t.pos, "POV-Ray replaces a zero scale component by 1")
+            out.append("scale " + vec(t.v))
+        elif isinstance(t, Matrix):
+            if inexact is not None and np.linalg.det(np.reshape(t.m[:9], (3, 3))) == 0.0:
+                inexact(t.pos, "POV-Ray rejects a singular matrix")
+            out.append("matrix " + vec(t.m))
+        else:
+            raise TypeError(t)
+    return out
+
+
+# ------------------------------------------------------------------------------- geometry
+def _inverse_point(transforms, p) -> np.ndarray:
+    """World point p in the object space of `transforms` (applied in the order written)."""
+    m = np.array(compose(transforms), dtype=np.float64)
+    return (np.linalg.inv(m) @ np.array([*p, 1.0]))[:3]
+
+
+def _has_inert_interior(material: Material | None) -> bool:
+    """True when being inside the object changes nothing but POV-Ray's Fresnel quirk:
+    IOR 1 (so refraction and relative IORs are unchanged) and no interior fade."""
+    interior = (material or MATERIAL).interior
+    return interior.ior == 1.0 and interior.fade_distance == 0.0
+
+
+def orient_top_level(obj: Object, eye) -> Object:
+    """A top-level plane or disc with its normal toward the eye (pov-semantics 4.6).
+
+    `plane {n, d}` and `plane {-n, -d}` are the same surface, but POV-Ray counts the camera
+    inside the half-space behind the normal, and then computes `fresnel` on inner surfaces
+    with a relative IOR of 1. Outside CSG, with an inert interior, the half-space means
+    nothing else (shading normals face the ray either way), so the flip, and dropping
+    `inverse`, which only swaps the half-space, change nothing in the IR's semantics.
+    """
+    shape = obj.shape
+    if not isinstance(shape, (Plane, Disc)) or not _has_inert_interior(obj.material):
+        return obj
+    p = _inverse_point(obj.transforms, eye)
+    if isinstance(shape, Plane):
+        side = float(np.dot(shape.normal, p)) - shape.offset
+    else:
+        side = float(np.dot(shape.normal, p - np.array(shape.center)))
+    if side == 0.0:
+        return obj  # the eye lies on the surface: neither side is better
+    flip = side < 0.0
+    normal = tuple(-c for c in shape.normal) if flip else shape.normal
+    if isinstance(shape, Plane):
+        shape = replace(shape, normal=normal, offset=-shape.offset if flip else shape.offset)
+    else:
+        shape = replace(shape, normal=normal)
+    return replace(obj, shape=shape, inverse=False)
+
+
+def contains(obj: Object, p) -> bool:
+    """POV-Ray's Object::Inside for a world point: which objects the camera starts inside."""
+    q = _inverse_point(obj.transforms, p)
+    s = obj.shape
+    if isinstance(s, Sphere):
+        inside = float(np.sum((q - s.center) ** 2)) < s.radius ** 2
+    elif isinstance(s, Plane):
+        inside = float(np.dot(s.normal, q)) < s.offset
+    elif isinstance(s, Disc):
+        inside = float(np.dot(s.normal, q - np.array(s.center))) < 0.0
+    elif isinstance(s, Box):
+        lo, hi = np.minimum(s.corner1, s.corner2), np.maximum(s.corner1, s.corner2)
+        inside = bool(np.all(q > lo) and np.all(q < hi))
+    elif isinstance(s, (Cylinder, Cone)):
+        base, cap = np.array(s.base), np.array(s.cap)
+        axis = cap - base
+        t = float(np.dot(q - base, axis) / np.dot(axis, axis))
+        r0, r1 = (s.radius, s.radius) if isinstance(s, Cylinder) else (s.base_radius,
+                                                                      s.cap_radius)
+        radial = float(np.linalg.norm(q - (base + t * axis)))
+        inside = 0.0 < t < 1.0 and radial < r0 + t * (r1 - r0)
+    elif isinstance(s, Torus):
+        ring = math.hypot(q[0], q[2]) - s.major
+        inside = ring * ring + q[1] * q[1] < s.minor * s.minor
+    elif isinstance(s, Csg):
+        kids = [contains(c, q) for c in s.children]
+        if s.op == "intersection":
+            inside = all(kids)
+        elif s.op == "difference":
+            inside = bool(kids) and kids[0] and not any(kids[1:])
+        else:
+            inside = any(kids)
+    else:
+        inside = False  # triangles and meshes without inside_vector contain nothing
+    return inside != obj.inverse
+
+
+def _walk(objects):
+    for obj in objects:
+        yield obj
+        if isinstance(obj.shape, Csg):
+            yield from _walk(obj.shape.children)
+
+
+def _pigments(p: Pigment):
+    yield p
+    if isinstance(p, Checker):
+        yield from _pigments(p.even)
+        yield from _pigments(p.odd)
+
+
+def image_files(scene: Scene) -> list[str]:
+    """Every image_map file the scene uses, in first-use order."""
+    seen: dict[str, None] = {}
+    materials = list(scene.materials) + [o.material for o in _walk(scene.objects)
+                                         if o.material is not None]
+    for m in materials:
+        for p in _pigments(m.pigment):
+            if isinstance(p, ImageMap):
+                seen.setdefault(p.file, None)
+    return list(seen)
+
+
+def _valid_identifier(name: str | None, prefix: str) -> bool:
+    return (name is not None and name.isascii() and len(prefix + name) <= MAX_IDENTIFIER
+            and (prefix + name).replace("_", "a").isalnum())
+
+
+# ------------------------------------------------------- bounds, for the Fresnel quirk
+@dataclass(frozen=True)
+class _Solid:
+    """A solid a ray can be inside of: a primitive or a non-union CSG, with its material
+    and the world transform it gets from its union/group ancestors."""
+
+    obj: Object
+    outer: tuple  # transforms of the enclosing unions, innermost first
+    transparent: bool
+    fresnel: bool
+
+
+def _solids(objects, outer=(), inherited: Material | None = None):
+    for obj in objects:
+        m = obj.material or inherited
+        if isinstance(obj.shape, Csg) and obj.shape.op in ("group", "union") \
+                and not obj.inverse:
+            yield from _solids(obj.shape.children, tuple(obj.transforms) + outer, m)
+            continue
+        materials = [m or MATERIAL] + [o.material for o in _walk([obj]) if o.material]
+        transparent = [x for x in materials if "transparency" in material_features(x)]
+        yield _Solid(obj, outer, bool(transparent),
+                     any(x.finish.reflection.fresnel for x in transparent))
+
+
+def _corners(lo, hi) -> np.ndarray:
+    return np.array([[(lo, hi)[i >> k & 1][k] for k in range(3)] for i in range(8)], float)
+
+
+def _transformed_box(box, transforms):
+    if box is None:
+        return None
+    m = np.array(compose(transforms), dtype=np.float64)
+    pts = _corners(*box) @ m[:3, :3].T + m[:3, 3]
+    return pts.min(axis=0), pts.max(axis=0)
+
+
+def local_bounds(shape):
+    """An axis-aligned box (lo, hi) around a shape in its own space; None if unbounded."""
+    s = shape
+    if isinstance(s, Sphere):
+        return np.subtract(s.center, s.radius), np.add(s.center, s.radius)
+    if isinstance(s, Box):
+        return np.minimum(s.corner1, s.corner2), np.maximum(s.corner1, s.corner2)
+    if isinstance(s, (Cylinder, Cone)):
+        r = s.radius if isinstance(s, Cylinder) else max(s.base_radius, s.cap_radius)
+        return np.minimum(s.base, s.cap) - r, np.maximum(s.base, s.cap) + r
+    if isinstance(s, Disc):
+        return np.subtract(s.center, s.radius), np.add(s.center, s.radius)
+    if isinstance(s, Torus):
+        e = s.major + s.minor
+        return np.array([-e, -s.minor, -e]), np.array([e, s.minor, e])
+    if isinstance(s, (Triangle, SmoothTriangle)):
+        pts = np.array([s.a, s.b, s.c], float)
+        return pts.min(axis=0), pts.max(axis=0)
+    if isinstance(s, Mesh):
+        if s.file is not None or not s.vertices:
+            return None
+        pts = np.array(s.vertices, float)
+        return pts.min(axis=0), pts.max(axis=0)
+    if isinstance(s, Csg):
+        boxes = [_object_box(c) for c in s.children]
+        if s.op == "difference":
+            return boxes[0] if boxes else None
+        if s.op == "intersection":
+            known = [b for b in boxes if b is not None]
+            if not known:
+                return None
+            return (np.max([b[0] for b in known], axis=0), np.min([b[1] for b in known], axis=0))
+        if not boxes or any(b is None for b in boxes):
+            return None
+        return np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
+    return None  # planes
+
+
+def _object_box(obj: Object, outer=()):
+    """Bounds of an object in its parent's space (None: unbounded, e.g. inverse)."""
+    if obj.inverse:
+        return None
+    return _transformed_box(local_bounds(obj.shape), tuple(obj.transforms) + tuple(outer))
+
+
+def _world_box(u: _Solid):
+    return _object_box(u.obj, u.outer)
+
+
+def _may_overlap(a: _Solid, b: _Solid) -> bool:
+    """Conservative: False only when the two solids certainly do not overlap."""
+    box_a, box_b = _world_box(a), _world_box(b)
+    if box_a is not None and box_b is not None:
+        return bool(np.all(box_a[0] <= box_b[1]) and np.all(box_b[0] <= box_a[1]))
+    for plane, other in ((a, box_b), (b, box_a)):
+        if isinstance(plane.obj.shape, Plane) and other is not None:
+            # A half-space meets a box iff one of the box's corners is inside it.
+            m = np.linalg.inv(np.array(compose(tuple(plane.obj.transforms) + plane.outer)))
+            pts = _corners(*other) @ m[:3, :3].T + m[:3, 3]
+            side = pts @ np.array(plane.obj.shape.normal) - plane.obj.shape.offset
+            inside = side < 0.0 if not plane.obj.inverse else side > 0.0
+            return bool(np.any(inside))
+    return True
+
+
+# -------------------------------------------------------------------------------- writer
+class _Writer:
+    """One translation: the text and the list of differences. Used once, then dropped."""
+
+    def __init__(self, scene: Scene, width: int, height: int, image_path):
+        self.s = scene
+        self.width, self.height = width, height
+        self.image_path = image_path
+        self.differences: list[Diagnostic] = []
+        self.eye = scene.camera.location
+        # Named materials are declared once, and referenced where used unchanged.
+        self.materials = {m.name: m for m in scene.materials
+                          if _valid_identifier(m.name, TEXTURE_PREFIX)}
+        self.objects = [orient_top_level(o, self.eye) for o in scene.objects]
+        self.declared_objects = self._declarable_objects()
+        self.uses_default = any(o.material is None for o in self.objects)
+
+    def inexact(self, pos: Pos, message: str) -> None:
+        self.differences.append(Diagnostic(pos, message))
+
+    def guarded(self, pos: Pos, what: str, emit: Callable[[], list[str]]) -> list[str]:
+        try:
+            return emit()
+        except _NonFinite as e:
+            self.inexact(pos, f"{what} has a non-finite number ({e.args[0]}); "
+                              "POV-Ray cannot read it")
+            return [f"// {what} left out: non-finite number"]
+
+    # ------------------------------------------------------------------------ scene
+    def scene(self) -> str:
+        s = self.s
+        lines = ["#version 3.7;",
+                 f"// POV-Ray 3.7 translation of {s.file.replace(chr(10), ' ')}, written by "
+                 "whitted (lang/pov.py).",
+                 f"// Image {self.width}x{self.height}: pass +W{self.width} +H{self.height};"
+                 " anti-aliasing is a command-line setting, not part of the scene.",
+                 ""]
+        lines += self.guarded(s.settings.pos, "settings", self.global_settings)
+        lines += self.guarded(s.camera.pos, "camera", self.camera)
+        lines.append("")
+        for light in s.lights:
+            lines += self.guarded(light.pos, "light", lambda: self.light(light))
+        self.check_fresnel_quirk()
+        declares = []
+        if self.uses_default:
+            declares += self.declare_material(DEFAULT_TEXTURE, DEFAULT_INTERIOR, MATERIAL,
+                                              "the default material (lang.defaults)")
+        for name, m in self.materials.items():
+            declares += self.guarded(m.pos, f"material '{name}'", lambda: self.declare_material(
+                TEXTURE_PREFIX + name, INTERIOR_PREFIX + name, m, f"material {name}"))
+        for name, obj in self.declared_objects.items():
+            declares += self.guarded(obj.pos, f"object '{name}'", lambda: (
+                [f"// object {name}"]
+                + self.shape_lines(obj, f"#declare {OBJECT_PREFIX}{name} =", transforms=False)))
+        if declares:
+            lines += [""] + declares
+        lines.append("")
+        for obj in self.objects:
+            lines += self.guarded(obj.pos, "object", lambda: self.object(obj, top=True))
+        return "\n".join(lines) + "\n"
+
+    def global_settings(self) -> list[str]:
+        st = self.s.settings
+        bg = st.background
+        return block("global_settings", [
+            "assumed_gamma 1.0  // colours are linear",
+            f"max_trace_level {int(st.max_trace_level)}",
+            f"adc_bailout {num(st.adc_bailout)}",
+            f"ambient_light {rgb(st.ambient_light)}",
+        ]) + [f"background {{ {color(bg)} }}"]
+
+    def camera(self) -> list[str]:
+        c: Camera = self.s.camera
+        right = c.right if c.right is not None else (self.width / self.height, 0.0, 0.0)
+        d = np.subtract(c.look_at, c.location)
+        if float(np.dot(d, d)) < POV_EPSILON:
+            self.inexact(c.pos, "camera: POV-Ray rejects a look_at equal to the location")
+        elif np.all(np.abs(np.cross(c.sky, d / np.linalg.norm(d))) < POV_EPSILON):
+            self.inexact(c.pos, "camera: sky is parallel to the viewing direction; POV-Ray "
+                                "then keeps the right vector it had, unrotated")
+        if c.angle is not None and not 0.0 < c.angle < MAX_CAMERA_ANGLE:
+            self.inexact(c.pos, f"camera: POV-Ray needs 0 < angle < {num(MAX_CAMERA_ANGLE)} "
+                                f"(it ignores angles <= 0 and rejects larger ones)")
+        body = [c.kind,
+                "// POV-Ray applies these in this fixed order, whatever the order written",
+                f"right {vec(right)}" + ("  // x * width/height" if c.right is None else ""),
+                f"direction {vec(c.direction)}"]
+        if c.angle is not None:
+            body.append(f"angle {num(c.angle)}")
+        body += [f"up {vec(c.up)}", f"sky {vec(c.sky)}", f"location {vec(c.location)}",
+                 f"look_at {vec(c.look_at)}"]
+        return block("camera", body)
+
+    # ------------------------------------------------------------------------ lights
+    def light(self, light: Light) -> list[str]:
+        body = [f"{vec(light.location)}, {rgb(light.color)}"]
+        shadowless = light.shadowless
+        if light.kind == "spot":
+            # `spotlight` resets radius/falloff/tightness, so it comes first.
+            body += ["spotlight", f"point_at {vec(light.point_at)}",
+                     f"radius {num(light.radius)}", f"falloff {num(light.falloff)}",
+                     f"tightness {num(light.tightness)}"]
+            if shadowless:
+                self.inexact(light.pos, "a shadowless spot light cannot be written for "
+                                        "POV-Ray: `spotlight` and `shadowless` overwrite each "
+                                        "other; written as a spot light that casts shadows")
+                shadowless = False
+        elif light.kind == "parallel":
+            body += ["parallel", f"point_at {vec(light.point_at)}"]
+        elif light.kind == "area":
+            body.append(f"area_light {vec(light.axis1)}, {vec(light.axis2)}, "
+                        f"{int(light.size1)}, {int(light.size2)}")
+            body.append(f"adaptive {AREA_ADAPTIVE_FULL}  // subdivide fully")
+            if light.jitter:
+                self.inexact(light.pos, "area light jitter: POV-Ray's random sample offsets "
+                                        "differ from whitted's seeded ones; written as "
+                                        "POV-Ray's own `jitter`")
+                body.append("jitter")
+        elif light.kind != "point":
+            raise ValueError(f"unknown light kind {light.kind!r}")
+        if shadowless:
+            body.append("shadowless  // no shadows, and no highlights")
+        body.append(f"fade_distance {num(light.fade_distance)} "
+                    f"fade_power {num(light.fade_power)}")
+        return block("light_source", body)
+
+    def check_fresnel_quirk(self) -> None:
+        """POV-Ray's Fresnel quirk (pov-semantics 4.6, Trace::ComputeRelativeIOR): a ray
+        leaving a `fresnel` object while inside another object uses a relative IOR of 1,
+        i.e. no reflection. That happens when the camera starts inside an object, or when
+        a transparent fresnel solid may lie inside another transparent one."""
+        if not any(m.finish.reflection.fresnel for m in self.all_materials()):
+            return
+        for obj in self.objects:
+            if contains(obj, self.eye):
+                self.inexact(obj.pos, "the camera is inside this object, so POV-Ray computes "
+                                      "fresnel reflection on inner surfaces with a relative "
+                                      "IOR of 1 (none at all)")
+        units = [u for u in _solids(self.objects) if u.transparent]
+        for a in units:
+            if not a.fresnel:
+                continue
+            for b in units:
+                if b is not a and _may_overlap(a, b):
+                    self.inexact(a.obj.pos, f"this transparent fresnel object may lie inside "
+                                            f"the transparent object at {b.obj.pos}; POV-Ray "
+                                            f"computes fresnel reflection on surfaces a ray "
+                                            f"leaves there with a relative IOR of 1")
+                    break
+
+    def all_materials(self):
+        yield MATERIAL
+        yield from self.s.materials
+        for o in _walk(self.objects):
+            if o.material is not None:
+                yield o.material
+
+    # --------------------------------------------------------------------- materials
+    def declare_material(self, tex: str, interior: str, m: Material, what: str) -> list[str]:
+        return ([f"// {what}"] + block(f"#declare {tex} = texture", self.texture_body(m))
+                + block(f"#declare {interior} = interior", self.interior_body(m)))
+
+    def material_lines(self, m: Material) -> list[str]:
+        if m.name is not None and self.materials.get(m.name) == m:
+            return [f"texture {{ {TEXTURE_PREFIX}{m.name} }}",
+                    f"interior {{ {INTERIOR_PREFIX}{m.name} }}"]
+        return (block("texture", self.texture_body(m))
+                + block("interior", self.interior_body(m)))
+
+    def texture_body(self, m: Material) -> list[str]:
+        return self.pigment(m.pigment) + block("finish", self.finish_body(m.finish))
+
+    def pigment(self, p: Pigment) -> list[str]:
+        return block("pigment", self.pigment_body(p))
+
+    def pigment_body(self, p: Pigment) -> list[str]:
+        if isinstance(p, Solid):
+            return [color(p.color)]
+        if isinstance(p, Checker):
+            if isinstance(p.even, Solid) and isinstance(p.odd, Solid):
+                body = [f"checker {color(p.even.color)}, {color(p.odd.color)}"]
+            else:
+                even, odd = self.pigment(p.even), self.pigment(p.odd)
+                even[-1] += ","
+                body = ["checker  // even cells first"] + [INDENT + x for x in even + odd]
+            return body + transform_lines(p.transforms, self.inexact)
+        if isinstance(p, Gradient):
+            if len(p.color_map) > MAX_BLEND_MAP_ENTRIES:
+                self.inexact(p.pos, f"POV-Ray allows at most {MAX_BLEND_MAP_ENTRIES} "
+                                    f"color_map entries, this one has {len(p.color_map)}")
+            entries = [f"[{num(v)} {color(c)}]" for v, c in p.color_map]
+            return ([f"gradient {vec(p.direction)}"] + block("color_map", entries)
+                    + transform_lines(p.transforms, self.inexact))
+        if isinstance(p, ImageMap):
+            return self.image_map(p) + transform_lines(p.transforms, self.inexact)
+        raise TypeError(p)
+
+    def image_map(self, p: ImageMap) -> list[str]:
+        path = self.image_path(p.file)
+        kind = IMAGE_TYPES.get(PurePath(p.file).suffix.lower())
+        if kind is None:
+            self.inexact(p.pos, f"image_map: POV-Ray cannot read {PurePath(p.file).suffix!r} "
+                                f"files; it reads {', '.join(sorted(set(IMAGE_TYPES)))}")
+            kind = "png"
+        if not path.isascii():
+            self.inexact(p.pos, "image_map: POV-Ray reads ASCII file names only")
+        body = [f"{kind} {pov_string(path)}", f"map_type {MAP_TYPE_PLANAR}"]
+        if p.interpolate == "bilinear":
+            body.append(f"interpolate {INTERPOLATE_BILINEAR}  // bilinear")
+        elif p.interpolate != "nearest":
+            raise ValueError(f"unknown interpolation {p.interpolate!r}")
+        if p.once:
+            body.append("once")
+        return block("image_map", body)
+
+    def finish_body(self, f: Finish) -> list[str]:
+        r = f.reflection
+        if f.roughness == 0.0 and f.specular != 0.0:
+            self.inexact(f.pos, "specular with roughness 0: POV-Ray uses an exponent of 0 "
+                                "instead of 1/roughness")
+        body = [f"ambient {rgb(f.ambient)}  emission {rgb(f.emission)}",
+                f"diffuse {num(f.diffuse)}  brilliance {num(f.brilliance)}",
+                f"phong {num(f.phong)}  phong_size {num(f.phong_size)}",
+                f"specular {num(f.specular)}  roughness {num(f.roughness)}  "
+                f"metallic {num(f.metallic)}",
+                f"reflection {{ {rgb(r.min)}, {rgb(r.max)} fresnel {'on' if r.fresnel else 'off'}"
+                f" falloff {num(r.falloff)} exponent 1 metallic 0 }}"]
+        # POV-Ray's conserve_energy takes no value: off is its absence.
+        body.append("conserve_energy" if f.conserve_energy else "// conserve_energy off")
+        return body
+
+    def interior_body(self, m: Material) -> list[str]:
+        i: Interior = m.interior
+        if (i.fade_distance != 0.0 and i.fade_power == 0.0
+                and "transparency" in material_features(m)):
+            self.inexact(i.pos, "interior fade_distance without fade_power: POV-Ray fades "
+                                "light passing through the surface by (1 + fade_color)/2 but "
+                                "leaves shadows unfaded")
+        return [f"ior {num(i.ior)}  fade_distance {num(i.fade_distance)}  "
+                f"fade_power {num(i.fade_power)}  fade_color {rgb(i.fade_color)}"]
+
+    # ----------------------------------------------------------------------- objects
+    def _declarable_objects(self) -> dict[str, Object]:
+        """Named objects whose every use shares shape, material and flags: declared once,
+        in dependency order (an object is declared after the named objects inside it)."""
+        uses: dict[str, list[Object]] = {}
+
+        def post_order(objs):
+            for o in objs:
+                if isinstance(o.shape, Csg):
+                    post_order(o.shape.children)
+                if _valid_identifier(o.name, OBJECT_PREFIX) and not _unwritable_mesh(o.shape):
+                    uses.setdefault(o.name, []).append(o)
+
+        post_order(self.objects)
+        return {name: objs[0] for name, objs in uses.items()
+                if all(_body_key(o) == _body_key(objs[0]) for o in objs)}
+
+    def object(self, obj: Object, top: bool) -> list[str]:
+        """An object: shape, material, flags, then transforms, which therefore move the
+        material's patterns with the shape, as the IR means."""
+        if _unwritable_mesh(obj.shape):
+            mesh = obj.shape
+            self.inexact(mesh.pos, "mesh files are not supported by the POV-Ray translation "
+                                   "yet" if mesh.file is not None else
+                                   "POV-Ray rejects a mesh without faces")
+            return [f"// mesh left out: {mesh.file or 'no faces'}".replace("\n", " ")]
+        if obj.name is not None and self.declared_objects.get(obj.name) is not None \
+                and _body_key(self.declared_objects[obj.name]) == _body_key(obj):
+            body = self.default_material_lines() if obj.material is None and top else []
+            body += transform_lines(obj.transforms, self.inexact)
+            head = f"object {{ {OBJECT_PREFIX}{obj.name}"
+            return [head + " }"] if not body else [head] + [INDENT + x for x in body] + ["}"]
+        lines = self.shape_lines(obj, None, transforms=True, top=top)
+        return ([f"// {obj.name}"] if obj.name else []) + lines
+
+    def default_material_lines(self) -> list[str]:
+        return [f"texture {{ {DEFAULT_TEXTURE} }}", f"interior {{ {DEFAULT_INTERIOR} }}"]
+
+    def shape_lines(self, obj: Object, head: str | None, transforms: bool,
+                    top: bool = False) -> list[str]:
+        kind, body = self.shape(obj)
+        if obj.material is not None:
+            body += self.material_lines(obj.material)
+        elif top:
+            body += self.default_material_lines()
+        if obj.inverse:
+            body.append("inverse")
+        if obj.no_shadow:
+            body.append("no_shadow")
+        if transforms:
+            body += transform_lines(obj.transforms, self.inexact)
+        return block(kind if head is None else f"{head} {kind}", body)
+
+    def shape(self, obj: Object) -> tuple[str, list[str]]:
+        s = obj.shape
+        if isinstance(s, Sphere):
+            return "sphere", [f"{vec(s.center)}, {num(s.radius)}"]
+        if isinstance(s, Plane):
+            return "plane", [f"{vec(s.normal)}, {num(s.offset)}"]
+        if isinstance(s, Box):
+            return "box", [f"{vec(s.corner1)}, {vec(s.corner2)}"]
+        if isinstance(s, Cylinder):
+            return "cylinder", [f"{vec(s.base)}, {vec(s.cap)}, {num(s.radius)}"
+                                + (" open" if s.open else "")]
+        if isinstance(s, Cone):
+            return "cone", [f"{vec(s.base)}, {num(s.base_radius)}, {vec(s.cap)}, "
+                            f"{num(s.cap_radius)}" + (" open" if s.open else "")]
+        if isinstance(s, Disc):
+            hole = f", {num(s.hole_radius)}" if s.hole_radius != 0.0 else ""
+            return "disc", [f"{vec(s.center)}, {vec(s.normal)}, {num(s.radius)}{hole}"]
+        if isinstance(s, Torus):
+            return "torus", [f"{num(s.major)}, {num(s.minor)}"]
+        if isinstance(s, Triangle):
+            return "triangle", [f"{vec(s.a)}, {vec(s.b)}, {vec(s.c)}"]
+        if isinstance(s, SmoothTriangle):
+            return "smooth_triangle", [f"{vec(s.a)}, {vec(s.na)},", f"{vec(s.b)}, {vec(s.nb)},",
+                                       f"{vec(s.c)}, {vec(s.nc)}"]
+        if isinstance(s, Mesh):
+            return "mesh2", self.mesh(s)
+        if isinstance(s, Csg):
+            op = "union" if s.op == "group" else s.op
+            body = ["// group: a union"] if s.op == "group" else []
+            for child in s.children:
+                body += self.object(child, top=False)
+            return op, body
+        raise TypeError(s)
+
+    def mesh(self, m: Mesh) -> list[str]:
+        body = _counted("vertex_vectors", [vec(v) for v in m.vertices])
+        if m.normals and len(m.normals) != len(m.vertices):
+            self.inexact(m.pos, f"mesh has {len(m.normals)} normals for {len(m.vertices)} "
+                                "vertices; written flat, without its normals")
+        elif m.normals:
+            # With as many normals as vertices POV-Ray indexes them by the face indices.
+            body += _counted("normal_vectors", [vec(n) for n in m.normals])
+        body += _counted("face_indices", ["<" + ", ".join(str(int(i)) for i in f) + ">"
+                                          for f in m.faces])
+        return body
+
+
+def _counted(head: str, items: list[str]) -> list[str]:
+    """A mesh2 section: the count, then one item per line."""
+    lines = [f"{len(items)},"] + [x + "," for x in items[:-1]] + items[-1:]
+    return [head + " {"] + [INDENT + x for x in lines] + ["}"]
+
+
+def _unwritable_mesh(shape) -> bool:
+    """A mesh POV-Ray cannot be given: from a file (not supported yet) or without faces."""
+    return isinstance(shape, Mesh) and (shape.file is not None or not shape.faces)
+
+
+def _body_key(obj: Object):
+    """What a declared object holds: all but the per-use transforms."""
+    return (obj.shape, obj.material, obj.inverse, obj.no_shadow)

@@ -1,0 +1,148 @@
+"""`whitted pov` (write POV-Ray SDL) and `whitted povray` (render with POV-Ray).
+
+`register(subparsers)` adds both to the main CLI. Each `run_*` returns the exit status:
+0 ok; 1 a scene error or a POV-Ray failure, with the message on stderr and no traceback;
+2 a usage error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+
+
+def register(subparsers) -> None:
+    pov = subparsers.add_parser(
+        "pov", help="translate a scene to POV-Ray 3.7 SDL",
+        description="Write the scene as a POV-Ray 3.7 .pov file. Constructs POV-Ray cannot "
+                    "express exactly are errors unless --approximate.")
+    pov.add_argument("file", help="the .scene file")
+    pov.add_argument("-o", "--output", default="-",
+                     help="the .pov file to write (default: standard output)")
+    _common(pov)
+    pov.set_defaults(func=run_pov)
+
+    povray = subparsers.add_parser(
+        "povray", help="render a scene with POV-Ray 3.7",
+        description="Translate the scene, render it with POV-Ray (headless, deterministic) "
+                    "and write the image like `whitted render` does.")
+    povray.add_argument("file", help="the .scene file")
+    povray.add_argument("-o", "--output", required=True, help="the image to write (.png, .exr)")
+    _common(povray)
+    povray.add_argument("--aa", type=int, metavar="N",
+                        help="an N x N grid of samples per pixel (overrides the scene's "
+                             "antialias; 1: none)")
+    povray.add_argument("--bits", type=int, choices=(8, 16), help="PNG bits per channel")
+    povray.add_argument("--float", action="store_true", dest="float32",
+                        help="32-bit float EXR (default: half)")
+    povray.add_argument("--alpha", action="store_true", help="write an alpha channel")
+    povray.add_argument("--timeout", type=float, default=None, metavar="S",
+                        help="give up after S seconds")
+    povray.set_defaults(func=run_povray)
+
+
+def _common(parser) -> None:
+    parser.add_argument("--width", type=int, help="image width in pixels (default: the scene's)")
+    parser.add_argument("--height", type=int, help="image height in pixels")
+    parser.add_argument("--approximate", action="store_true",
+                        help="write the nearest POV-Ray equivalent, with a warning per difference")
+
+
+def _usage_problem(args) -> str | None:
+    for name in ("width", "height", "aa"):
+        value = getattr(args, name, None)
+        if value is not None and value < 1:
+            return f"--{name} must be at least 1, got {value}"
+    if getattr(args, "timeout", None) is not None and not args.timeout > 0:
+        return f"--timeout must be positive, got {args.timeout:g}"
+    return None
+
+
+def with_sources(diagnostics) -> list:
+    """Diagnostics with their source lines filled in where the file is readable (the
+    translator knows positions, not the text), so they print like parse errors."""
+    from lang.errors import Diagnostic
+    texts: dict[str, list[str] | None] = {}
+
+    def line_of(pos):
+        if pos.file not in texts:
+            try:
+                texts[pos.file] = Path(pos.file).read_text(encoding="utf-8").splitlines()
+            except (OSError, UnicodeDecodeError, ValueError):
+                texts[pos.file] = None
+        lines = texts[pos.file]
+        return lines[pos.line - 1] if lines and 1 <= pos.line <= len(lines) else None
+
+    return [d if d.source_line is not None else Diagnostic(d.pos, d.message, line_of(d.pos))
+            for d in diagnostics]
+
+
+def _fail(error) -> int:
+    from lang.errors import SceneError
+    print(str(SceneError(with_sources(error.diagnostics))), file=sys.stderr)
+    return EXIT_FAILED
+
+
+def _warn(warnings) -> None:
+    for w in with_sources(warnings):
+        print(f"warning: {w}", file=sys.stderr)
+
+
+def run_pov(args: argparse.Namespace) -> int:
+    import lang
+    from lang.pov import to_pov
+
+    problem = _usage_problem(args)
+    if problem:
+        print(f"whitted pov: {problem}", file=sys.stderr)
+        return EXIT_USAGE
+    try:
+        scene = lang.parse_file(args.file)
+        text, warnings = to_pov(scene, args.width, args.height, args.approximate)
+    except lang.SceneError as e:
+        return _fail(e)
+    except OSError as e:
+        print(f"whitted pov: {e}", file=sys.stderr)
+        return EXIT_FAILED
+    _warn(warnings)
+    if args.output == "-":
+        sys.stdout.write(text)
+        return EXIT_OK
+    try:
+        Path(args.output).write_text(text, encoding="utf-8")
+    except OSError as e:
+        print(f"whitted pov: cannot write {args.output!r}: {e}", file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
+
+
+def run_povray(args: argparse.Namespace) -> int:
+    import lang
+    from lang.povray import DEFAULT_TIMEOUT_S, PovrayError, render_with_povray
+
+    problem = _usage_problem(args)
+    if problem is None and Path(args.output).suffix.lower() not in (".png", ".exr"):
+        problem = f"cannot write {args.output!r}: the extension must be .png or .exr"
+    if problem is None and args.bits is not None and args.output.lower().endswith(".exr"):
+        problem = "--bits applies to .png output only"
+    if problem is None and args.float32 and args.output.lower().endswith(".png"):
+        problem = "--float applies to .exr output only"
+    if problem:
+        print(f"whitted povray: {problem}", file=sys.stderr)
+        return EXIT_USAGE
+    try:
+        scene = lang.parse_file(args.file)
+        result = render_with_povray(
+            scene, args.output, width=args.width, height=args.height, aa=args.aa,
+            timeout=args.timeout or DEFAULT_TIMEOUT_S, approximate=args.approximate,
+            bits=args.bits, float32=args.float32, alpha=args.alpha)
+    except lang.SceneError as e:
+        return _fail(e)
+    except (PovrayError, OSError, ValueError) as e:
+        print(f"whitted povray: {e}", file=sys.stderr)
+        return EXIT_FAILED
+    _warn(result.warnings)
+    return EXIT_OK
