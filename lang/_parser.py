@@ -478,6 +478,8 @@ class _ToSyntax(lark.Transformer):
     # parameters: the first child is the keyword token
     def _param(self, meta, children):
         keyword, *args = children
+        if not isinstance(keyword, Token):  # a transform inside a pattern block
+            return keyword
         values = []
         for a in args:
             if a is None or (isinstance(a, Token) and a.type in ("COMMA", "LBRACE", "RBRACE")):

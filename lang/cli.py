@@ -9,7 +9,7 @@ from lang.errors import SceneError
 
 # Subcommands that other packages add: (module, register function).
 PLUGINS = (("renderer.cli", "register"), ("lang.pov_cli", "register"),
-           ("renderer.compare_cli", "register"))
+           ("renderer.compare_cli", "register"), ("lang.golden", "register"))
 
 
 class _Parser(argparse.ArgumentParser):

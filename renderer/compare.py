@@ -317,9 +317,9 @@ def heatmap(delta_e: np.ndarray, path: str | os.PathLike,
     save_display_png(path, heatmap_rgb(delta_e, mask))
 
 
-def _flip_mean(ref_rgb: np.ndarray, test_rgb: np.ndarray,
-               mask: np.ndarray) -> tuple[float | None, str]:
-    """Mean LDR-FLIP over unmasked pixels, from OpenImageIO, on unblurred clipped images.
+def flip_map(ref_rgb: np.ndarray, test_rgb: np.ndarray) -> tuple[np.ndarray | None, str]:
+    """Per-pixel LDR-FLIP (H, W) from OpenImageIO on unblurred clipped images, or None and
+    the reason it is unavailable.
 
     OpenImageIO's FLIP_diff takes linear Rec.709 input (untagged buffers are assumed so)
     and returns a one-channel error map; hdr=0 is the original LDR-FLIP, whose figures
@@ -338,11 +338,19 @@ def _flip_mean(ref_rgb: np.ndarray, test_rgb: np.ndarray,
     result = flip_diff(ref_buf, test_buf, hdr=0)
     if result.has_error:
         return None, f"FLIP_diff failed: {result.geterror()}"
-    flip_map = np.asarray(result.get_pixels(oiio.FLOAT), np.float64)[..., 0]
+    return np.asarray(result.get_pixels(oiio.FLOAT), np.float64)[..., 0], "OpenImageIO FLIP_diff, LDR"
+
+
+def _flip_mean(ref_rgb: np.ndarray, test_rgb: np.ndarray,
+               mask: np.ndarray) -> tuple[float | None, str]:
+    """Mean LDR-FLIP over unmasked pixels."""
+    values, note = flip_map(ref_rgb, test_rgb)
+    if values is None:
+        return None, note
     keep = ~mask
     if not keep.any():
         return None, "every pixel is masked"
-    return float(flip_map[keep].mean()), "OpenImageIO FLIP_diff, LDR, mean over unmasked"
+    return float(values[keep].mean()), note + ", mean over unmasked"
 
 
 def _checked_pair(ref_rgb, test_rgb):

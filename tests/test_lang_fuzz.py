@@ -8,7 +8,8 @@ import lang
 from lang import SceneError
 from lang._parser import tokens_of
 
-EXAMPLES = sorted((Path(__file__).parent.parent / "examples").glob("*.scene"))
+ROOT = Path(__file__).parent.parent
+EXAMPLES = sorted((ROOT / "examples").glob("*.scene")) + sorted((ROOT / "goldens").glob("*.scene"))
 SAMPLE = "\n".join(p.read_text() for p in EXAMPLES) or (
     "sphere { center <0, 1, 0> radius 1 material { pigment rgb 1 } }")
 TOKENS = sorted(set(tokens_of(SAMPLE))) + ["{", "}", "(", ")", "<", ">", "[", "]", ",", "=",

@@ -165,3 +165,10 @@ def test_features_name_what_the_scene_uses():
 def test_keywords_are_usable_as_names_where_no_keyword_fits():
     s = scene("let radius = 2\nsphere { center 0 radius radius }")
     assert s.objects[0].shape.radius == 2
+
+
+def test_patterns_take_transforms():
+    s = scene("sphere { center 0 radius 1 pigment gradient { direction y scale 2 rotate x } }\n"
+              "sphere { center 0 radius 1 pigment checker { rgb 0, rgb 1 translate y } }")
+    assert s.objects[0].material.pigment.transforms == (Scale((2, 2, 2)), Rotate((1, 0, 0)))
+    assert s.objects[1].material.pigment.transforms == (Translate((0, 1, 0)),)
