@@ -13,7 +13,7 @@ round-trip), so the values POV-Ray reads are exactly the IR's doubles.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import PurePath
 from typing import Callable, Iterable
 
@@ -21,7 +21,6 @@ import numpy as np
 
 from lang.defaults import MATERIAL
 from lang.errors import Diagnostic, SceneError
-from lang.features import material_features
 from lang.ir import (Box, Camera, Checker, Color, Cone, Csg, Cylinder, Disc, Finish, Gradient,
                      ImageMap, Interior, Light, Material, Matrix, Mesh, Object, Pigment, Plane,
                      Pos, Rotate, Scale, Scene, SmoothTriangle, Solid, Sphere, Torus,
@@ -54,24 +53,28 @@ MAX_IDENTIFIER = 40  # keep declared names short; longer names are written inlin
 
 
 def to_pov(scene: Scene, width: int | None = None, height: int | None = None,
-           approximate: bool = False) -> tuple[str, list[Diagnostic]]:
+           approximate: bool = False, orient_planes: bool = False
+           ) -> tuple[str, list[Diagnostic]]:
     """The POV-Ray 3.7 SDL text for `scene`, and the list of differences.
 
     width/height: the image size the text is for (default: the scene's settings); they only
     fix the camera's `right` vector when the IR leaves it to the image's aspect ratio.
     approximate: False raises SceneError listing every construct POV-Ray cannot express
     exactly; True writes the nearest equivalent and returns one warning per difference.
+    orient_planes: turn top-level planes and discs to face the camera (`orient_top_level`).
+    Off by default: our renderer reproduces POV-Ray's Fresnel quirk for a camera behind a
+    plane, so the flip would make POV-Ray differ from it exactly where it matters.
     """
-    return translate(scene, width, height, approximate)
+    return translate(scene, width, height, approximate, orient_planes=orient_planes)
 
 
 def translate(scene: Scene, width: int | None = None, height: int | None = None,
-              approximate: bool = False,
-              image_path: Callable[[str], str] | None = None) -> tuple[str, list[Diagnostic]]:
+              approximate: bool = False, image_path: Callable[[str], str] | None = None,
+              orient_planes: bool = False) -> tuple[str, list[Diagnostic]]:
     """`to_pov` with a hook: `image_path` maps an image_map's file to the name written
     (lang.povray copies images next to the scene, because POV-Ray reads files only there)."""
     w = _Writer(scene, width or scene.settings.width, height or scene.settings.height,
-                image_path or (lambda path: path))
+                image_path or (lambda path: path), orient_planes)
     text = w.scene()
     if w.differences and not approximate:
         raise SceneError(w.differences)
@@ -165,10 +168,12 @@ def orient_top_level(obj: Object, eye) -> Object:
     """A top-level plane or disc with its normal toward the eye (pov-semantics 4.6).
 
     `plane {n, d}` and `plane {-n, -d}` are the same surface, but POV-Ray counts the camera
-    inside the half-space behind the normal, and then computes `fresnel` on inner surfaces
-    with a relative IOR of 1. Outside CSG, with an inert interior, the half-space means
-    nothing else (shading normals face the ray either way), so the flip, and dropping
-    `inverse`, which only swaps the half-space, change nothing in the IR's semantics.
+    inside the half-space behind the normal, and then computes `fresnel` on surfaces a ray
+    leaves with a relative IOR of 1. Outside CSG, with an inert interior, that quirk is all
+    the half-space changes (shading normals face the ray either way), so the flip, and
+    dropping `inverse`, which only swaps the half-space, leave everything else as it was.
+    Both renderers must see the same orientation: this belongs in the IR (lang.build) if
+    the project wants it; `to_pov(orient_planes=True)` applies it to POV-Ray only.
     """
     shape = obj.shape
     if not isinstance(shape, (Plane, Disc)) or not _has_inert_interior(obj.material):
@@ -187,43 +192,6 @@ def orient_top_level(obj: Object, eye) -> Object:
     else:
         shape = replace(shape, normal=normal)
     return replace(obj, shape=shape, inverse=False)
-
-
-def contains(obj: Object, p) -> bool:
-    """POV-Ray's Object::Inside for a world point: which objects the camera starts inside."""
-    q = _inverse_point(obj.transforms, p)
-    s = obj.shape
-    if isinstance(s, Sphere):
-        inside = float(np.sum((q - s.center) ** 2)) < s.radius ** 2
-    elif isinstance(s, Plane):
-        inside = float(np.dot(s.normal, q)) < s.offset
-    elif isinstance(s, Disc):
-        inside = float(np.dot(s.normal, q - np.array(s.center))) < 0.0
-    elif isinstance(s, Box):
-        lo, hi = np.minimum(s.corner1, s.corner2), np.maximum(s.corner1, s.corner2)
-        inside = bool(np.all(q > lo) and np.all(q < hi))
-    elif isinstance(s, (Cylinder, Cone)):
-        base, cap = np.array(s.base), np.array(s.cap)
-        axis = cap - base
-        t = float(np.dot(q - base, axis) / np.dot(axis, axis))
-        r0, r1 = (s.radius, s.radius) if isinstance(s, Cylinder) else (s.base_radius,
-                                                                      s.cap_radius)
-        radial = float(np.linalg.norm(q - (base + t * axis)))
-        inside = 0.0 < t < 1.0 and radial < r0 + t * (r1 - r0)
-    elif isinstance(s, Torus):
-        ring = math.hypot(q[0], q[2]) - s.major
-        inside = ring * ring + q[1] * q[1] < s.minor * s.minor
-    elif isinstance(s, Csg):
-        kids = [contains(c, q) for c in s.children]
-        if s.op == "intersection":
-            inside = all(kids)
-        elif s.op == "difference":
-            inside = bool(kids) and kids[0] and not any(kids[1:])
-        else:
-            inside = any(kids)
-    else:
-        inside = False  # triangles and meshes without inside_vector contain nothing
-    return inside != obj.inverse
 
 
 def _walk(objects):
@@ -257,122 +225,20 @@ def _valid_identifier(name: str | None, prefix: str) -> bool:
             and (prefix + name).replace("_", "a").isalnum())
 
 
-# ------------------------------------------------------- bounds, for the Fresnel quirk
-@dataclass(frozen=True)
-class _Solid:
-    """A solid a ray can be inside of: a primitive or a non-union CSG, with its material
-    and the world transform it gets from its union/group ancestors."""
-
-    obj: Object
-    outer: tuple  # transforms of the enclosing unions, innermost first
-    transparent: bool
-    fresnel: bool
-
-
-def _solids(objects, outer=(), inherited: Material | None = None):
-    for obj in objects:
-        m = obj.material or inherited
-        if isinstance(obj.shape, Csg) and obj.shape.op in ("group", "union") \
-                and not obj.inverse:
-            yield from _solids(obj.shape.children, tuple(obj.transforms) + outer, m)
-            continue
-        materials = [m or MATERIAL] + [o.material for o in _walk([obj]) if o.material]
-        transparent = [x for x in materials if "transparency" in material_features(x)]
-        yield _Solid(obj, outer, bool(transparent),
-                     any(x.finish.reflection.fresnel for x in transparent))
-
-
-def _corners(lo, hi) -> np.ndarray:
-    return np.array([[(lo, hi)[i >> k & 1][k] for k in range(3)] for i in range(8)], float)
-
-
-def _transformed_box(box, transforms):
-    if box is None:
-        return None
-    m = np.array(compose(transforms), dtype=np.float64)
-    pts = _corners(*box) @ m[:3, :3].T + m[:3, 3]
-    return pts.min(axis=0), pts.max(axis=0)
-
-
-def local_bounds(shape):
-    """An axis-aligned box (lo, hi) around a shape in its own space; None if unbounded."""
-    s = shape
-    if isinstance(s, Sphere):
-        return np.subtract(s.center, s.radius), np.add(s.center, s.radius)
-    if isinstance(s, Box):
-        return np.minimum(s.corner1, s.corner2), np.maximum(s.corner1, s.corner2)
-    if isinstance(s, (Cylinder, Cone)):
-        r = s.radius if isinstance(s, Cylinder) else max(s.base_radius, s.cap_radius)
-        return np.minimum(s.base, s.cap) - r, np.maximum(s.base, s.cap) + r
-    if isinstance(s, Disc):
-        return np.subtract(s.center, s.radius), np.add(s.center, s.radius)
-    if isinstance(s, Torus):
-        e = s.major + s.minor
-        return np.array([-e, -s.minor, -e]), np.array([e, s.minor, e])
-    if isinstance(s, (Triangle, SmoothTriangle)):
-        pts = np.array([s.a, s.b, s.c], float)
-        return pts.min(axis=0), pts.max(axis=0)
-    if isinstance(s, Mesh):
-        if s.file is not None or not s.vertices:
-            return None
-        pts = np.array(s.vertices, float)
-        return pts.min(axis=0), pts.max(axis=0)
-    if isinstance(s, Csg):
-        boxes = [_object_box(c) for c in s.children]
-        if s.op == "difference":
-            return boxes[0] if boxes else None
-        if s.op == "intersection":
-            known = [b for b in boxes if b is not None]
-            if not known:
-                return None
-            return (np.max([b[0] for b in known], axis=0), np.min([b[1] for b in known], axis=0))
-        if not boxes or any(b is None for b in boxes):
-            return None
-        return np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
-    return None  # planes
-
-
-def _object_box(obj: Object, outer=()):
-    """Bounds of an object in its parent's space (None: unbounded, e.g. inverse)."""
-    if obj.inverse:
-        return None
-    return _transformed_box(local_bounds(obj.shape), tuple(obj.transforms) + tuple(outer))
-
-
-def _world_box(u: _Solid):
-    return _object_box(u.obj, u.outer)
-
-
-def _may_overlap(a: _Solid, b: _Solid) -> bool:
-    """Conservative: False only when the two solids certainly do not overlap."""
-    box_a, box_b = _world_box(a), _world_box(b)
-    if box_a is not None and box_b is not None:
-        return bool(np.all(box_a[0] <= box_b[1]) and np.all(box_b[0] <= box_a[1]))
-    for plane, other in ((a, box_b), (b, box_a)):
-        if isinstance(plane.obj.shape, Plane) and other is not None:
-            # A half-space meets a box iff one of the box's corners is inside it.
-            m = np.linalg.inv(np.array(compose(tuple(plane.obj.transforms) + plane.outer)))
-            pts = _corners(*other) @ m[:3, :3].T + m[:3, 3]
-            side = pts @ np.array(plane.obj.shape.normal) - plane.obj.shape.offset
-            inside = side < 0.0 if not plane.obj.inverse else side > 0.0
-            return bool(np.any(inside))
-    return True
-
-
 # -------------------------------------------------------------------------------- writer
 class _Writer:
     """One translation: the text and the list of differences. Used once, then dropped."""
 
-    def __init__(self, scene: Scene, width: int, height: int, image_path):
+    def __init__(self, scene: Scene, width: int, height: int, image_path, orient_planes):
         self.s = scene
         self.width, self.height = width, height
         self.image_path = image_path
         self.differences: list[Diagnostic] = []
-        self.eye = scene.camera.location
         # Named materials are declared once, and referenced where used unchanged.
         self.materials = {m.name: m for m in scene.materials
                           if _valid_identifier(m.name, TEXTURE_PREFIX)}
-        self.objects = [orient_top_level(o, self.eye) for o in scene.objects]
+        self.objects = [orient_top_level(o, scene.camera.location) if orient_planes else o
+                        for o in scene.objects]
         self.declared_objects = self._declarable_objects()
         self.uses_default = any(o.material is None for o in self.objects)
 
@@ -401,7 +267,6 @@ class _Writer:
         lines.append("")
         for light in s.lights:
             lines += self.guarded(light.pos, "light", lambda: self.light(light))
-        self.check_fresnel_quirk()
         declares = []
         if self.uses_default:
             declares += self.declare_material(DEFAULT_TEXTURE, DEFAULT_INTERIOR, MATERIAL,
@@ -485,37 +350,6 @@ class _Writer:
                     f"fade_power {num(light.fade_power)}")
         return block("light_source", body)
 
-    def check_fresnel_quirk(self) -> None:
-        """POV-Ray's Fresnel quirk (pov-semantics 4.6, Trace::ComputeRelativeIOR): a ray
-        leaving a `fresnel` object while inside another object uses a relative IOR of 1,
-        i.e. no reflection. That happens when the camera starts inside an object, or when
-        a transparent fresnel solid may lie inside another transparent one."""
-        if not any(m.finish.reflection.fresnel for m in self.all_materials()):
-            return
-        for obj in self.objects:
-            if contains(obj, self.eye):
-                self.inexact(obj.pos, "the camera is inside this object, so POV-Ray computes "
-                                      "fresnel reflection on inner surfaces with a relative "
-                                      "IOR of 1 (none at all)")
-        units = [u for u in _solids(self.objects) if u.transparent]
-        for a in units:
-            if not a.fresnel:
-                continue
-            for b in units:
-                if b is not a and _may_overlap(a, b):
-                    self.inexact(a.obj.pos, f"this transparent fresnel object may lie inside "
-                                            f"the transparent object at {b.obj.pos}; POV-Ray "
-                                            f"computes fresnel reflection on surfaces a ray "
-                                            f"leaves there with a relative IOR of 1")
-                    break
-
-    def all_materials(self):
-        yield MATERIAL
-        yield from self.s.materials
-        for o in _walk(self.objects):
-            if o.material is not None:
-                yield o.material
-
     # --------------------------------------------------------------------- materials
     def declare_material(self, tex: str, interior: str, m: Material, what: str) -> list[str]:
         return ([f"// {what}"] + block(f"#declare {tex} = texture", self.texture_body(m))
@@ -576,9 +410,6 @@ class _Writer:
 
     def finish_body(self, f: Finish) -> list[str]:
         r = f.reflection
-        if f.roughness == 0.0 and f.specular != 0.0:
-            self.inexact(f.pos, "specular with roughness 0: POV-Ray uses an exponent of 0 "
-                                "instead of 1/roughness")
         body = [f"ambient {rgb(f.ambient)}  emission {rgb(f.emission)}",
                 f"diffuse {num(f.diffuse)}  brilliance {num(f.brilliance)}",
                 f"phong {num(f.phong)}  phong_size {num(f.phong_size)}",
@@ -592,11 +423,6 @@ class _Writer:
 
     def interior_body(self, m: Material) -> list[str]:
         i: Interior = m.interior
-        if (i.fade_distance != 0.0 and i.fade_power == 0.0
-                and "transparency" in material_features(m)):
-            self.inexact(i.pos, "interior fade_distance without fade_power: POV-Ray fades "
-                                "light passing through the surface by (1 + fade_color)/2 but "
-                                "leaves shadows unfaded")
         return [f"ior {num(i.ior)}  fade_distance {num(i.fade_distance)}  "
                 f"fade_power {num(i.fade_power)}  fade_color {rgb(i.fade_color)}"]
 

@@ -5,7 +5,8 @@ Anti-aliasing maps onto POV-Ray's command line (pov-semantics.md section 8):
   none      -A
   grid n    -A at n times the size, box-downsampled: exactly a uniform n x n grid of
             samples at sub-pixel centres, our `grid` method
-  pov n     +A0.0 +AM1 +R<n> -J: POV-Ray's method 1, (centre + n x n grid)/(n*n + 1)
+  pov n     +A0.0 +AM1 +R<n> -J: POV-Ray's method 1, (centre + n x n grid)/(n*n + 1) on
+            every pixel (a threshold > 0 is inexact: see povray_image)
   adaptive  +A<threshold> +AM2 +R<depth> -J: POV-Ray's method 2
 """
 
@@ -22,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lang.errors import Diagnostic
+from lang.errors import Diagnostic, SceneError
 from lang.ir import Antialias, Scene
 from lang.pov import image_files, translate
 
@@ -84,7 +85,8 @@ def aa_plan(aa: Antialias) -> tuple[int, tuple[str, ...]]:
         if not 1 <= depth <= MAX_AA_DEPTH:
             raise PovrayError(f"POV-Ray anti-aliasing depth must be 1..{MAX_AA_DEPTH}, "
                               f"got {depth}")
-        method, threshold = (1, 0.0) if aa.method == "pov" else (2, float(aa.threshold))
+        method = 1 if aa.method == "pov" else 2
+        threshold = max(0.0, float(aa.threshold))  # 0: every pixel is supersampled
         # INI-style options: "+A0" alone is rejected, and +A<x> cannot take an exponent.
         return 1, ("Antialias=on", f"Sampling_Method={method}",
                    f"Antialias_Threshold={threshold!r}", f"Antialias_Depth={depth}",
@@ -192,7 +194,18 @@ def povray_image(scene: Scene, width: int | None = None, height: int | None = No
         scene, notes = _transparent_background(scene)
     width = width or scene.settings.width
     height = height or scene.settings.height
-    factor, options = aa_plan(antialias_of(scene.settings.antialias if aa is None else aa))
+    antialias = antialias_of(scene.settings.antialias if aa is None else aa)
+    factor, options = aa_plan(antialias)
+    if antialias.method == "pov" and antialias.threshold > 0.0:
+        # POV-Ray compares a pixel with neighbours it may already have supersampled, and
+        # only within its render block (TraceTask::NonAdaptiveSupersamplingM1).
+        diagnostic = Diagnostic(antialias.pos, (
+            "antialias pov with a threshold: POV-Ray decides which pixels to supersample "
+            "from already supersampled neighbours and per 32-pixel block, not from centre "
+            "samples; only threshold 0 (every pixel) matches exactly"))
+        if not approximate:
+            raise SceneError([diagnostic])
+        notes.append(diagnostic)
     names = {path: f"image{i}{Path(path).suffix.lower()}"
              for i, path in enumerate(image_files(scene))}
     text, warnings = translate(scene, width * factor, height * factor, approximate,
