@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import gc
 import math
 import sys
 from pathlib import Path
@@ -72,7 +73,15 @@ def build_file(path) -> Scene:
 
 
 def build_scene(text: str, filename: str = "<string>") -> Scene:
-    return _Builder(filename).build(text)
+    # Parsing allocates millions of small objects that all stay alive: the cyclic garbage
+    # collector would scan them over and over for nothing (measured: 40 % of the time).
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        return _Builder(filename).build(text)
+    finally:
+        if enabled:
+            gc.enable()
 
 
 class _Builder:

@@ -59,10 +59,14 @@ def discover(scene_dir, golden_dir=None) -> list[Case]:
     scene_dir = Path(scene_dir)
     golden_dir = Path(golden_dir) if golden_dir else scene_dir
     cases = []
+    import lang
+    from lang.errors import SceneError
     for path in sorted(scene_dir.glob("*.scene")):
-        text = path.read_text(encoding="utf-8", errors="replace")
-        if re.search(r"^\s*//\s*golden:\s*skip\b", text, re.M):
-            continue  # a file that only holds shared definitions for others to include
+        try:
+            if not lang.parse_file(path).objects:
+                continue  # a file of shared definitions for others to include
+        except SceneError:
+            pass  # kept, so that the check reports the error
         cases.append(Case(path.stem, path, golden_dir / f"{path.stem}.ours.exr",
                           golden_dir / f"{path.stem}.povray.exr"))
     return cases
@@ -309,7 +313,11 @@ def _run(args) -> int:
     results = check(cases, args.width, args.height, not args.no_povray, args.update,
                     args.artefacts)
     for r in results:
-        print(f"{'PASS' if r.passed else 'FAIL'}  {r.name}")
+        v = r.versus_povray or {}
+        figures = (f"  mean {v['mean']:.3f}  p99 {v['p99']:.3f}  over2.3 "
+                   f"{100 * v['share_over_2_3']:.2f}%  shift {v['shift']:.3f}px"
+                   if "mean" in v else "")
+        print(f"{'PASS' if r.passed else 'FAIL'}  {r.name:<24}{figures}")
         for note in r.notes:
             print(f"      {note}")
     failed = sum(not r.passed for r in results)

@@ -1,0 +1,10 @@
+"""whitted's renderer: a Whitted ray tracer in Numba that matches POV-Ray 3.7's shading.
+
+`render(scene, ...)` packs a parsed scene (lang.ir.Scene) into flat arrays, compiles a kernel
+specialised to the features it uses (cached on disk), and returns an `Image`.
+"""
+
+from renderer.image import Image
+from renderer.render import render
+
+__all__ = ["Image", "render"]

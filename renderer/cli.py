@@ -1,0 +1,121 @@
+"""`whitted render FILE -o OUT ...`: the render subcommand (registered by lang/cli.py)."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import time
+from pathlib import Path
+
+EXIT_OK, EXIT_SCENE, EXIT_USAGE = 0, 1, 2
+
+
+def register(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "render", help="render a scene to an image",
+        description="Render a scene file. The extension of OUT picks the format: .png "
+                    "(8-bit sRGB; --bits 16 for 16-bit) or .exr (linear half float; --float "
+                    "for 32-bit).")
+    p.add_argument("file", help="the .scene file")
+    p.add_argument("-o", "--output", required=True, metavar="OUT", help="output .png or .exr")
+    p.add_argument("--width", type=int, help="image width (default: the scene's)")
+    p.add_argument("--height", type=int, help="image height (default: the scene's)")
+    p.add_argument("--aa", type=int, metavar="N",
+                   help="anti-aliasing samples per side: N x N per pixel with the scene's "
+                        "method (a grid if the scene has none); 1 turns it off")
+    p.add_argument("--threads", type=int, metavar="T", help="render threads (default: all)")
+    p.add_argument("--bits", type=int, choices=(8, 16), help="PNG bits per channel")
+    p.add_argument("--float", action="store_true", help="32-bit float EXR (default half)")
+    p.add_argument("--alpha", action="store_true", help="write an alpha channel")
+    p.add_argument("--stats", action="store_true", help="print render statistics")
+    p.add_argument("--stats-json", metavar="PATH", help="write render statistics as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--kernel", choices=("auto", "all"), default="auto",
+                   help="'auto': compile only the features the scene uses (default)")
+    p.set_defaults(func=run)
+    return p
+
+
+def _usage(msg: str) -> int:
+    print(f"whitted render: error: {msg}", file=sys.stderr)
+    return EXIT_USAGE
+
+
+def run(args) -> int:
+    out = Path(args.output)
+    ext = out.suffix.lower()
+    if ext not in (".png", ".exr"):
+        return _usage(f"cannot write {out.name!r}: the output must end in .png or .exr")
+    if args.float and ext != ".exr":
+        return _usage("--float applies to .exr output only")
+    if args.bits is not None and ext != ".png":
+        return _usage("--bits applies to .png output only")
+    for name in ("width", "height", "threads"):
+        v = getattr(args, name)
+        if v is not None and v < 1:
+            return _usage(f"--{name} must be at least 1")
+    if args.aa is not None and args.aa < 1:
+        return _usage("--aa must be at least 1")
+
+    import lang
+    from lang.errors import SceneError
+    from renderer import stats as st
+    from renderer.render import render
+
+    t = time.perf_counter()
+    try:
+        scene = lang.parse_file(args.file)
+    except SceneError as e:
+        print(str(e), file=sys.stderr)
+        return EXIT_SCENE
+    except OSError as e:
+        print(f"{args.file}: {e.strerror or e}", file=sys.stderr)
+        return EXIT_SCENE
+    parse_time = time.perf_counter() - t
+
+    aa = scene.settings.antialias
+    if args.aa is not None:
+        if args.aa == 1:
+            aa = dataclasses.replace(aa, method="none", samples=1)
+        else:
+            aa = dataclasses.replace(aa, method="grid" if aa.method == "none" else aa.method,
+                                     samples=args.aa,
+                                     depth=max(aa.depth, (args.aa - 1).bit_length() + 1))
+    try:
+        img = render(scene, width=args.width, height=args.height, antialias=aa,
+                     threads=args.threads, alpha=args.alpha, kernel=args.kernel,
+                     progress=(not args.quiet) and sys.stderr.isatty())
+    except SceneError as e:
+        print(str(e), file=sys.stderr)
+        return EXIT_SCENE
+
+    t = time.perf_counter()
+    try:
+        if ext == ".png":
+            img.save(out, bits=args.bits or 8, alpha=args.alpha)
+        else:
+            img.save(out, float32=args.float, alpha=args.alpha)
+    except OSError as e:
+        print(f"{out}: cannot write: {e}", file=sys.stderr)
+        return EXIT_SCENE
+    info = dict(img.stats)
+    info["times"] = {"parse": parse_time, **info["times"], "write": time.perf_counter() - t}
+    if args.stats:
+        print(st.format_table(info))
+    if args.stats_json:
+        Path(args.stats_json).write_text(st.to_json(info) + "\n")
+    return EXIT_OK
+
+
+def main(argv=None) -> int:
+    """Stand-alone entry (`python -m renderer.cli render ...`), for use before lang/cli.py."""
+    parser = argparse.ArgumentParser(prog="whitted")
+    sub = parser.add_subparsers(dest="command", required=True)
+    register(sub)
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

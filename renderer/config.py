@@ -1,0 +1,48 @@
+"""Numba compiler flags and the renderer's named tolerances, in one place.
+
+Every kernel module uses `jit` (serial) or `pjit` (parallel). `error_model='numpy'` keeps IEEE
+semantics (1/0 = inf, no ZeroDivisionError); there is no fastmath anywhere, because the
+watertight triangle test and the NaN checks need exact IEEE behaviour.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numba
+
+JIT_FLAGS = dict(cache=True, error_model="numpy", nogil=True)
+# Kernels that allocate nothing run without Numba's reference counting (`_nrt=False`): with
+# it, every call passing the packed scene would incref and decref each of its arrays
+# (atomically, on counters shared by all threads), which cost more than the ray tests.
+jit = functools.partial(numba.njit, _nrt=False, **JIT_FLAGS)
+jit_alloc = functools.partial(numba.njit, **JIT_FLAGS)  # for kernels that allocate arrays
+pjit = functools.partial(numba.njit, parallel=True, **JIT_FLAGS)
+
+# ------------------------------------------------------------------------------ tolerances
+# Secondary-ray origins move this far, relative to (1 + max|p_i|), along the geometric
+# normal: float64 hit points are good to ~1e-15 relative, so this clears self-hits with a
+# 1e6 margin while staying far below any modelled feature.
+OFFSET_REL = 1e-9
+# The torus hit comes from a quartic whose roots are good to ~1e-10 relative near tangency.
+TORUS_OFFSET_REL = 1e-7
+# CSG classifies a hit by probing each side of it this far (relative, as above): larger than
+# the hit error, so coincident faces of different operands are resolved consistently.
+CSG_PROBE_REL = 1e-7
+# POV-Ray's SHADOW_TOLERANCE: occluders within this distance of the light are ignored.
+SHADOW_TOLERANCE = 1e-3
+# POV-Ray's MAX_DISTANCE: shapes ignore hits farther than this.
+MAX_DISTANCE = 1e7
+# POV-Ray's EPSILON: lights with N.L below this add nothing; also its "is zero" test.
+EPSILON = 1e-10
+# Relative IORs closer to 1 than this give a "continued" ray (POV-Ray's test).
+IOR_EQUAL_TOL = 1e-10
+# POV-Ray's checker bias: integer boundaries belong to the upper cell despite round-off.
+CHECKER_BIAS = 1e-10
+# Slab test: pad t_far by 1 + 2*gamma(3) (Ize 2013) so boxes are never wrongly culled.
+_U = 2.0 ** -53
+SLAB_PAD = 1.0 + 2.0 * (3 * _U) / (1 - 3 * _U)
+# Quartic/cubic root bisection stops at this relative interval width.
+ROOT_TOL = 1e-14
+# Interior lists (objects a ray is inside) hold at most this many entries.
+MAX_INTERIORS = 8

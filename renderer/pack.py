@@ -1,0 +1,630 @@
+"""Pack a scene IR once into flat contiguous arrays: the `Packed` named tuple every kernel
+reads. Nothing here runs per ray.
+
+Objects become *primitives* (one row per sphere, box, ... triangle; inline meshes become
+triangles with world-space vertices). Top-level *items* are primitives or CSG roots; a SAH
+BVH covers the finite items and unbounded ones (planes, ...) are listed apart. `group` and
+`union` outside any other CSG operation are flattened (all their surfaces are kept anyway),
+so CSG nodes exist only where classification is needed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numpy as np
+
+from lang import ir
+from lang.defaults import MATERIAL
+from lang.errors import error_at
+from lang.transform import compose
+from renderer import bvh
+from renderer.config import MAX_INTERIORS
+from renderer.intersect import (K_BOX, K_CONE, K_CYLINDER, K_DISC, K_PLANE, K_SMOOTH,
+                                K_SPHERE, K_TORUS, K_TRIANGLE)
+
+# CSG node operations.
+OP_UNION, OP_MERGE, OP_INTERSECTION, OP_DIFFERENCE, OP_LEAF = range(5)
+_OPS = {"group": OP_UNION, "union": OP_UNION, "merge": OP_MERGE,
+        "intersection": OP_INTERSECTION, "difference": OP_DIFFERENCE}
+# Pigment node kinds.
+P_SOLID, P_CHECKER, P_GRADIENT, P_IMAGE = range(4)
+# Light kinds.
+L_POINT, L_SPOT, L_PARALLEL, L_AREA = range(4)
+_LIGHT_KIND = {"point": L_POINT, "spot": L_SPOT, "parallel": L_PARALLEL, "area": L_AREA}
+# Flags on primitives and items.
+FLAG_INVERSE, FLAG_NO_SHADOW = 1, 2
+
+# Finish / material columns (mat_f).
+M_AMBIENT, M_EMISSION, M_DIFFUSE, M_BRILLIANCE, M_PHONG, M_PHONG_SIZE = 0, 3, 6, 7, 8, 9
+M_SPECULAR, M_SPEC_EXP, M_METALLIC, M_REFL_MIN, M_REFL_MAX, M_FALLOFF = 10, 11, 12, 13, 16, 19
+M_FRESNEL, M_CONSERVE, M_IOR, M_FADE_DIST, M_FADE_POWER, M_FADE_COLOR, M_OPAQUE = (
+    20, 21, 22, 23, 24, 25, 28)
+M_PIGMENT = 29  # root pigment node (as a float)
+N_MAT = 30
+# Light columns (light_f).
+LF_POS, LF_COLOR, LF_DIR, LF_COS_RADIUS, LF_COS_FALLOFF, LF_TIGHTNESS = 0, 3, 6, 9, 10, 11
+LF_FADE_DIST, LF_FADE_POWER, LF_AXIS1, LF_AXIS2, LF_SHADOWLESS = 12, 13, 14, 17, 20
+N_LIGHT = 21
+# Integer light columns (light_i).
+LI_SIZE1, LI_SIZE2, LI_JITTER, LI_SEED, LI_WEIGHTS = range(5)
+# Camera (cam) and settings (settings) columns.
+CAM_ORTHO, CAM_LOCATION, CAM_DIRECTION, CAM_RIGHT, CAM_UP = 0, 1, 4, 7, 10
+S_BACKGROUND, S_AMBIENT_LIGHT, S_MAX_LEVEL, S_ADC, S_WIDTH, S_HEIGHT, S_ALPHA = 0, 3, 6, 7, 8, 9, 10
+
+# Primitive columns: floats (prim_f) and ints (prim_i).
+X_OFW, X_WFO = 18, 30          # object_from_world, world_from_object (3x4 row-major each)
+N_PRIM_F = 42
+I_KIND, I_HASX, I_MAT, I_INTERIOR, I_OBJECT, I_FLAGS, I_PATTERN, I_NODE = range(8)
+# Pigment node columns (pig_f: colour rgbft, pattern_from_parent 3x4, gradient direction).
+PG_COLOR, PG_X, PG_DIR = 0, 5, 17
+N_PIG_F = 20
+LI_KIND = 5
+
+# Few, wide arrays: every array in the tuple costs reference counting at each kernel call.
+Packed = namedtuple("Packed", [
+    "prim_f", "prim_i",            # primitives: params[18] + matrices; kind, material, ...
+    "item_i",                      # top-level items: kind (0 prim, 1 CSG root), index, flags
+    "bvh_f", "bvh_i", "bvh_items", "unbounded",  # BVH boxes (lo, hi); a, n, axis; items
+    "node_i",                      # CSG nodes, pre-order: op, flags, parent, end, prim
+    "mat_f", "interior_ior", "pattern_x",         # materials, interiors, pattern spaces
+    "pig_f", "pig_i", "cmap", "tex_data", "tex_info",  # pigment nodes, colour maps, images
+    "light_f", "light_i", "area_w", "cam", "settings", "init_interiors",
+])
+
+
+# ------------------------------------------------------------------------------ matrices
+def _np(m) -> np.ndarray:
+    return np.array(m, dtype=np.float64)
+
+
+def _rows(m4: np.ndarray) -> np.ndarray:
+    """The 3x4 affine part of a 4x4 matrix, row-major, as 12 floats."""
+    return np.ascontiguousarray(m4[:3, :4]).reshape(12)
+
+
+def _frame(origin, ex, ey, ez) -> np.ndarray:
+    """The matrix taking canonical coordinates to the frame (columns ex, ey, ez, origin)."""
+    m = np.eye(4)
+    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = ex, ey, ez, origin
+    return m
+
+
+def _perpendicular_basis(axis):
+    a = np.asarray(axis, float)
+    a = a / np.linalg.norm(a)
+    t = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e1 = np.cross(a, t)
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(a, e1)
+
+
+def _is_identity(m) -> bool:
+    return bool(np.array_equal(m, np.eye(4)))
+
+
+def _box_corners(lo, hi):
+    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                     for z in (lo[2], hi[2])], float)
+
+
+def _world_bounds(m, lo, hi):
+    pts = _box_corners(lo, hi) @ m[:3, :3].T + m[:3, 3]
+    return pts.min(axis=0), pts.max(axis=0)
+
+
+INF3 = (np.full(3, -np.inf), np.full(3, np.inf))
+
+
+# --------------------------------------------------------------------------------- packer
+class _Packer:
+    def __init__(self, scene: ir.Scene, width: int, height: int, alpha: bool):
+        self.scene = scene
+        self.width, self.height, self.alpha = width, height, alpha
+        self.prims: list[dict] = []
+        self.nodes: list[dict] = []
+        self.items: list[tuple[int, int, int]] = []  # (kind 0 prim / 1 csg, index, flags)
+        self.item_bounds: list[tuple] = []
+        self.mats: dict[int, int] = {}
+        self.mat_rows: list[np.ndarray] = []
+        self.interiors: list[float] = []
+        self.patterns: list[np.ndarray] = []
+        self.pig_nodes: list[dict] = []
+        self.pig_ids: dict[int, int] = {}
+        self.cmap: list[list[float]] = []
+        self.textures: list[np.ndarray] = []
+        self.tex_ids: dict[str, int] = {}
+        self.material_objects: list = []  # keeps ids() stable
+
+    # ---- materials and pigments
+    def material(self, m: ir.Material) -> int:
+        key = id(m)
+        if key in self.mats:
+            return self.mats[key]
+        self.material_objects.append(m)
+        f, it = m.finish, m.interior
+        row = np.zeros(N_MAT)
+        row[M_AMBIENT:M_AMBIENT + 3] = f.ambient
+        row[M_EMISSION:M_EMISSION + 3] = f.emission
+        row[M_DIFFUSE], row[M_BRILLIANCE] = f.diffuse, f.brilliance
+        row[M_PHONG], row[M_PHONG_SIZE] = f.phong, f.phong_size
+        row[M_SPECULAR] = f.specular
+        row[M_SPEC_EXP] = 1.0 / f.roughness if f.roughness != 0 else 0.0  # POV stores 1/r
+        row[M_METALLIC] = f.metallic
+        row[M_REFL_MIN:M_REFL_MIN + 3] = f.reflection.min
+        row[M_REFL_MAX:M_REFL_MAX + 3] = f.reflection.max
+        row[M_FALLOFF] = f.reflection.falloff
+        row[M_FRESNEL] = 1.0 if f.reflection.fresnel else 0.0
+        row[M_CONSERVE] = 1.0 if f.conserve_energy else 0.0
+        row[M_IOR] = it.ior
+        row[M_FADE_DIST], row[M_FADE_POWER] = it.fade_distance, it.fade_power
+        row[M_FADE_COLOR:M_FADE_COLOR + 3] = it.fade_color
+        row[M_OPAQUE] = 0.0 if _maybe_transparent(m.pigment) else 1.0
+        self.mats[key] = len(self.mat_rows)
+        self.mat_rows.append(row)
+        row[M_PIGMENT] = self.pigment(m.pigment)
+        return self.mats[key]
+
+    def pigment(self, p) -> int:
+        if id(p) in self.pig_ids:
+            return self.pig_ids[id(p)]
+        node = dict(kind=P_SOLID, color=np.zeros(5), a=0, b=0, x=_rows(np.eye(4)),
+                    dir=np.zeros(3))
+        me = len(self.pig_nodes)
+        self.pig_nodes.append(node)
+        self.pig_ids[id(p)] = me
+        if isinstance(p, ir.Solid):
+            c = p.color
+            node["color"] = np.array([c.r, c.g, c.b, c.filter, c.transmit])
+            return me
+        pattern_from_parent = np.linalg.inv(_np(compose(p.transforms)))
+        node["x"] = _rows(pattern_from_parent)
+        if isinstance(p, ir.Checker):
+            node["kind"] = P_CHECKER
+            node["a"] = self.pigment(p.even)
+            node["b"] = self.pigment(p.odd)
+        elif isinstance(p, ir.Gradient):
+            node["kind"] = P_GRADIENT
+            d = np.array(p.direction, float)
+            node["dir"] = d / np.linalg.norm(d)
+            node["a"] = len(self.cmap)
+            node["b"] = len(p.color_map)
+            for v, c in p.color_map:
+                self.cmap.append([v, c.r, c.g, c.b, c.filter, c.transmit])
+        elif isinstance(p, ir.ImageMap):
+            node["kind"] = P_IMAGE
+            node["a"] = self.texture(p)
+            node["b"] = (1 if p.interpolate == "bilinear" else 0) | (2 if p.once else 0)
+        return me
+
+    def texture(self, p: ir.ImageMap) -> int:
+        if p.file in self.tex_ids:
+            return self.tex_ids[p.file]
+        from renderer.image import load_texture
+        try:
+            data = load_texture(p.file)
+        except Exception as e:  # unreadable or missing image: a scene error
+            raise error_at(p.pos, f"cannot read image map {p.file!r}: {e}") from None
+        self.tex_ids[p.file] = len(self.textures)
+        self.textures.append(np.ascontiguousarray(data, dtype=np.float32))
+        return self.tex_ids[p.file]
+
+    # ---- objects
+    def walk(self, obj: ir.Object, parent_m, inherited, parent_node, top, flags):
+        m = parent_m @ _np(compose(obj.transforms))
+        if obj.material is not None:
+            mat = self.material(obj.material)
+            owner = self.owner(obj.material, m)
+        elif inherited is not None:
+            mat, owner = inherited
+        else:
+            mat = self.material(MATERIAL)
+            owner = self.owner(MATERIAL, m)
+        flags = flags | (FLAG_NO_SHADOW if obj.no_shadow else 0)
+        inv = FLAG_INVERSE if obj.inverse else 0
+        shape = obj.shape
+        if isinstance(shape, ir.Csg):
+            op = _OPS[shape.op]
+            if op == OP_UNION and parent_node is None:
+                for child in shape.children:  # flattened: every surface is kept anyway
+                    self.walk(child, m, (mat, owner), None, top, flags)
+                return
+            node = self.new_node(op, flags | inv, parent_node)
+            for child in shape.children:
+                self.walk(child, m, (mat, owner), node, top, flags)
+            self.nodes[node]["end"] = len(self.nodes)
+            if parent_node is None:
+                self.add_item(1, node, flags)
+            return
+        if isinstance(shape, ir.Mesh):
+            if shape.file is not None:
+                raise error_at(shape.pos, "mesh files are not supported by the renderer yet")
+            node = None
+            if parent_node is not None:  # a mesh in CSG is a union of its triangles
+                node = self.new_node(OP_UNION, flags | inv, parent_node)
+            v = np.array(shape.vertices, float).reshape(-1, 3)
+            nrm = np.array(shape.normals, float).reshape(-1, 3)
+            for face in shape.faces:
+                a, b, c = (tuple(v[i]) for i in face)
+                if len(nrm):
+                    tri = ir.SmoothTriangle(a, b, c, *(tuple(nrm[i]) for i in face))
+                else:
+                    tri = ir.Triangle(a, b, c)
+                self.leaf(tri, m, mat, owner, node, top, flags | inv)
+            if node is not None:
+                self.nodes[node]["end"] = len(self.nodes)
+            return
+        self.leaf(shape, m, mat, owner, parent_node, top, flags | inv)
+
+    def owner(self, material: ir.Material, m) -> tuple:
+        """A new interior (POV-Ray gives each object with a material its own) and the
+        pattern space of that material: the owner's full transform."""
+        self.interiors.append(material.interior.ior)
+        self.patterns.append(_rows(np.linalg.inv(m)))
+        return len(self.interiors) - 1, len(self.patterns) - 1
+
+    def new_node(self, op, flags, parent):
+        self.nodes.append(dict(op=op, flags=flags, parent=-1 if parent is None else parent,
+                               end=-1, prim=-1))
+        return len(self.nodes) - 1
+
+    def leaf(self, shape, m, mat, owner, parent_node, top, flags):
+        kind, params, local_m, lo, hi = _primitive(shape)
+        full = m @ local_m
+        if kind in (K_TRIANGLE, K_SMOOTH):
+            # Bake the transform: world-space vertices, normals by the inverse transpose.
+            pts = params[:9].reshape(3, 3) @ full[:3, :3].T + full[:3, 3]
+            params = params.copy()
+            params[:9] = pts.reshape(9)
+            if kind == K_SMOOTH:
+                nt = np.linalg.inv(full[:3, :3]).T
+                ns = params[9:18].reshape(3, 3) @ nt.T
+                ns /= np.linalg.norm(ns, axis=1, keepdims=True)
+                params[9:18] = ns.reshape(9)
+            full = np.eye(4)
+            lo, hi = pts.min(axis=0), pts.max(axis=0)
+        elif lo is not None:
+            lo, hi = _world_bounds(full, lo, hi)
+        if np.linalg.det(full[:3, :3]) == 0.0:
+            raise error_at(shape.pos, "singular transform (a scale of zero?)")
+        prim = dict(kind=kind, p=params, hasx=0 if _is_identity(full) else 1,
+                    ofw=_rows(np.linalg.inv(full)), wfo=_rows(full), mat=mat,
+                    interior=owner[0], pattern=owner[1], object=top, flags=flags, node=-1,
+                    lo=lo, hi=hi)
+        self.prims.append(prim)
+        pi = len(self.prims) - 1
+        if parent_node is not None:
+            node = self.new_node(OP_LEAF, flags, parent_node)
+            self.nodes[node]["prim"] = pi
+            self.nodes[node]["end"] = node + 1
+            prim["node"] = node
+        else:
+            self.add_item(0, pi, flags)
+
+    def add_item(self, kind, index, flags):
+        self.items.append((kind, index, flags))
+
+    # ---- bounds
+    def node_bounds(self, n):
+        nd = self.nodes[n]
+        if nd["op"] == OP_LEAF:
+            p = self.prims[nd["prim"]]
+            b = (p["lo"], p["hi"]) if p["lo"] is not None else INF3
+        else:
+            kids = self.children(n)
+            bs = [self.node_bounds(k) for k in kids]
+            if nd["op"] == OP_INTERSECTION:
+                b = (np.max([x[0] for x in bs], axis=0), np.min([x[1] for x in bs], axis=0))
+            elif nd["op"] == OP_DIFFERENCE:
+                b = bs[0]
+            else:
+                b = (np.min([x[0] for x in bs], axis=0), np.max([x[1] for x in bs], axis=0))
+        if nd["flags"] & FLAG_INVERSE:
+            return INF3
+        return b
+
+    def children(self, n):
+        out, k = [], n + 1
+        while k < self.nodes[n]["end"]:
+            out.append(k)
+            k = self.nodes[k]["end"]
+        return out
+
+
+def _primitive(shape):
+    """(kind, params[18], object_from_canonical 4x4, canonical bounds lo, hi or None)."""
+    p = np.zeros(18)
+    eye = np.eye(4)
+    if isinstance(shape, ir.Sphere):
+        p[:3], p[3] = shape.center, shape.radius
+        c, r = np.array(shape.center), shape.radius
+        return K_SPHERE, p, eye, c - r, c + r
+    if isinstance(shape, ir.Plane):
+        n = np.array(shape.normal, float)
+        p[:3], p[3] = n / np.linalg.norm(n), shape.offset
+        return K_PLANE, p, eye, None, None
+    if isinstance(shape, ir.Box):
+        lo = np.minimum(shape.corner1, shape.corner2)
+        hi = np.maximum(shape.corner1, shape.corner2)
+        p[:3], p[3:6] = lo, hi
+        return K_BOX, p, eye, lo, hi
+    if isinstance(shape, (ir.Cylinder, ir.Cone)):
+        base, cap = np.array(shape.base, float), np.array(shape.cap, float)
+        axis = cap - base
+        e1, e2 = _perpendicular_basis(axis)
+        if isinstance(shape, ir.Cylinder):
+            r = shape.radius
+            p[0] = 1.0 if shape.open else 0.0
+            return (K_CYLINDER, p, _frame(base, e1 * r, e2 * r, axis),
+                    np.array([-1.0, -1.0, 0.0]), np.array([1.0, 1.0, 1.0]))
+        p[0], p[1], p[2] = shape.base_radius, shape.cap_radius, 1.0 if shape.open else 0.0
+        rm = max(shape.base_radius, shape.cap_radius)
+        return (K_CONE, p, _frame(base, e1, e2, axis), np.array([-rm, -rm, 0.0]),
+                np.array([rm, rm, 1.0]))
+    if isinstance(shape, ir.Disc):
+        n = np.array(shape.normal, float)
+        n /= np.linalg.norm(n)
+        e1, e2 = _perpendicular_basis(n)
+        p[0], p[1] = shape.radius, shape.hole_radius
+        r = shape.radius
+        return (K_DISC, p, _frame(np.array(shape.center, float), e1, e2, n),
+                np.array([-r, -r, 0.0]), np.array([r, r, 0.0]))
+    if isinstance(shape, ir.Torus):
+        p[0], p[1] = shape.major, shape.minor
+        e = shape.major + shape.minor
+        return K_TORUS, p, eye, np.array([-e, -shape.minor, -e]), np.array([e, shape.minor, e])
+    if isinstance(shape, ir.Triangle):
+        p[:9] = np.array([shape.a, shape.b, shape.c], float).reshape(9)
+        return K_TRIANGLE, p, eye, None, None
+    if isinstance(shape, ir.SmoothTriangle):
+        p[:9] = np.array([shape.a, shape.b, shape.c], float).reshape(9)
+        ns = np.array([shape.na, shape.nb, shape.nc], float)
+        p[9:] = (ns / np.linalg.norm(ns, axis=1, keepdims=True)).reshape(9)
+        return K_SMOOTH, p, eye, None, None
+    raise TypeError(shape)
+
+
+def _maybe_transparent(p) -> bool:
+    if isinstance(p, ir.Solid):
+        return p.color.filter > 0 or p.color.transmit > 0
+    if isinstance(p, ir.Checker):
+        return _maybe_transparent(p.even) or _maybe_transparent(p.odd)
+    if isinstance(p, ir.Gradient):
+        return any(c.filter > 0 or c.transmit > 0 for _, c in p.color_map)
+    return True  # image maps may carry alpha
+
+
+# --------------------------------------------------------------------------- camera, lights
+def camera_basis(cam: ir.Camera, width: int, height: int):
+    """POV-Ray's camera modifiers, applied in its fixed order (pov-semantics 1.3):
+    right, direction, angle, up, sky, location, look_at. Returns (direction, right, up)."""
+    right = np.array(cam.right if cam.right is not None else (width / height, 0.0, 0.0), float)
+    direction = np.array(cam.direction, float)
+    up = np.array(cam.up, float)
+    if cam.angle is not None and cam.kind == "perspective":
+        direction = direction / np.linalg.norm(direction) * (
+            np.linalg.norm(right) / math.tan(math.radians(cam.angle) / 2.0) / 2.0)
+    loc, look = np.array(cam.location, float), np.array(cam.look_at, float)
+    dl, ul, rl = (np.linalg.norm(direction), np.linalg.norm(up), np.linalg.norm(right))
+    handed = np.dot(np.cross(up, direction), right)
+    d = look - loc
+    if np.linalg.norm(d) > 0:
+        d = d / np.linalg.norm(d)
+        r = np.cross(np.array(cam.sky, float), d)
+        if np.linalg.norm(r) > 1e-10:
+            r = r / np.linalg.norm(r)
+            u = np.cross(d, r)
+            direction, right, up = d * dl, r * (rl if handed > 0 else -rl), u * ul
+    if cam.kind == "orthographic" and cam.angle is not None:
+        s = np.linalg.norm(look - loc) / np.linalg.norm(direction)
+        right, up = right * s, up * s
+    return direction, right, up
+
+
+def area_weights(n1: int, n2: int) -> np.ndarray:
+    """POV-Ray's recursive area-light averaging with full subdivision, as fixed weights on
+    the n1 x n2 sample grid (tent weights for 2^k + 1, a plain mean for even sizes)."""
+    w = np.zeros((n1, n2))
+
+    def subset(u1, v1, u2, v2, weight):
+        if (u2 - u1 > 1) or (v2 - v1 > 1):
+            nu1, nv1 = (u1 + u2) // 2, (v1 + v2) // 2
+            nu2, nv2 = int((u1 + u2) / 2.0 + 0.5), int((v1 + v2) / 2.0 + 0.5)
+            q = weight / 4.0
+            subset(u1, v1, nu1, nv1, q)
+            subset(nu2, v1, u2, nv1, q)
+            subset(u1, nv2, nu1, v2, q)
+            subset(nu2, nv2, u2, v2, q)
+            return
+        for u, v in ((u1, v1), (u2, v1), (u1, v2), (u2, v2)):
+            w[u, v] += weight / 4.0
+
+    subset(0, 0, n1 - 1, n2 - 1, 1.0)
+    return w
+
+
+def _pack_lights(scene, area_w: list):
+    n = len(scene.lights)
+    lf = np.zeros((n, N_LIGHT))
+    li = np.zeros((n, 6), np.int64)
+    for i, L in enumerate(scene.lights):
+        lf[i, LF_POS:LF_POS + 3] = L.location
+        lf[i, LF_COLOR:LF_COLOR + 3] = L.color
+        d = np.array(L.point_at, float) - np.array(L.location, float)
+        lf[i, LF_DIR:LF_DIR + 3] = d / np.linalg.norm(d) if np.linalg.norm(d) > 0 else (0, 0, 1)
+        lf[i, LF_COS_RADIUS] = math.cos(math.radians(L.radius))
+        lf[i, LF_COS_FALLOFF] = math.cos(math.radians(L.falloff))
+        lf[i, LF_TIGHTNESS] = L.tightness
+        lf[i, LF_FADE_DIST], lf[i, LF_FADE_POWER] = L.fade_distance, L.fade_power
+        lf[i, LF_AXIS1:LF_AXIS1 + 3] = L.axis1
+        lf[i, LF_AXIS2:LF_AXIS2 + 3] = L.axis2
+        lf[i, LF_SHADOWLESS] = 1.0 if L.shadowless else 0.0
+        n1, n2 = (max(1, L.size1), max(1, L.size2)) if L.kind == "area" else (1, 1)
+        li[i] = (n1, n2, 1 if L.jitter else 0, L.seed, len(area_w), _LIGHT_KIND[L.kind])
+        area_w.extend(area_weights(n1, n2).reshape(-1))
+    return lf, li
+
+
+# ------------------------------------------------------------------------ inside (Python)
+def _inside_prim(prim, p) -> bool:
+    m = np.eye(4)
+    m[:3, :4] = prim["ofw"].reshape(3, 4)
+    x = m[:3, :3] @ p + m[:3, 3]
+    k, a = prim["kind"], prim["p"]
+    if k == K_SPHERE:
+        return float(np.sum((x - a[:3]) ** 2)) < a[3] ** 2
+    if k == K_PLANE:
+        return float(np.dot(a[:3], x)) < a[3]
+    if k == K_BOX:
+        return bool(np.all(a[:3] < x) and np.all(x < a[3:6]))
+    if k in (K_CYLINDER, K_CONE):
+        r1, r2 = (1.0, 1.0) if k == K_CYLINDER else (a[0], a[1])
+        rz = r1 + (r2 - r1) * x[2]
+        return 0.0 < x[2] < 1.0 and x[0] ** 2 + x[1] ** 2 < rz * rz
+    if k == K_DISC:
+        return x[2] < 0.0
+    if k == K_TORUS:
+        q = math.hypot(x[0], x[2]) - a[0]
+        return q * q + x[1] ** 2 < a[1] ** 2
+    return False
+
+
+def _inside_node(pk: _Packer, n, p) -> bool:
+    nd = pk.nodes[n]
+    op = nd["op"]
+    if op == OP_LEAF:
+        v = _inside_prim(pk.prims[nd["prim"]], p)
+    else:
+        vals = [_inside_node(pk, k, p) for k in pk.children(n)]
+        if op == OP_INTERSECTION:
+            v = all(vals)
+        elif op == OP_DIFFERENCE:
+            v = vals[0] and not any(vals[1:])
+        else:
+            v = any(vals)
+    return v != bool(nd["flags"] & FLAG_INVERSE)
+
+
+# ------------------------------------------------------------------------------- pack()
+def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
+         alpha: bool = False) -> Packed:
+    width = width or scene.settings.width
+    height = height or scene.settings.height
+    pk = _Packer(scene, width, height, alpha)
+    for top, obj in enumerate(scene.objects):
+        pk.walk(obj, np.eye(4), None, None, top, 0)
+
+    # Items: bounded ones go into the BVH, the rest are tested one by one.
+    bounded, lo, hi, unbounded = [], [], [], []
+    for i, (kind, index, _) in enumerate(pk.items):
+        if kind == 0:
+            p = pk.prims[index]
+            b = (p["lo"], p["hi"]) if p["lo"] is not None else INF3
+            if p["flags"] & FLAG_INVERSE:
+                b = INF3
+        else:
+            b = pk.node_bounds(index)
+        if np.all(np.isfinite(b[0])) and np.all(np.isfinite(b[1])) and np.all(b[0] <= b[1]):
+            bounded.append(i)
+            lo.append(b[0])
+            hi.append(b[1])
+        elif not (np.all(np.isfinite(b[0])) and np.all(b[0] > b[1])):
+            unbounded.append(i)  # (an empty intersection is dropped)
+    b_lo, b_hi, b_a, b_n, b_axis, b_items = bvh.build(np.array(lo).reshape(-1, 3),
+                                                      np.array(hi).reshape(-1, 3))
+    bvh_items = np.array(bounded, np.int32)[b_items] if len(bounded) else np.zeros(0, np.int32)
+
+    # The camera's interior list: every object containing the camera (pov-semantics 1.4).
+    init = np.zeros(MAX_INTERIORS + 1, np.int32)
+    loc = np.array(scene.camera.location, float)
+    seen = []
+    for kind, index, _ in pk.items:
+        if kind == 0:
+            p = pk.prims[index]
+            inside = _inside_prim(p, loc) != bool(p["flags"] & FLAG_INVERSE)
+            owner = p["interior"]
+        else:
+            inside = _inside_node(pk, index, loc)
+            owner = pk.prims[_first_leaf(pk, index)]["interior"]
+        if inside and owner not in seen and len(seen) < MAX_INTERIORS:
+            seen.append(owner)
+    init[0] = len(seen)
+    init[1:1 + len(seen)] = seen
+
+    area_w: list[float] = []
+    lf, li = _pack_lights(scene, area_w)
+
+    direction, right, up = camera_basis(scene.camera, width, height)
+    cam = np.zeros(13)
+    cam[CAM_ORTHO] = 1.0 if scene.camera.kind == "orthographic" else 0.0
+    cam[CAM_LOCATION:CAM_LOCATION + 3] = scene.camera.location
+    cam[CAM_DIRECTION:CAM_DIRECTION + 3] = direction
+    cam[CAM_RIGHT:CAM_RIGHT + 3] = right
+    cam[CAM_UP:CAM_UP + 3] = up
+
+    st = scene.settings
+    settings = np.zeros(11)
+    bg = st.background
+    settings[S_BACKGROUND:S_BACKGROUND + 3] = np.array(bg.rgb) * (1.0 - bg.transmit)
+    settings[S_AMBIENT_LIGHT:S_AMBIENT_LIGHT + 3] = st.ambient_light
+    settings[S_MAX_LEVEL] = st.max_trace_level
+    settings[S_ADC] = st.adc_bailout
+    settings[S_WIDTH], settings[S_HEIGHT] = width, height
+    settings[S_ALPHA] = 1.0 if alpha else 0.0
+
+    tex_info = np.zeros((len(pk.textures), 3), np.int64)
+    off = 0
+    for i, t in enumerate(pk.textures):
+        tex_info[i] = (off, t.shape[1], t.shape[0])
+        off += t.size
+    tex_data = (np.concatenate([t.reshape(-1) for t in pk.textures]).astype(np.float32)
+                if pk.textures else np.zeros(0, np.float32))
+
+    prim_f = np.zeros((len(pk.prims), N_PRIM_F))
+    prim_i = np.zeros((len(pk.prims), 8), np.int32)
+    for i, p in enumerate(pk.prims):
+        prim_f[i, :18], prim_f[i, X_OFW:X_OFW + 12], prim_f[i, X_WFO:X_WFO + 12] = (
+            p["p"], p["ofw"], p["wfo"])
+        prim_i[i] = (p["kind"], p["hasx"], p["mat"], p["interior"], p["object"], p["flags"],
+                     p["pattern"], p["node"])
+    pig_f = np.zeros((len(pk.pig_nodes), N_PIG_F))
+    pig_i = np.zeros((len(pk.pig_nodes), 3), np.int32)
+    for i, g in enumerate(pk.pig_nodes):
+        pig_f[i, PG_COLOR:PG_COLOR + 5], pig_f[i, PG_X:PG_X + 12] = g["color"], g["x"]
+        pig_f[i, PG_DIR:PG_DIR + 3] = g["dir"]
+        pig_i[i] = (g["kind"], g["a"], g["b"])
+    node_i = np.array([(n["op"], n["flags"], n["parent"], n["end"], n["prim"])
+                       for n in pk.nodes], np.int32).reshape(-1, 5)
+
+    def mat2(rows, width_):
+        return np.ascontiguousarray(np.array(rows, dtype=np.float64).reshape(-1, width_))
+
+    return Packed(
+        prim_f=prim_f, prim_i=prim_i,
+        item_i=np.array(pk.items, np.int32).reshape(-1, 3),
+        bvh_f=np.ascontiguousarray(np.hstack([b_lo, b_hi])),
+        bvh_i=np.ascontiguousarray(np.stack([b_a, b_n, b_axis], axis=1).astype(np.int32)),
+        bvh_items=np.ascontiguousarray(bvh_items, np.int32),
+        unbounded=np.array(unbounded, np.int32), node_i=node_i,
+        mat_f=mat2(pk.mat_rows, N_MAT), interior_ior=np.array(pk.interiors, np.float64),
+        pattern_x=mat2(pk.patterns, 12), pig_f=pig_f, pig_i=pig_i, cmap=mat2(pk.cmap, 6),
+        tex_data=tex_data, tex_info=tex_info, light_f=np.ascontiguousarray(lf), light_i=li,
+        area_w=np.array(area_w, np.float64), cam=cam, settings=settings, init_interiors=init,
+    )
+
+
+def _first_leaf(pk, node):
+    n = node
+    while pk.nodes[n]["op"] != OP_LEAF:
+        n += 1
+    return pk.nodes[n]["prim"]
+
+
+def max_csg_leaves(S: Packed) -> int:
+    """The largest number of leaves under one CSG root (sizes the kernels' scratch)."""
+    best = 0
+    for kind, r, _ in S.item_i:
+        if kind == 1:
+            best = max(best, int(np.sum(S.node_i[r:S.node_i[r, 3], 4] >= 0)))
+    return best

@@ -1,0 +1,133 @@
+"""`render()`: validate and prepare in Python, then run the kernels band by band."""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numba
+import numpy as np
+
+from lang import ir
+from renderer import pack as P
+from renderer import specialise, stats as st
+from renderer.image import Image
+
+BAND_ROWS = 8  # rows per kernel call: keeps the progress bar live at negligible cost
+
+
+class _Progress:
+    def __init__(self, total: int, enabled: bool):
+        self.total, self.enabled, self.done = total, enabled, 0
+        self.t0 = time.perf_counter()
+
+    def step(self, n: int):
+        self.done += n
+        if self.enabled:
+            frac = self.done / max(self.total, 1)
+            bar = "#" * int(frac * 40)
+            sys.stderr.write(f"\rrendering [{bar:<40}] {100 * frac:5.1f}% "
+                             f"{time.perf_counter() - self.t0:6.1f}s")
+            sys.stderr.flush()
+
+    def close(self):
+        if self.enabled:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+
+
+def render(scene: ir.Scene, width: int | None = None, height: int | None = None,
+           antialias: ir.Antialias | None = None, threads: int | None = None,
+           alpha: bool = False, kernel: str = "auto", progress: bool = False) -> Image:
+    """Render a scene to an `Image` (linear float32 RGB, alpha, object ids, and `.stats`).
+
+    width/height/antialias override the scene's settings. `kernel='auto'` compiles only
+    the features the scene uses; `'all'` uses the all-features kernel. `alpha=True` makes
+    pixels where the camera sees nothing transparent black (POV-Ray's +UA).
+    """
+    if kernel not in ("auto", "all"):
+        raise ValueError(f"kernel must be 'auto' or 'all', got {kernel!r}")
+    width = int(width or scene.settings.width)
+    height = int(height or scene.settings.height)
+    if width < 1 or height < 1:
+        raise ValueError(f"image size must be positive, got {width}x{height}")
+    aa = antialias or scene.settings.antialias
+    if aa.method not in ir.AA_METHODS:
+        raise ValueError(f"unknown antialias method {aa.method!r}")
+    times = {}
+
+    t = time.perf_counter()
+    S = P.pack(scene, width, height, alpha)
+    csg_leaves = P.max_csg_leaves(S)
+    times["pack"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    flags = specialise.flags_for(S)
+    K = specialise.kernel_module(None if kernel == "all" else flags)
+    names = specialise.feature_names(flags if kernel == "auto" else
+                                     {k: True for k in specialise.FLAGS})
+    rgb = np.zeros((height, width, 3), np.float64)
+    alpha_ = np.zeros((height, width), np.float64)
+    ids = np.full((height, width), -1, np.int32)
+    counters = np.zeros((height + 1, st.N_COUNTERS), np.int64)
+    method, n = aa.method, max(1, int(aa.samples))
+    corners = np.zeros((height + 1, width + 1, 4)) if method == "adaptive" else None
+    # Calls over zero rows compile the kernels without rendering (timed as "compile").
+    if method == "adaptive":
+        K.corner_rows(S, 0, 0, csg_leaves, corners, counters)
+        K.adaptive_rows(S, 0, 0, max(1, aa.depth), aa.threshold, csg_leaves, corners, rgb,
+                        alpha_, ids, counters)
+    else:
+        K.render_rows(S, 0, 0, n if method != "none" else 1, method == "pov", csg_leaves, rgb,
+                      alpha_, ids, counters)
+        if method == "pov" and aa.threshold > 0:
+            K.refine_rows(S, 0, 0, n, aa.threshold, csg_leaves, rgb.copy(), rgb, alpha_,
+                          counters)
+    times["compile"] = time.perf_counter() - t
+
+    old_threads = numba.get_num_threads()
+    if threads:
+        numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
+    old_chunk = numba.get_parallel_chunksize()
+    numba.set_parallel_chunksize(1)  # rows cost unequal amounts: hand them out one by one
+    t = time.perf_counter()
+    try:
+        if method == "adaptive":
+            bar = _Progress(2 * height + 1, progress)
+            for r0 in range(0, height + 1, BAND_ROWS):
+                r1 = min(height + 1, r0 + BAND_ROWS)
+                K.corner_rows(S, r0, r1, csg_leaves, corners, counters[r0:r1])
+                bar.step(r1 - r0)
+            for r0 in range(0, height, BAND_ROWS):
+                r1 = min(height, r0 + BAND_ROWS)
+                K.adaptive_rows(S, r0, r1, max(1, aa.depth), aa.threshold, csg_leaves, corners,
+                                rgb, alpha_, ids, counters[r0:r1])
+                bar.step(r1 - r0)
+        else:
+            refine = method == "pov" and aa.threshold > 0
+            bar = _Progress(height * (2 if refine else 1), progress)
+            first_n = 1 if method == "none" or refine else n
+            for r0 in range(0, height, BAND_ROWS):
+                r1 = min(height, r0 + BAND_ROWS)
+                K.render_rows(S, r0, r1, first_n, method == "pov", csg_leaves, rgb, alpha_, ids,
+                              counters[r0:r1])
+                bar.step(r1 - r0)
+            if refine:
+                centre = rgb.copy()
+                for r0 in range(0, height, BAND_ROWS):
+                    r1 = min(height, r0 + BAND_ROWS)
+                    K.refine_rows(S, r0, r1, n, aa.threshold, csg_leaves, centre, rgb, alpha_,
+                                  counters[r0:r1])
+                    bar.step(r1 - r0)
+        bar.close()
+    finally:
+        numba.set_parallel_chunksize(old_chunk)
+        numba.set_num_threads(old_threads)
+    times["render"] = time.perf_counter() - t
+
+    info = st.summarize(counters)
+    info.update(width=width, height=height, antialias=method, features=names,
+                kernel=K.__name__, threads=int(threads or old_threads), times=times)
+    if not alpha:
+        alpha_[:] = np.clip(alpha_, 0.0, 1.0)
+    return Image(rgb.astype(np.float32), alpha_.astype(np.float32), ids, stats=info)

@@ -1,0 +1,116 @@
+"""Kernels specialised per scene: the features a scene uses become compile-time constants.
+
+`kernel.py` is the template. For a feature set, a copy with its flag block rewritten is
+written once into the kernel cache (`$WHITTED_CACHE_DIR`, default `~/.cache/whitted`) and
+imported from there, so Numba's `cache=True` keeps its machine code next to it and a second
+run starts fast. Closures over jitted functions would never hit Numba's cache; a module per
+feature set does. The module name carries a hash of every renderer source file and Numba's
+version, so an edit never reuses a stale kernel. With every flag on, `renderer.kernel` itself
+is the kernel (the all-features kernel).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import os
+import re
+import sys
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from renderer import pack as P
+
+_HERE = Path(__file__).resolve().parent
+_TEMPLATE = _HERE / "kernel.py"
+_BLOCK = re.compile(r"# --- FEATURE FLAGS BEGIN.*?# --- FEATURE FLAGS END ---", re.S)
+FLAGS = tuple(re.findall(r"^(F_[A-Z_]+) = True$", _BLOCK.search(_TEMPLATE.read_text()).group(0),
+                         re.M))
+_loaded: dict[str, object] = {}
+
+
+def cache_dir() -> Path:
+    d = Path(os.environ.get("WHITTED_CACHE_DIR") or Path.home() / ".cache" / "whitted")
+    d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+def flags_for(S: P.Packed) -> dict[str, bool]:
+    """The flags a packed scene needs: exact, from the arrays themselves."""
+    kinds = set(int(k) for k in S.prim_i[:, P.I_KIND])
+    from renderer.intersect import (K_BOX, K_CONE, K_CYLINDER, K_DISC, K_PLANE, K_SMOOTH,
+                                    K_SPHERE, K_TORUS, K_TRIANGLE)
+    m = S.mat_f
+    transparent = m[:, P.M_OPAQUE] == 0.0
+    lk = set(int(k) for k in S.light_i[:, P.LI_KIND])
+    lf = S.light_f
+    area = S.light_i[:, P.LI_KIND] == P.L_AREA
+    pk = set(int(k) for k in S.pig_i[:, 0])
+    f = {
+        "F_SPHERE": K_SPHERE in kinds, "F_PLANE": K_PLANE in kinds, "F_BOX": K_BOX in kinds,
+        "F_CYLINDER": K_CYLINDER in kinds, "F_CONE": K_CONE in kinds,
+        "F_DISC": K_DISC in kinds, "F_TORUS": K_TORUS in kinds,
+        "F_TRIANGLE": K_TRIANGLE in kinds, "F_SMOOTH": K_SMOOTH in kinds,
+        "F_CSG": bool(np.any(S.item_i[:, 0] == 1)),
+        "F_SPOT": P.L_SPOT in lk, "F_PARALLEL": P.L_PARALLEL in lk, "F_AREA": P.L_AREA in lk,
+        "F_JITTER": bool(np.any(S.light_i[area, P.LI_JITTER])) if area.any() else False,
+        "F_LIGHT_FADE": bool(np.any((lf[:, P.LF_FADE_POWER] > 0)
+                                    & (np.abs(lf[:, P.LF_FADE_DIST]) > 1e-10))),
+        "F_SHADOWLESS": bool(np.any(lf[:, P.LF_SHADOWLESS] != 0)),
+        "F_NO_SHADOW": bool(np.any(S.item_i[:, 2] & P.FLAG_NO_SHADOW)),
+        "F_EMISSION": bool(np.any(m[:, P.M_EMISSION:P.M_EMISSION + 3] != 0)),
+        "F_BRILLIANCE": bool(np.any(m[:, P.M_BRILLIANCE] != 1.0)),
+        "F_PHONG": bool(np.any(m[:, P.M_PHONG] > 0)),
+        "F_SPECULAR": bool(np.any(m[:, P.M_SPECULAR] > 0)),
+        "F_METALLIC": bool(np.any(m[:, P.M_METALLIC] > 0)),
+        "F_REFLECTION": bool(np.any(m[:, P.M_REFL_MIN:P.M_REFL_MAX + 3] != 0)),
+        "F_FRESNEL": bool(np.any(m[:, P.M_FRESNEL] != 0)),
+        "F_TRANSPARENCY": bool(np.any(transparent)),
+        "F_REFRACTION": bool(np.any(transparent)) and bool(np.any(S.interior_ior != 1.0)),
+        "F_INTERIOR_FADE": bool(np.any(transparent & (m[:, P.M_FADE_DIST] != 0))),
+        "F_CONSERVE": bool(np.any(transparent & (m[:, P.M_CONSERVE] != 0))),
+        "F_CHECKER": P.P_CHECKER in pk, "F_GRADIENT": P.P_GRADIENT in pk,
+        "F_IMAGE_MAP": P.P_IMAGE in pk,
+    }
+    assert set(f) == set(FLAGS), set(FLAGS) ^ set(f)
+    return f
+
+
+def feature_names(flags: dict[str, bool]) -> list[str]:
+    return [k[2:].lower() for k in FLAGS if flags[k]]
+
+
+def _sources_digest() -> str:
+    h = hashlib.sha256(numba.__version__.encode())
+    for p in sorted(_HERE.glob("*.py")):
+        h.update(p.name.encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()
+
+
+def kernel_module(flags: dict[str, bool] | None = None):
+    """The kernel module for `flags` (None or all on: the all-features `renderer.kernel`)."""
+    if flags is None or all(flags.values()):
+        from renderer import kernel
+        return kernel
+    text = _TEMPLATE.read_text()
+    block = "# --- FEATURE FLAGS BEGIN (generated) ---\n" + "".join(
+        f"{k} = {bool(flags[k])}\n" for k in FLAGS) + "# --- FEATURE FLAGS END ---"
+    text = _BLOCK.sub(block, text, count=1)
+    key = hashlib.sha256((_sources_digest() + block).encode()).hexdigest()[:20]
+    if key in _loaded:
+        return _loaded[key]
+    name = f"whitted_kernel_{key}"
+    path = cache_dir() / f"{name}.py"
+    if not path.exists() or path.read_text() != text:
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(text)
+        os.replace(tmp, path)  # atomic: concurrent runs never import a half-written file
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    _loaded[key] = mod
+    return mod

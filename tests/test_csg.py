@@ -1,0 +1,202 @@
+"""CSG with POV-Ray's semantics: the hits a CSG tree keeps agree with independent point
+classification along random rays; a lens, a die and a glass merge render as expected;
+coincident faces make no speckles."""
+
+from __future__ import annotations
+
+import math
+import random
+
+import numpy as np
+import pytest
+
+from lang import ir
+from lang.transform import compose
+from renderer import kernel as K
+from renderer import render
+from renderer.pack import max_csg_leaves, pack
+from renderer.stats import N_COUNTERS
+
+from test_intersect import reference_inside
+from test_render_helpers import camera, color, light, material, obj, scene
+
+
+def classify(o: ir.Object, p) -> bool:
+    """Is world point p inside object o? Plain recursion over the IR, transforms inverted
+    in numpy: independent of the packed arrays and of the kernel."""
+    m = np.linalg.inv(np.array(compose(o.transforms)))
+    x = tuple(m[:3, :3] @ np.asarray(p) + m[:3, 3])
+    s = o.shape
+    if isinstance(s, ir.Csg):
+        vals = [classify(c, x) for c in s.children]
+        if s.op == "intersection":
+            v = all(vals)
+        elif s.op == "difference":
+            v = vals[0] and not any(vals[1:])
+        else:
+            v = any(vals)
+    else:
+        v = reference_inside(s, x)
+    return v != o.inverse
+
+
+def kept_hits(S, o, d):
+    W = K.make_work(S, max_csg_leaves(S))
+    cnt = np.zeros(N_COUNTERS, np.int64)
+    root = S.item_i[0, 1]
+    nh = K.csg_hits(S, root, o, d, 0.0, 1e9, W, cnt)
+    return [float(W[2][k]) for k in range(nh) if K.csg_keep(S, root, int(W[3][k]), o, d,
+                                                           float(W[2][k]), W[4])]
+
+
+def sph(c, r, **kw):
+    return obj(ir.Sphere(tuple(map(float, c)), float(r)), **kw)
+
+
+def box(a, b, **kw):
+    return obj(ir.Box(tuple(map(float, a)), tuple(map(float, b))), **kw)
+
+
+CASES = {
+    "lens": obj(ir.Csg("intersection", (sph((0, 0, -0.6), 1.0), sph((0, 0, 0.6), 1.0)))),
+    "die": obj(ir.Csg("difference", (box((-1, -1, -1), (1, 1, 1)), sph((0, 0, -1.1), 0.5),
+                                     sph((1.1, 0.3, 0.3), 0.4), sph((0, 1.0, 0), 0.45)))),
+    "merge": obj(ir.Csg("merge", (sph((-0.4, 0, 0), 0.8), sph((0.4, 0.1, 0), 0.7),
+                                  box((-0.2, -1, -0.2), (0.2, 1, 0.2))))),
+    "nested": obj(ir.Csg("difference", (
+        obj(ir.Csg("merge", (box((-1, -0.5, -0.5), (1, 0.5, 0.5)),
+                             obj(ir.Cylinder((0, -1, 0), (0, 1, 0), 0.4))))),
+        obj(ir.Csg("intersection", (sph((0.5, 0, 0), 0.6), sph((0.7, 0, 0), 0.6))),
+            transforms=(ir.Rotate((0.0, 30.0, 0.0)),)),
+        obj(ir.Torus(0.8, 0.15), transforms=(ir.Rotate((90.0, 0.0, 0.0)),)))),
+        transforms=(ir.Scale((1.2, 0.9, 1.0)), ir.Translate((0.1, 0.0, 0.2)))),
+    "inverse_plane": obj(ir.Csg("intersection", (
+        sph((0, 0, 0), 1.0), obj(ir.Plane((0.0, 1.0, 0.0), 0.2), inverse=True),
+        obj(ir.Disc((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), 5.0))))),
+    "coincident": obj(ir.Csg("difference", (box((0, 0, 0), (1, 1, 1)),
+                                            box((0.5, 0, 0), (1.5, 1, 1))))),
+}
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_intervals_agree_with_point_classification(name):
+    o = CASES[name]
+    S = pack(scene([o]))
+    rng = random.Random(1234)
+    n_hits = 0
+    for _ in range(150):
+        org = np.array([rng.uniform(-3, 3) for _ in range(3)])
+        tgt = np.array([rng.uniform(-1, 1) for _ in range(3)])
+        if name == "coincident" and rng.random() < 0.5:
+            tgt[1] = 0.0  # aim at the shared face plane y = 0
+        d = tgt - org
+        d /= np.linalg.norm(d)
+        ts = kept_hits(S, tuple(org), tuple(d))
+        if any(b - a < 1e-6 for a, b in zip(ts, ts[1:])):
+            continue  # an edge or vertex graze: two coincident hits
+        bounds = [0.0] + ts + [ts[-1] + 10.0 if ts else 10.0]
+        states = []
+        for a, b in zip(bounds, bounds[1:]):
+            # Dense samples: the state must be constant inside each interval.
+            inner = [classify(o, org + t * d) for t in np.linspace(a, b, 12)[1:-1]]
+            if b - a > 1e-4:
+                assert len(set(inner)) == 1, (name, org, d, ts, a, b, inner)
+            states.append(classify(o, org + 0.5 * (a + b) * d))
+        assert not states[-1], (name, org, d, ts)  # far away: outside
+        for s0, s1 in zip(states, states[1:]):
+            assert s0 != s1, (name, org, d, ts, states)  # every kept hit is a boundary
+        n_hits += len(ts)
+    assert n_hits > 50
+
+
+W_, H_ = 48, 36
+
+
+def test_glass_merge_has_no_inner_surfaces():
+    """Clear filtered glass (ior 1, no highlights): the background seen through a merge is
+    tinted twice (in and out) even where the spheres overlap; through a union, four times."""
+    tint = material((1.0, 0.5, 0.25), f=1.0, ambient=(0, 0, 0), diffuse=0.0)
+    kids = (sph((-0.5, 0, 0), 1.0), sph((0.5, 0, 0), 1.0))
+    bg = color(1.0, 1.0, 1.0)
+    cam = camera((0.0, 0.0, -5.0), (0.0, 0.0, 0.0), 40.0)
+    merged = render(scene([obj(ir.Csg("merge", kids), tint)], [], cam, W_, H_, background=bg),
+                    kernel="all")
+    union = render(scene([obj(ir.Csg("union", kids), tint)], [], cam, W_, H_, background=bg),
+                   kernel="all")
+    j, i = H_ // 2, W_ // 2  # through the overlap
+    assert np.allclose(merged.rgb[j, i], (1.0, 0.25, 0.0625), atol=1e-6)
+    assert np.allclose(union.rgb[j, i], (1.0, 0.0625, 0.0625 ** 2), atol=1e-6)
+    hit = merged.object_ids == 0
+    assert np.allclose(merged.rgb[hit], (1.0, 0.25, 0.0625), atol=1e-6)  # one solid
+
+
+def test_lens_refracts_as_one_solid_and_focuses():
+    glass = material((1, 1, 1), f=1.0, ior=1.5, ambient=(0, 0, 0), diffuse=0.0)
+    lens = obj(ir.Csg("intersection", (sph((0, 0, -1.6), 2.0), sph((0, 0, 1.6), 2.0))), glass)
+    checker = ir.Checker(ir.Solid(color(1, 1, 1)), ir.Solid(color(0, 0, 0)),
+                         (ir.Scale((0.25, 0.25, 0.25)),))
+    wall = obj(ir.Plane((0.0, 0.0, -1.0), -3.0), material(pigment=checker, ambient=(1, 1, 1),
+                                                         diffuse=0.0))
+    cam = camera((0.0, 0.0, -6.0), (0.0, 0.0, 0.0), 30.0)
+    img = render(scene([lens, wall], [], cam, W_, H_), kernel="all")
+    assert img.stats["nan_samples"] == 0
+    assert img.stats["rays"]["refracted"] > 0
+    lens_px = img.object_ids == 0
+    assert lens_px.sum() > 100
+    # Through the lens the checker is magnified: fewer black/white transitions per row.
+    row = img.rgb[H_ // 2, :, 0]
+    inside = lens_px[H_ // 2]
+    edges_in = np.sum(np.abs(np.diff(row[inside])) > 0.5)
+    plain = render(scene([wall], [], cam, W_, H_), kernel="all").rgb[H_ // 2, :, 0]
+    edges_plain = np.sum(np.abs(np.diff(plain[inside])) > 0.5)
+    assert edges_in < edges_plain
+
+
+def test_die_shows_dimples_and_no_speckles_on_coincident_faces():
+    """Box minus spheres (dimples), and minus a box sharing its faces: under a parallel
+    light every pixel of a flat face has exactly one value, so no stray surface shows."""
+    white = material((1, 1, 1), ambient=(0.1, 0.1, 0.1), diffuse=0.8)
+    die = obj(ir.Csg("difference", (
+        box((-1, -1, -1), (1, 1, 1)),
+        sph((0, 0, -1.15), 0.45),                 # a dimple in the front face
+        box((0.4, -1, -1), (1.5, 1, 1)))),          # coincident top, bottom, front, back
+        white)
+    lt = light((2.0, 3.0, -5.0), "parallel", point_at=(0.0, 0.0, 0.0))
+    cam = camera((0.0, 0.0, -6.0), (0.0, 0.0, 0.0), 40.0)
+    img = render(scene([die], [lt], cam, 96, 72), kernel="all")
+    assert img.stats["nan_samples"] == 0
+    o, d = (0.0, 0.0, -6.0), (0.0, 0.0, 1.0)
+    S = pack(scene([die], [lt], cam, 96, 72))
+    W = K.make_work(S, max_csg_leaves(S))
+    t, prim = K.closest_hit(S, o, d, 0.0, 1e9, False, W, np.zeros(N_COUNTERS, np.int64))
+    # The ray at the centre goes into the dimple: deeper than the face at t = 5.
+    assert S.prim_i[prim, 0] == 0 and np.isclose(t, 6.0 - 1.15 + 0.45)
+    # The flat front face (z = -1, left of x = 0.4, outside the dimple) is uniform.
+    vals = []
+    for j in range(72):
+        for i in range(96):
+            oo, dd = K.camera_ray(S, i + 0.5, j + 0.5)
+            tt, pp = K.closest_hit(S, oo, dd, 0.0, 1e9, False, W, np.zeros(N_COUNTERS, np.int64))
+            P = np.add(oo, np.multiply(dd, tt))
+            if pp >= 0 and abs(P[2] + 1) < 1e-9 and np.hypot(P[0], P[1]) > 0.6 and P[0] < 0.39:
+                vals.append(img.rgb[j, i, 0])
+    assert len(vals) > 200
+    assert np.ptp(vals) < 1e-6
+
+
+def test_shadows_pass_through_csg_and_transparent_merge():
+    """A clear merge casts no shadow; an opaque difference does."""
+    floor = obj(ir.Plane((0.0, 1.0, 0.0), -1.0), material((1, 1, 1), ambient=(0, 0, 0),
+                                                          diffuse=1.0))
+    kids = (sph((-0.3, 0, 0), 0.6), sph((0.3, 0, 0), 0.6))
+    cam = camera((0.0, 3.0, -4.0), (0.0, -1.0, 0.0), 60.0)
+    lt = light((0.0, 6.0, 0.0))
+    clear = render(scene([floor, obj(ir.Csg("merge", kids), material((1, 1, 1), f=1.0))], [lt],
+                         cam, W_, H_), kernel="all")
+    alone = render(scene([floor], [lt], cam, W_, H_), kernel="all")
+    on_floor = clear.object_ids == 0
+    assert np.allclose(clear.rgb[on_floor], alone.rgb[on_floor], atol=1e-6)
+    opaque = render(scene([floor, obj(ir.Csg("merge", kids), material((1, 1, 1)))], [lt], cam,
+                          W_, H_), kernel="all")
+    on_floor = opaque.object_ids == 0
+    assert np.any(opaque.rgb[on_floor][:, 0] == 0.0)
