@@ -256,6 +256,13 @@ def _syntax_error(e: UnexpectedInput, text: str, filename: str) -> SceneError:
                       "unterminated comment '/*'")
     keywords = _keywords(expected)
     context = _context(e.state)
+    stack = list(e.state.value_stack) if e.state is not None else []
+    last = stack[-1] if stack else None
+    if (token.type == "COLOR_KW" and isinstance(last, Expr) and last.op == "ref"
+            and last.value in ("color", "colour")):
+        return _error(text, filename, last.pos.line, last.pos.col,
+                      f"write the colour directly, without '{last.value}': "
+                      f"for example 'pigment {token.value} ...'")
     if token.type == "NAME" and keywords and not expected & {"NAME"}:
         what = f"unknown parameter '{token.value}' in {context}" if context else \
             f"unknown statement '{token.value}'"

@@ -260,6 +260,8 @@ def test_independent_syntax_errors_are_reported_together():
     ("light { location 0 }",
      "unexpected '{' after 'light'; expected one of: 'area', 'parallel', 'point', 'spot'"),
     ("sphere { radius = 1 }", "unexpected '=' in sphere; expected a value"),
+    ("sphere { center 0 radius 1 pigment color rgb 1 }",
+     "write the colour directly, without 'color': for example 'pigment rgb ...'"),
 ])
 def test_common_mistakes_get_friendly_messages(source, message):
     with pytest.raises(SceneError) as info:
