@@ -18,6 +18,7 @@ from lang.ir import (Antialias, Box, Camera, Checker, Color, Cone, Csg, Cylinder
                      Finish, Gradient, ImageMap, Interior, Light, Material, Matrix, Mesh,
                      Object, Plane, Pos, Reflection, Rotate, Scale, Scene, Settings,
                      SmoothTriangle, Solid, Sphere, Torus, Translate, Triangle)
+from lang.orient import face_camera
 from lang.syntax import Block, Expr, Param, Stmt
 
 # Geometry is degenerate when a length falls below this fraction of the sizes involved:
@@ -122,9 +123,10 @@ class _Builder:
         self._run_file(text, self.filename)
         if self.diagnostics:
             raise SceneError(self.diagnostics)
-        scene = Scene(settings=self.settings or defaults.SETTINGS,
-                      camera=self.camera or Camera(**defaults.CAMERA),
-                      lights=tuple(self.lights), objects=tuple(self.objects),
+        camera = self.camera or Camera(**defaults.CAMERA)
+        objects = tuple(face_camera(o, camera.location) for o in self.objects)
+        scene = Scene(settings=self.settings or defaults.SETTINGS, camera=camera,
+                      lights=tuple(self.lights), objects=objects,
                       materials=tuple(self.materials), file=self.filename,
                       pos=Pos(self.filename, 1, 1))
         return scene

@@ -62,10 +62,13 @@ def to_pov(scene: Scene, width: int | None = None, height: int | None = None,
     approximate: False raises SceneError listing every construct POV-Ray cannot express
     exactly; True writes the nearest equivalent and returns one warning per difference.
     orient_planes: turn top-level planes and discs to face the camera (`orient_top_level`).
-    Off by default: our renderer reproduces POV-Ray's Fresnel quirk for a camera behind a
-    plane, so the flip would make POV-Ray differ from it exactly where it matters.
+    The builder already does this for every parsed scene (lang.orient), so it only matters
+    for IR built by hand.
     """
     return translate(scene, width, height, approximate, orient_planes=orient_planes)
+
+
+from lang.orient import face_camera as orient_top_level  # noqa: E402  (re-exported)
 
 
 def translate(scene: Scene, width: int | None = None, height: int | None = None,
@@ -151,49 +154,6 @@ def transform_lines(transforms, inexact=None) -> list[str]:
 
 
 # ------------------------------------------------------------------------------- geometry
-def _inverse_point(transforms, p) -> np.ndarray:
-    """World point p in the object space of `transforms` (applied in the order written)."""
-    m = np.array(compose(transforms), dtype=np.float64)
-    return (np.linalg.inv(m) @ np.array([*p, 1.0]))[:3]
-
-
-def _has_inert_interior(material: Material | None) -> bool:
-    """True when being inside the object changes nothing but POV-Ray's Fresnel quirk:
-    IOR 1 (so refraction and relative IORs are unchanged) and no interior fade."""
-    interior = (material or MATERIAL).interior
-    return interior.ior == 1.0 and interior.fade_distance == 0.0
-
-
-def orient_top_level(obj: Object, eye) -> Object:
-    """A top-level plane or disc with its normal toward the eye (pov-semantics 4.6).
-
-    `plane {n, d}` and `plane {-n, -d}` are the same surface, but POV-Ray counts the camera
-    inside the half-space behind the normal, and then computes `fresnel` on surfaces a ray
-    leaves with a relative IOR of 1. Outside CSG, with an inert interior, that quirk is all
-    the half-space changes (shading normals face the ray either way), so the flip, and
-    dropping `inverse`, which only swaps the half-space, leave everything else as it was.
-    Both renderers must see the same orientation: this belongs in the IR (lang.build) if
-    the project wants it; `to_pov(orient_planes=True)` applies it to POV-Ray only.
-    """
-    shape = obj.shape
-    if not isinstance(shape, (Plane, Disc)) or not _has_inert_interior(obj.material):
-        return obj
-    p = _inverse_point(obj.transforms, eye)
-    if isinstance(shape, Plane):
-        side = float(np.dot(shape.normal, p)) - shape.offset
-    else:
-        side = float(np.dot(shape.normal, p - np.array(shape.center)))
-    if side == 0.0:
-        return obj  # the eye lies on the surface: neither side is better
-    flip = side < 0.0
-    normal = tuple(-c for c in shape.normal) if flip else shape.normal
-    if isinstance(shape, Plane):
-        shape = replace(shape, normal=normal, offset=-shape.offset if flip else shape.offset)
-    else:
-        shape = replace(shape, normal=normal)
-    return replace(obj, shape=shape, inverse=False)
-
-
 def _walk(objects):
     for obj in objects:
         yield obj

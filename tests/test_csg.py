@@ -4,7 +4,6 @@ coincident faces make no speckles."""
 
 from __future__ import annotations
 
-import math
 import random
 
 import numpy as np

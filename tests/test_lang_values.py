@@ -136,7 +136,8 @@ def test_rotation_order_is_x_then_y_then_z():
 
 
 def test_normals_are_normalized_and_box_corners_ordered():
-    s = scene("plane { normal <0, 2, 0> offset 1 }\nbox { corner1 <1, 1, 1> corner2 <-1, 0, 2> }")
+    s = scene("camera { location <0, 5, -5> look_at 0 }\n"
+              "plane { normal <0, 2, 0> offset 1 }\nbox { corner1 <1, 1, 1> corner2 <-1, 0, 2> }")
     assert s.objects[0].shape.normal == (0, 1, 0) and s.objects[0].shape.offset == 1
     assert s.objects[1].shape.corner1 == (-1, 0, 1) and s.objects[1].shape.corner2 == (1, 1, 2)
 
@@ -172,3 +173,18 @@ def test_patterns_take_transforms():
               "sphere { center 0 radius 1 pigment checker { rgb 0, rgb 1 translate y } }")
     assert s.objects[0].material.pigment.transforms == (Scale((2, 2, 2)), Rotate((1, 0, 0)))
     assert s.objects[1].material.pigment.transforms == (Translate((0, 1, 0)),)
+
+
+def test_top_level_planes_turn_to_face_the_camera():
+    # POV-Ray counts a camera behind a plane as inside it, and then zeroes Fresnel on inner
+    # surfaces (pov-semantics 4.6); the same surface facing the camera avoids that.
+    s = scene("camera { location <0, 1, -5> look_at <0, 1, 0> }\n"
+              "plane { normal z offset 3 }\n"                      # a backdrop, camera behind
+              "plane { normal y offset 0 }\n"                      # a floor, camera above
+              "plane { normal z offset 3 interior { ior 1.5 } pigment rgbf 1 }\n"  # not inert
+              "union { plane { normal z offset 3 } sphere { center 0 radius 1 } }")
+    backdrop, floor, glass, csg = s.objects
+    assert (backdrop.shape.normal, backdrop.shape.offset) == ((-0.0, -0.0, -1.0), -3.0)
+    assert (floor.shape.normal, floor.shape.offset) == ((0.0, 1.0, 0.0), 0.0)
+    assert glass.shape.normal == (0.0, 0.0, 1.0)          # its inside matters: kept
+    assert csg.shape.children[0].shape.normal == (0.0, 0.0, 1.0)  # CSG operands are kept

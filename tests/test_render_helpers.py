@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses as dc
 
 from lang import ir
-from lang.defaults import CAMERA, FINISH, INTERIOR, LIGHT, MATERIAL, SETTINGS
+from lang.defaults import CAMERA, FINISH, INTERIOR, LIGHT, SETTINGS
 
 
 def color(r, g, b, f=0.0, t=0.0) -> ir.Color:

@@ -24,7 +24,8 @@ def camera_rays():
     """Pixel-centre rays of the test camera, computed from the textbook mapping."""
     right = np.array([W / H, 0.0, 0.0])
     up = np.array([0.0, 1.0, 0.0])
-    direction = np.array([0.0, 0.0, 1.0]) * (np.linalg.norm(right) / math.tan(math.radians(ANGLE) / 2) / 2)
+    focal = np.linalg.norm(right) / math.tan(math.radians(ANGLE) / 2) / 2
+    direction = np.array([0.0, 0.0, focal])
     for j in range(H):
         for i in range(W):
             x0 = (i + 0.5) / W - 0.5
@@ -58,7 +59,8 @@ def reference_image(pig, fin, lt, bg=(0.0, 0.0, 0.0)):
             continue
         P = CAM_LOC + t * d
         N = (P - CENTER) / RADIUS
-        C = rgb * (np.array(fin.get("ambient", (0.1,) * 3)) + np.array(fin.get("emission", (0,) * 3))) * opacity
+        ambient = np.array(fin.get("ambient", (0.1,) * 3))
+        C = rgb * (ambient + np.array(fin.get("emission", (0,) * 3))) * opacity
         kind = lt["kind"]
         loc = np.array(lt["location"], float)
         if kind == "parallel":
@@ -87,7 +89,8 @@ def reference_image(pig, fin, lt, bg=(0.0, 0.0, 0.0)):
         Lc = np.array(lt.get("color", (1.0, 1.0, 1.0))) * att
         cos_l = np.dot(N, L)
         if cos_l >= 1e-10 and att > 0:
-            C = C + fin.get("diffuse", 0.6) * cos_l ** fin.get("brilliance", 1.0) * opacity * rgb * Lc
+            diffuse = fin.get("diffuse", 0.6) * cos_l ** fin.get("brilliance", 1.0)
+            C = C + diffuse * opacity * rgb * Lc
             if not lt.get("shadowless", False):
                 tint = np.ones(3)
                 m = fin.get("metallic", 0.0)
@@ -196,7 +199,8 @@ def test_area_light_shadow_fractions_follow_povray_weights(n, levels):
     """A floor under a small blocker: each floor pixel is the unshadowed value times a sum of
     POV-Ray's sample weights (uniform quarters for 2x2, sixteenths for 4x4 and the 1:2:4
     tent of 3x3)."""
-    floor = obj(ir.Plane((0.0, 1.0, 0.0), -1.0), material((1, 1, 1), ambient=(0, 0, 0), diffuse=1.0))
+    floor = obj(ir.Plane((0.0, 1.0, 0.0), -1.0),
+                material((1, 1, 1), ambient=(0, 0, 0), diffuse=1.0))
     blocker = obj(ir.Box((-1.0, 0.5, -1.0), (1.0, 0.6, 1.0)), material((1, 1, 1)))
     cam = camera((0.0, 4.0, -3.0), (0.0, -1.0, 0.0), 60.0)
     area = light((0.0, 3.0, 0.0), "area", axis1=(2.0, 0.0, 0.0), axis2=(0.0, 0.0, 2.0),

@@ -157,3 +157,16 @@ def test_negative_control_fails_the_comparison(control, name, change, gamma, pov
     assert not result.passed, (f"{control} on {name} was not caught: mean {result.mean:.3f} "
                                f"p99 {result.p99:.3f} over {result.share_over_2_3:.4f} "
                                f"shift {result.shift:.3f}")
+
+
+def test_a_plane_renders_the_same_whichever_way_it_faces():
+    # The backdrop written both ways is one surface. Before the builder turned planes to
+    # face the camera, the camera counted as inside one of them, and POV-Ray's relative-IOR
+    # rule zeroed the glass sphere's inner Fresnel reflection (pov-semantics 4.6).
+    from renderer import render
+    text = (GOLDENS / "fresnel_backdrop.scene").read_text()
+    flipped = text.replace("plane { normal z offset 3", "plane { normal -z offset -3")
+    assert flipped != text
+    a = render(lang.parse_text(text, "a.scene"), 80, 60, **RENDER)
+    b = render(lang.parse_text(flipped, "b.scene"), 80, 60, **RENDER)
+    assert np.array_equal(a.rgb, b.rgb)

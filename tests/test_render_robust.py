@@ -1,0 +1,72 @@
+"""Image-level robustness (robustness.md 17) and the orthographic camera: a scene moved far
+from the origin or scaled up gives the same picture, with no NaN and no acne."""
+
+from __future__ import annotations
+
+import dataclasses as dc
+
+import numpy as np
+import pytest
+
+from lang import ir
+from renderer import render
+
+from test_render_helpers import camera, classic, light, material, obj, scene
+
+
+def moved(sc: ir.Scene, scale: float, offset) -> ir.Scene:
+    """Every object, light and the camera scaled about the origin, then translated."""
+    off = np.asarray(offset, float)
+
+    def p(v):
+        return tuple(float(x) for x in np.asarray(v) * scale + off)
+
+    objs = tuple(dc.replace(o, transforms=o.transforms + (ir.Scale((scale,) * 3),
+                                                         ir.Translate(tuple(off))))
+                 for o in sc.objects)
+    lights = tuple(dc.replace(lt, location=p(lt.location), point_at=p(lt.point_at))
+                   for lt in sc.lights)
+    cam = dc.replace(sc.camera, location=p(sc.camera.location), look_at=p(sc.camera.look_at))
+    return dc.replace(sc, objects=objs, lights=lights, camera=cam)
+
+
+@pytest.mark.parametrize("scale,offset", [(1.0, (1e5, -3e4, 2e5)), (1e4, (0.0, 0.0, 0.0)),
+                                          (1e-3, (0.0, 0.0, 0.0))],
+                         ids=["far", "huge", "tiny"])
+def test_moved_or_scaled_scene_renders_the_same(scale, offset):
+    sc = classic(48, 36)
+    ref = render(sc, kernel="all")
+    got = render(moved(sc, scale, offset), kernel="all")
+    assert got.stats["nan_samples"] == 0
+    assert np.array_equal(ref.object_ids, got.object_ids)
+    diff = np.abs(ref.rgb - got.rgb).max(axis=2)
+    # Identical up to float rounding; a few pixels may flip where a reflected ray grazes an edge.
+    assert np.mean(diff > 1e-3) < 0.01, np.mean(diff > 1e-3)
+
+
+def test_no_acne_on_a_huge_ground_sphere():
+    """A sphere of radius 1e6 as the ground, lit from above: every ground pixel is lit
+    (self-shadowing would make some black)."""
+    ground = obj(ir.Sphere((0.0, -1e6, 0.0), 1e6), material((1, 1, 1), ambient=(0, 0, 0)))
+    sc = scene([ground], [light((0.0, 100.0, 0.0))], camera((0.0, 2.0, -5.0), (0.0, 0.0, 5.0)),
+               64, 48)
+    img = render(sc, kernel="all")
+    hit = img.object_ids == 0
+    assert hit.sum() > 500
+    assert img.rgb[hit][:, 0].min() > 0.01
+
+
+def test_orthographic_camera_sees_a_sphere_at_its_true_size():
+    sphere = obj(ir.Sphere((0.0, 0.0, 0.0), 1.0), material((1, 1, 1), ambient=(1, 1, 1),
+                                                          diffuse=0.0))
+    cam = camera((0.0, 0.0, -5.0), (0.0, 0.0, 0.0), None, kind="orthographic",
+                 right=(4.0, 0.0, 0.0), up=(0.0, 3.0, 0.0))
+    W, H = 80, 60
+    img = render(scene([sphere], [], cam, W, H), kernel="all")
+    # Pixel (i, j) looks along z from x = ((i + 0.5)/W - 0.5) * 4, y = (0.5 - (j + 0.5)/H) * 3.
+    ii, jj = np.meshgrid(np.arange(W), np.arange(H))
+    x = ((ii + 0.5) / W - 0.5) * 4.0
+    y = (0.5 - (jj + 0.5) / H) * 3.0
+    inside = x * x + y * y < 1.0
+    assert np.array_equal(img.object_ids == 0, inside)
+    assert np.allclose(img.rgb[inside], 1.0)
