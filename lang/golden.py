@@ -26,7 +26,8 @@ GOLDEN_FAIL = 0.012
 
 # A scene may loosen the POV-Ray comparison with a comment naming the physical reason:
 #   // compare: max_p99=4 max_over=1.0 -- reason
-_LIMIT_LINE = re.compile(r"^\s*//\s*compare:\s*(?P<pairs>[^-]*?)\s*--\s*(?P<why>\S.*)$", re.M)
+_LIMIT_LINE = re.compile(r"^\s*//\s*compare:(?P<rest>.*)$", re.M)
+_WITH_REASON = re.compile(r"^\s*(?P<pairs>[^-]*?)\s*--\s*(?P<why>\S.*)$")
 _LIMIT_KEYS = {"max_mean": "max_mean", "max_p99": "max_p99", "max_over": "max_share_over_2_3",
                "max_shift": "max_shift", "max_dl": "max_abs_mean_dl",
                "max_masked": "max_masked_fraction"}
@@ -76,7 +77,11 @@ def scene_limits(text: str):
     """The comparison limits for a scene, with any loosening its comments declare."""
     from renderer.compare import Limits
     limits = Limits()
-    for m in _LIMIT_LINE.finditer(text):
+    for line in _LIMIT_LINE.finditer(text):
+        m = _WITH_REASON.match(line.group("rest"))
+        if m is None:
+            raise ValueError("a loosened compare limit must name its physical reason: "
+                             "// compare: max_p99=4 -- reason")
         for pair in m.group("pairs").split():
             key, _, value = pair.partition("=")
             if key not in _LIMIT_KEYS:

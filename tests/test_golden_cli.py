@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from conftest import needs_povray
 from lang import golden
@@ -43,7 +44,8 @@ def test_scene_limits_need_a_reason():
     text = "// compare: max_p99=4.5 max_over=0.01 -- caustic-free glass edge sampling\n"
     limits = golden.scene_limits(text)
     assert limits.max_p99 == 4.5 and limits.max_share_over_2_3 == 0.01
-    assert golden.scene_limits("// compare: max_p99=4.5\n").max_p99 == 3.0  # no reason: ignored
+    with pytest.raises(ValueError, match="physical reason"):
+        golden.scene_limits("// compare: max_p99=4.5\n")
 
 
 def test_check_and_update_cycle_without_povray(tmp_path):
