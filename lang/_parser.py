@@ -74,7 +74,9 @@ def parse_syntax(text: str, filename: str) -> list[Stmt]:
     """
     diagnostics: list[Diagnostic] = []
     current = text
+    global _PUNCT
     parser = _lark()
+    _PUNCT = _punctuation()
     _TO_SYNTAX.filename = filename
     while True:
         deep = _too_deep(current)
@@ -331,23 +333,12 @@ def _last_open_brace(state):
 
 
 # ------------------------------------------------------------------------ tree -> syntax
-class _Start:
-    """Where a rule starts: its first token's or first node's position."""
-
-    __slots__ = ("line", "column")
-
-    def __init__(self, line: int, column: int):
-        self.line, self.column = line, column
-
-
-def _start_of(children) -> _Start:
+def _first(children):
+    """What a rule starts with: its first token or node (both know their position)."""
     for c in children:
-        if isinstance(c, Token):
-            return _Start(c.line, c.column)
-        pos = getattr(c, "pos", None)
-        if pos is not None:
-            return _Start(pos.line, pos.col)
-    return _Start(0, 0)
+        if c is not None:
+            return c
+    return None
 
 
 @lru_cache(maxsize=1)
@@ -357,16 +348,26 @@ def _punctuation() -> frozenset[str]:
     return frozenset(t.name for t in grammar.terminals if t.pattern.type == "str")
 
 
+_PARAM_RULES = frozenset(
+    ("settings_item antialias_item camera_item light_item gradient_item image_map_item "
+     "finish_item reflection_item interior_item flag sphere_item plane_item box_item "
+     "cylinder_item cone_item disc_item torus_item triangle_item smooth_triangle_item "
+     "mesh_item").split())
+
+
 def _shape(f, data, children, meta):
-    """Call a rule's method with its start and its children less keywords and punctuation;
-    parameter rules keep their leading keyword."""
-    punct = _punctuation()
-    start = _start_of(children)
-    is_param = data.endswith("_item") or data == "flag"
-    head = [children[0]] if is_param and children else []
-    rest = children[1:] if head else children
-    kept = head + [c for c in rest if not (isinstance(c, Token) and c.type in punct)]
-    return f(start, kept)
+    """Call a rule's method with its first token or node (for its position) and its
+    children less keywords and punctuation; parameter rules keep their leading keyword."""
+    punct = _PUNCT or _punctuation()
+    if data in _PARAM_RULES and children:
+        kept = [children[0]] + [c for c in children[1:]
+                                if not (isinstance(c, Token) and c.type in punct)]
+    else:
+        kept = [c for c in children if not (isinstance(c, Token) and c.type in punct)]
+    return f(_first(children), kept)
+
+
+_PUNCT: frozenset[str] = frozenset()
 
 
 @v_args(wrapper=_shape)
@@ -377,8 +378,10 @@ class _ToSyntax(lark.Transformer):
         super().__init__()
         self.filename = "<string>"
 
-    def _pos(self, meta) -> Pos:
-        return Pos(self.filename, meta.line, meta.column)
+    def _pos(self, first) -> Pos:
+        if isinstance(first, Token):
+            return Pos(self.filename, first.line, first.column)
+        return first.pos if first is not None else Pos(self.filename, 0, 0)
 
     # rules that only pass a child through
     def _through(self, meta, children):
