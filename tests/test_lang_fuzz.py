@@ -15,7 +15,8 @@ SAMPLE = "\n".join(p.read_text() for p in EXAMPLES) or (
 TOKENS = sorted(set(tokens_of(SAMPLE))) + ["{", "}", "(", ")", "<", ">", "[", "]", ",", "=",
                                            '"', "/*", "*/", "//", "\n", "1e999", "-", "let"]
 
-FUZZ = settings(max_examples=150, deadline=None,
+# A parse of a few hundred characters taking seconds would be a hang, not slowness.
+FUZZ = settings(max_examples=150, deadline=5000,
                 suppress_health_check=[HealthCheck.too_slow])
 
 
