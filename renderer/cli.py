@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -22,8 +21,8 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--width", type=int, help="image width (default: the scene's)")
     p.add_argument("--height", type=int, help="image height (default: the scene's)")
     p.add_argument("--aa", type=int, metavar="N",
-                   help="anti-aliasing samples per side: N x N per pixel with the scene's "
-                        "method (a grid if the scene has none); 1 turns it off")
+                   help="an N x N grid of samples per pixel, box-filtered (overrides the "
+                        "scene's antialias; 1: none)")
     p.add_argument("--threads", type=int, metavar="T", help="render threads (default: all)")
     p.add_argument("--bits", type=int, choices=(8, 16), help="PNG bits per channel")
     p.add_argument("--float", action="store_true", help="32-bit float EXR (default half)")
@@ -60,6 +59,7 @@ def run(args) -> int:
 
     import lang
     from lang.errors import SceneError
+    from lang.ir import Antialias
     from renderer import stats as st
     from renderer.render import render
 
@@ -75,13 +75,8 @@ def run(args) -> int:
     parse_time = time.perf_counter() - t
 
     aa = scene.settings.antialias
-    if args.aa is not None:
-        if args.aa == 1:
-            aa = dataclasses.replace(aa, method="none", samples=1)
-        else:
-            aa = dataclasses.replace(aa, method="grid" if aa.method == "none" else aa.method,
-                                     samples=args.aa,
-                                     depth=max(aa.depth, (args.aa - 1).bit_length() + 1))
+    if args.aa is not None:  # as `whitted povray --aa N`: an N x N grid, 1 for none
+        aa = Antialias("grid", args.aa) if args.aa > 1 else Antialias("none")
     try:
         img = render(scene, width=args.width, height=args.height, antialias=aa,
                      threads=args.threads, alpha=args.alpha, kernel=args.kernel,

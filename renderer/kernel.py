@@ -27,10 +27,10 @@ from renderer.intersect import (K_BOX, K_CONE, K_CYLINDER, K_DISC, K_PLANE, K_SM
                                 triangle_hits, triangle_normal)
 from renderer.optics import (cubic_spline, fade, fr_dielectric, grey, interior_fade,
                              metallic_fresnel, reflect, refract)
-from renderer.pack import (I_FLAGS, I_HASX, I_INTERIOR, I_KIND, I_MAT, I_NODE, I_OBJECT,
+from renderer.pack import (I_HASX, I_INTERIOR, I_KIND, I_MAT, I_NODE, I_OBJECT,
                            I_PATTERN, LI_KIND, M_PIGMENT, PG_DIR, PG_X, X_OFW, X_WFO,
                            CAM_DIRECTION, CAM_LOCATION, CAM_ORTHO, CAM_RIGHT, CAM_UP,
-                           FLAG_INVERSE, FLAG_NO_SHADOW, L_AREA, L_PARALLEL, L_SPOT, LF_AXIS1,
+                           FLAG_INVERSE, L_AREA, L_PARALLEL, L_SPOT, LF_AXIS1,
                            LF_AXIS2, LF_COLOR, LF_COS_FALLOFF, LF_COS_RADIUS, LF_DIR,
                            LF_FADE_DIST, LF_FADE_POWER, LF_POS, LF_SHADOWLESS, LF_TIGHTNESS,
                            LI_JITTER, LI_SEED, LI_SIZE1, LI_SIZE2, LI_WEIGHTS, M_AMBIENT,
@@ -38,12 +38,13 @@ from renderer.pack import (I_FLAGS, I_HASX, I_INTERIOR, I_KIND, I_MAT, I_NODE, I
                            M_FADE_DIST, M_FADE_POWER, M_FALLOFF, M_FRESNEL, M_METALLIC, M_OPAQUE,
                            M_PHONG, M_PHONG_SIZE, M_REFL_MAX, M_REFL_MIN, M_SPEC_EXP,
                            M_SPECULAR, OP_DIFFERENCE, OP_INTERSECTION, OP_LEAF, OP_MERGE,
-                           OP_UNION, P_CHECKER, P_GRADIENT, P_IMAGE, P_SOLID, S_ADC, S_ALPHA,
-                           S_AMBIENT_LIGHT, S_BACKGROUND, S_HEIGHT, S_MAX_LEVEL, S_WIDTH)
+                           P_CHECKER, P_GRADIENT, P_IMAGE, P_SOLID, S_ADC, S_ALPHA,
+                           S_AMBIENT_LIGHT, S_BACKGROUND, S_HEIGHT, S_MAX_LEVEL, S_SKIP_CAMERA,
+                           S_SKIP_SHADOW, S_WIDTH)
 from renderer.stats import (C_ADC_CUT, C_BVH_NODES, C_DEPTH_CUT, C_HITS, C_MAX_LEVEL, C_NAN,
                             C_REFLECTED, C_REFRACTED, C_SAMPLES, C_SHADOW, C_STACK_FULL,
                             C_TESTS, C_TIR, C_TRANSMITTED, N_COUNTERS)
-from renderer.vec import (add, cross, dot, hadamard, madd, max3, max_abs, mul, neg, normalize,
+from renderer.vec import (add, dot, hadamard, madd, max3, max_abs, mul, neg, normalize,
                           sub, xform_normal, xform_point, xform_vector)
 
 INF = math.inf
@@ -144,7 +145,7 @@ def prim_inside(S, i, P):
     return False
 
 
-@jit
+@jit(inline='always')
 def hit_point(S, i, o, d, t):
     """The hit point; on spheres re-projected onto the surface (robustness.md 1)."""
     P = madd(o, d, t)
@@ -160,7 +161,7 @@ def hit_point(S, i, o, d, t):
     return P
 
 
-@jit
+@jit(inline='always')
 def prim_normals(S, i, P):
     """(geometric, shading) unit outward normals of primitive i at world point P."""
     kind = S.prim_i[i, I_KIND]
@@ -195,7 +196,7 @@ def prim_normals(S, i, P):
     return n, n
 
 
-@jit
+@jit(inline='always')
 def offset_origin(S, i, P, ng, toward):
     """P moved off the surface along the geometric normal, to the side `toward` points to,
     by a scale-aware amount (robustness.md 1): no fixed epsilon."""
@@ -332,13 +333,13 @@ def item_hit(S, it, o, d, tmin, tmax, W, cnt):
 
 
 @jit
-def closest_hit(S, o, d, tmin, tmax, shadow, W, cnt):
-    """Nearest hit along the ray in (tmin, tmax): (t, prim), prim -1 on a miss. Shadow rays
-    skip `no_shadow` objects."""
+def closest_hit(S, o, d, tmin, tmax, skip, W, cnt):
+    """Nearest hit along the ray in (tmin, tmax): (t, prim), prim -1 on a miss. Items with
+    any of the flags `skip` are ignored (shadow rays skip `no_shadow` objects)."""
     best_t, best_p = tmax, -1
     for u in range(S.unbounded.shape[0]):
         it = S.unbounded[u]
-        if F_NO_SHADOW and shadow and (S.item_i[it, 2] & FLAG_NO_SHADOW):
+        if F_NO_SHADOW and (S.item_i[it, 2] & skip):
             continue
         t, p = item_hit(S, it, o, d, tmin, best_t, W, cnt)
         if p >= 0:
@@ -368,7 +369,7 @@ def closest_hit(S, o, d, tmin, tmax, shadow, W, cnt):
             a = S.bvh_i[node, 0]
             for k in range(a, a + n):
                 it = S.bvh_items[k]
-                if F_NO_SHADOW and shadow and (S.item_i[it, 2] & FLAG_NO_SHADOW):
+                if F_NO_SHADOW and (S.item_i[it, 2] & skip):
                     continue
                 t, p = item_hit(S, it, o, d, tmin, best_t, W, cnt)
                 if p >= 0:
@@ -449,13 +450,14 @@ def gradient_color(S, node, q):
             k += 1
         span = m[k, 0] - m[k - 1, 0]
         f = (r - m[k - 1, 0]) / span if span > 0.0 else 0.0
-        return (m[k - 1, 1] + f * (m[k, 1] - m[k - 1, 1]), m[k - 1, 2] + f * (m[k, 2] - m[k - 1, 2]),
-                m[k - 1, 3] + f * (m[k, 3] - m[k - 1, 3]), m[k - 1, 4] + f * (m[k, 4] - m[k - 1, 4]),
-                m[k - 1, 5] + f * (m[k, 5] - m[k - 1, 5]))
+        a0, a1 = k - 1, k  # all five channels interpolate linearly (Search_Blend_Map)
+        return (m[a0, 1] + f * (m[a1, 1] - m[a0, 1]), m[a0, 2] + f * (m[a1, 2] - m[a0, 2]),
+                m[a0, 3] + f * (m[a1, 3] - m[a0, 3]), m[a0, 4] + f * (m[a1, 4] - m[a0, 4]),
+                m[a0, 5] + f * (m[a1, 5] - m[a0, 5]))
     return (m[k, 1], m[k, 2], m[k, 3], m[k, 4], m[k, 5])
 
 
-@jit
+@jit(inline='always')
 def pigment_at(S, prim, P):
     """(r, g, b, filter, transmit) of primitive prim's pigment at world point P."""
     node = int(S.mat_f[S.prim_i[prim, I_MAT], M_PIGMENT])
@@ -490,7 +492,7 @@ def interior_index(ilist, n, obj):
     return -1
 
 
-@jit
+@jit(inline='always')
 def shadow_filter(S, prim0, P, ng, L, dist, ilist0, nint0, W, cnt):
     """Light fraction reaching P from distance `dist` along L: 0 behind any opaque occluder,
     else the product of `pig * filter + transmit` at every surface crossed (no refraction)."""
@@ -504,7 +506,8 @@ def shadow_filter(S, prim0, P, ng, L, dist, ilist0, nint0, W, cnt):
             ilist[k] = ilist0[k]
     for _ in range(SHADOW_CROSSINGS):
         cnt[C_SHADOW] += 1
-        t, prim = closest_hit(S, o, L, 0.0, remaining, True, W, cnt)
+        t, prim = closest_hit(S, o, L, 0.0, remaining, int(S.settings[S_SKIP_SHADOW]), W,
+                              cnt)
         if prim < 0:
             return f
         if not F_TRANSPARENCY:
@@ -550,7 +553,7 @@ def hash_uniform(seed, a, b, c):
     return float(z >> np.uint64(11)) * (1.0 / 9007199254740992.0)
 
 
-@jit
+@jit(inline='always')
 def area_shadow(S, l, prim, P, ng, ilist, nint, W, cnt):
     """POV-Ray's area light: the shadow fraction over its n1 x n2 samples with its recursive
     averaging weights (precomputed in pack); jitter from a hash of the seed, the sample and
@@ -586,7 +589,7 @@ def area_shadow(S, l, prim, P, ng, ilist, nint, W, cnt):
 
 
 # ================================================================================= shading
-@jit
+@jit(inline='always')
 def light_ray(S, l, P):
     """(L, dist, attenuated colour) of light l at P (pov-semantics 2.2-2.4)."""
     lf = S.light_f
@@ -618,7 +621,7 @@ def light_ray(S, l, P):
     return L, dist, mul(col, att)
 
 
-@jit
+@jit(inline='always')
 def shade_local(S, prim, P, ng, N, V, pig, ilist, nint, W, cnt):
     """Ambient, emission and every light's diffuse and highlights at P (pov-semantics 3.3):
     highlights are not multiplied by the pigment (unless metallic) nor by opacity, and a
@@ -671,11 +674,12 @@ def shade_local(S, prim, P, ng, N, V, pig, ilist, nint, W, cnt):
             if lh > 0.0:
                 c = dot(h, N) / lh
                 if c > 0.0:
-                    C = add(C, mul(hadamard(Lc, tint), m[mat, M_SPECULAR] * c ** m[mat, M_SPEC_EXP]))
+                    s = m[mat, M_SPECULAR] * c ** m[mat, M_SPEC_EXP]
+                    C = add(C, mul(hadamard(Lc, tint), s))
     return C
 
 
-@jit
+@jit(inline='always')
 def relative_ior_fresnel(S, obj, ilist, nint):
     """n_t / n_i for `fresnel`, with POV-Ray's ComputeRelativeIOR quirk (pov-semantics 4.6)."""
     ior = S.interior_ior[obj]
@@ -684,7 +688,7 @@ def relative_ior_fresnel(S, obj, ilist, nint):
     return (S.interior_ior[ilist[nint - 1]] if nint > 1 else 1.0) / ior
 
 
-@jit
+@jit(inline='always')
 def reflectivity(S, mat, cos_i, obj, ilist, nint):
     """(reflectivity colour, reflected-ray weight factor) of pov-semantics 3.4."""
     m = S.mat_f
@@ -694,13 +698,14 @@ def reflectivity(S, mat, cos_i, obj, ilist, nint):
         F = fr_dielectric(cos_i, relative_ior_fresnel(S, obj, ilist, nint))
         r = madd(mul(rmin, 1.0 - F), rmax, F)
         return r, max3(r)
-    frac = (1.0 - cos_i) ** m[mat, M_FALLOFF]
+    falloff = m[mat, M_FALLOFF]
+    frac = (1.0 - cos_i) if falloff == 1.0 else (1.0 - cos_i) ** falloff  # (pow is slow)
     r = madd(mul(rmin, 1.0 - frac), rmax, frac)
     return r, max(max3(rmax), max3(rmin))
 
 
 # ============================================================================ the ray stack
-@jit
+@jit(inline='always')
 def push(W, sp, o, d, w, wscalar, level, continued, kind, ilist, nint, cnt):
     fs, is_ = W[0], W[1]
     if sp >= fs.shape[0]:
@@ -759,7 +764,7 @@ def trace(S, o, d, W, cnt):
             cnt[C_TIR] += 1
         elif kind == R_TRANSMITTED:
             cnt[C_TRANSMITTED] += 1
-        t, prim = closest_hit(S, o, d, 0.0, MAX_DISTANCE, False, W, cnt)
+        t, prim = closest_hit(S, o, d, 0.0, MAX_DISTANCE, int(S.settings[S_SKIP_CAMERA]), W, cnt)
         if prim < 0:
             if kind == R_CAMERA and st[S_ALPHA] != 0.0:
                 continue  # transparent black where the camera sees nothing (+UA)
@@ -847,7 +852,7 @@ def trace(S, o, d, W, cnt):
 
 
 # ========================================================================== camera, pixels
-@jit
+@jit(inline='always')
 def camera_ray(S, sx, sy):
     """POV-Ray's camera ray through continuous pixel position (sx, sy); the centre of pixel
     (i, j) is (i + 0.5, j + 0.5), row 0 at the top (pov-semantics 1.4)."""
@@ -874,7 +879,7 @@ def make_work(S, csg_leaves):
             np.empty(MAX_INTERIORS, np.int32))
 
 
-@jit
+@jit(inline='always')
 def sample(S, sx, sy, W, cnt):
     """One camera sample: (r, g, b, alpha, id); NaN or inf never leaves (counted)."""
     o, d = camera_ray(S, sx, sy)
@@ -886,15 +891,15 @@ def sample(S, sx, sy, W, cnt):
     return r, g, b, a, oid
 
 
-@jit
+@jit(inline='always')
 def pixel_id(S, i, j, W, cnt):
     """The object seen through the centre of pixel (i, j), -1 for none (first hit only)."""
     o, d = camera_ray(S, i + 0.5, j + 0.5)
-    t, prim = closest_hit(S, o, d, 0.0, MAX_DISTANCE, False, W, cnt)
+    t, prim = closest_hit(S, o, d, 0.0, MAX_DISTANCE, int(S.settings[S_SKIP_CAMERA]), W, cnt)
     return S.prim_i[prim, I_OBJECT] if prim >= 0 else -1
 
 
-@jit
+@jit(inline='always')
 def render_row(S, j, n, pov, W, rgb, alpha, ids, cnt):
     """Row j: one centre sample per pixel (n = 1), or an n x n grid per pixel, box-averaged,
     or with `pov` POV-Ray's method-1 weighting (centre + grid) / (n*n + 1)."""

@@ -52,6 +52,9 @@ LI_SIZE1, LI_SIZE2, LI_JITTER, LI_SEED, LI_WEIGHTS = range(5)
 # Camera (cam) and settings (settings) columns.
 CAM_ORTHO, CAM_LOCATION, CAM_DIRECTION, CAM_RIGHT, CAM_UP = 0, 1, 4, 7, 10
 S_BACKGROUND, S_AMBIENT_LIGHT, S_MAX_LEVEL, S_ADC, S_WIDTH, S_HEIGHT, S_ALPHA = 0, 3, 6, 7, 8, 9, 10
+# Item flags each ray kind skips: data rather than literal arguments, so Numba compiles one
+# closest-hit routine instead of one per constant.
+S_SKIP_CAMERA, S_SKIP_SHADOW = 11, 12
 
 # Primitive columns: floats (prim_f) and ints (prim_i).
 X_OFW, X_WFO = 18, 30          # object_from_world, world_from_object (3x4 row-major each)
@@ -306,7 +309,9 @@ class _Packer:
         self.items.append((kind, index, flags))
 
     # ---- bounds
-    def node_bounds(self, n):
+    def node_bounds(self, n, surface=False):
+        """Bounds of node n's inside region (infinite when inverted), or with `surface` of
+        the surfaces it can show (inverting changes the region, not the surfaces)."""
         nd = self.nodes[n]
         if nd["op"] == OP_LEAF:
             p = self.prims[nd["prim"]]
@@ -320,7 +325,7 @@ class _Packer:
                 b = bs[0]
             else:
                 b = (np.min([x[0] for x in bs], axis=0), np.max([x[1] for x in bs], axis=0))
-        if nd["flags"] & FLAG_INVERSE:
+        if nd["flags"] & FLAG_INVERSE and not surface:
             return INF3
         return b
 
@@ -521,10 +526,8 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
         if kind == 0:
             p = pk.prims[index]
             b = (p["lo"], p["hi"]) if p["lo"] is not None else INF3
-            if p["flags"] & FLAG_INVERSE:
-                b = INF3
         else:
-            b = pk.node_bounds(index)
+            b = pk.node_bounds(index, surface=True)
         if np.all(np.isfinite(b[0])) and np.all(np.isfinite(b[1])) and np.all(b[0] <= b[1]):
             bounded.append(i)
             lo.append(b[0])
@@ -564,7 +567,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     cam[CAM_UP:CAM_UP + 3] = up
 
     st = scene.settings
-    settings = np.zeros(11)
+    settings = np.zeros(13)
     bg = st.background
     settings[S_BACKGROUND:S_BACKGROUND + 3] = np.array(bg.rgb) * (1.0 - bg.transmit)
     settings[S_AMBIENT_LIGHT:S_AMBIENT_LIGHT + 3] = st.ambient_light
@@ -572,6 +575,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     settings[S_ADC] = st.adc_bailout
     settings[S_WIDTH], settings[S_HEIGHT] = width, height
     settings[S_ALPHA] = 1.0 if alpha else 0.0
+    settings[S_SKIP_CAMERA], settings[S_SKIP_SHADOW] = 0, FLAG_NO_SHADOW
 
     tex_info = np.zeros((len(pk.textures), 3), np.int64)
     off = 0

@@ -13,7 +13,6 @@ from renderer import pack as P
 from renderer import specialise, stats as st
 from renderer.image import Image
 
-BAND_ROWS = 8  # rows per kernel call: keeps the progress bar live at negligible cost
 
 
 class _Progress:
@@ -90,16 +89,19 @@ def render(scene: ir.Scene, width: int | None = None, height: int | None = None,
         numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
     old_chunk = numba.get_parallel_chunksize()
     numba.set_parallel_chunksize(1)  # rows cost unequal amounts: hand them out one by one
+    # One kernel call for the whole image, or bands of rows to keep a progress bar live
+    # (each call wakes the thread pool, which costs milliseconds on a busy machine).
+    band = max(8, height // 40) if progress else height + 1
     t = time.perf_counter()
     try:
         if method == "adaptive":
             bar = _Progress(2 * height + 1, progress)
-            for r0 in range(0, height + 1, BAND_ROWS):
-                r1 = min(height + 1, r0 + BAND_ROWS)
+            for r0 in range(0, height + 1, band):
+                r1 = min(height + 1, r0 + band)
                 K.corner_rows(S, r0, r1, csg_leaves, corners, counters[r0:r1])
                 bar.step(r1 - r0)
-            for r0 in range(0, height, BAND_ROWS):
-                r1 = min(height, r0 + BAND_ROWS)
+            for r0 in range(0, height, band):
+                r1 = min(height, r0 + band)
                 K.adaptive_rows(S, r0, r1, max(1, aa.depth), aa.threshold, csg_leaves, corners,
                                 rgb, alpha_, ids, counters[r0:r1])
                 bar.step(r1 - r0)
@@ -107,15 +109,15 @@ def render(scene: ir.Scene, width: int | None = None, height: int | None = None,
             refine = method == "pov" and aa.threshold > 0
             bar = _Progress(height * (2 if refine else 1), progress)
             first_n = 1 if method == "none" or refine else n
-            for r0 in range(0, height, BAND_ROWS):
-                r1 = min(height, r0 + BAND_ROWS)
+            for r0 in range(0, height, band):
+                r1 = min(height, r0 + band)
                 K.render_rows(S, r0, r1, first_n, method == "pov", csg_leaves, rgb, alpha_, ids,
                               counters[r0:r1])
                 bar.step(r1 - r0)
             if refine:
                 centre = rgb.copy()
-                for r0 in range(0, height, BAND_ROWS):
-                    r1 = min(height, r0 + BAND_ROWS)
+                for r0 in range(0, height, band):
+                    r1 = min(height, r0 + band)
                     K.refine_rows(S, r0, r1, n, aa.threshold, csg_leaves, centre, rgb, alpha_,
                                   counters[r0:r1])
                     bar.step(r1 - r0)

@@ -4,7 +4,7 @@
 written once into the kernel cache (`$WHITTED_CACHE_DIR`, default `~/.cache/whitted`) and
 imported from there, so Numba's `cache=True` keeps its machine code next to it and a second
 run starts fast. Closures over jitted functions would never hit Numba's cache; a module per
-feature set does. The module name carries a hash of every renderer source file and Numba's
+feature set does. The module name carries a hash of the kernel's source files and Numba's
 version, so an edit never reuses a stale kernel. With every flag on, `renderer.kernel` itself
 is the kernel (the all-features kernel).
 """
@@ -16,6 +16,7 @@ import importlib.util
 import os
 import re
 import sys
+import tempfile
 from pathlib import Path
 
 import numba
@@ -31,9 +32,21 @@ FLAGS = tuple(re.findall(r"^(F_[A-Z_]+) = True$", _BLOCK.search(_TEMPLATE.read_t
 _loaded: dict[str, object] = {}
 
 
+# The modules the kernel's machine code depends on (their text goes into the module hash).
+KERNEL_SOURCES = ("kernel.py", "config.py", "intersect.py", "optics.py", "vec.py", "bvh.py",
+                  "pack.py", "stats.py")
+
+
 def cache_dir() -> Path:
+    """$WHITTED_CACHE_DIR, else ~/.cache/whitted, else a per-user folder under /tmp."""
     d = Path(os.environ.get("WHITTED_CACHE_DIR") or Path.home() / ".cache" / "whitted")
-    d.mkdir(parents=True, exist_ok=True)
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+        if not os.access(d, os.W_OK):
+            raise PermissionError(d)
+    except OSError:
+        d = Path(tempfile.gettempdir()) / f"whitted-cache-{os.getuid()}"
+        d.mkdir(parents=True, exist_ok=True)
     return d
 
 
@@ -84,10 +97,24 @@ def feature_names(flags: dict[str, bool]) -> list[str]:
 
 def _sources_digest() -> str:
     h = hashlib.sha256(numba.__version__.encode())
-    for p in sorted(_HERE.glob("*.py")):
-        h.update(p.name.encode())
-        h.update(p.read_bytes())
+    for name in KERNEL_SOURCES:
+        h.update(name.encode())
+        h.update((_HERE / name).read_bytes())
     return h.hexdigest()
+
+
+KEEP_KERNELS = 32  # generated kernels kept in the cache, most recently used first
+
+
+def _prune(d: Path) -> None:
+    """Drop the least recently used generated kernels (and Numba's files for them)."""
+    mods = sorted(d.glob("whitted_kernel_*.py"), key=lambda p: p.stat().st_mtime, reverse=True)
+    for old in mods[KEEP_KERNELS:]:
+        for f in [old, *(d / "__pycache__").glob(old.stem + ".*")]:
+            try:
+                f.unlink()
+            except OSError:
+                pass  # another process got there first
 
 
 def kernel_module(flags: dict[str, bool] | None = None):
@@ -108,6 +135,9 @@ def kernel_module(flags: dict[str, bool] | None = None):
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
         tmp.write_text(text)
         os.replace(tmp, path)  # atomic: concurrent runs never import a half-written file
+        _prune(path.parent)
+    else:
+        os.utime(path)  # most recently used: kept by _prune
     spec = importlib.util.spec_from_file_location(name, path)
     mod = importlib.util.module_from_spec(spec)
     sys.modules[name] = mod

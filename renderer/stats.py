@@ -52,19 +52,6 @@ def summarize(counters: np.ndarray) -> dict:
     }
 
 
-def merge(a: dict, b: dict) -> dict:
-    """Add the counts of two summaries (for multi-pass anti-aliasing)."""
-    out = {}
-    for k, v in a.items():
-        if isinstance(v, dict):
-            out[k] = {kk: v.get(kk, 0) + b.get(k, {}).get(kk, 0) for kk in set(v) | set(b.get(k, {}))}
-        elif k == "deepest_level":
-            out[k] = max(v, b.get(k, 0))
-        else:
-            out[k] = v + b.get(k, 0)
-    return out
-
-
 def format_table(stats: dict) -> str:
     """A POV-Ray-like statistics table."""
     lines = []
@@ -86,7 +73,9 @@ def format_table(stats: dict) -> str:
     lines.append(rule)
     rays = stats["rays"]
     for k, v in rays.items():
-        lines.append(f"{(k.replace('_', ' ').capitalize() + ' rays:') if k != 'total_internal_reflections' else 'Total internal reflections:':<34}{v:>16,}")
+        label = ("Total internal reflections:" if k == "total_internal_reflections"
+                 else k.capitalize() + " rays:")
+        lines.append(f"{label:<34}{v:>16,}")
     total = sum(v for k, v in rays.items() if k != "total_internal_reflections")
     lines.append(f"{'Rays total:':<34}{total:>16,}")
     lines.append(f"{'Deepest trace level:':<34}{stats['deepest_level']:>16}")
@@ -100,7 +89,8 @@ def format_table(stats: dict) -> str:
         for k, v in stats["times"].items():
             lines.append(f"{'Time ' + k + ':':<34}{v:>15.3f}s")
         if stats["times"].get("render"):
-            lines.append(f"{'Rays per second (render):':<34}{total / stats['times']['render']:>16,.0f}")
+            rate = total / stats["times"]["render"]
+            lines.append(f"{'Rays per second (render):':<34}{rate:>16,.0f}")
     lines.append(rule)
     return "\n".join(lines)
 

@@ -385,3 +385,23 @@ def test_degenerate_and_nan_rays_miss_quietly():
     assert X.triangle_hit((0.0, 0.0, -1.0), (1.0, 0.0, 0.0), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0),
                           (2.0, 0.0, 0.0))[0] == math.inf
     assert X.box_hits((nan, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (1.0, 1.0, 1.0))[0] == 0
+
+
+def test_smooth_triangle_normals_interpolate_and_meshes_expand():
+    na, nb, nc = (0.0, 0.0, -1.0), (0.6, 0.0, -0.8), (0.0, 0.6, -0.8)
+    tri = ir.SmoothTriangle((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), na, nb, nc)
+    S = pack(scene([obj(tri, transforms=(ir.Translate((0.0, 0.0, 2.0)),))]))
+    for bary in [(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.2, 0.3, 0.5), (1 / 3, 1 / 3, 1 / 3)]:
+        p = np.array([bary[1], bary[2], 2.0])
+        ng, ns = K.prim_normals(S, 0, tuple(p))
+        want = sum(w * np.array(n) for w, n in zip(bary, (na, nb, nc)))
+        assert np.allclose(ns, want / np.linalg.norm(want), atol=1e-12)
+        assert np.allclose(np.abs(ng), (0.0, 0.0, 1.0))
+    mesh = ir.Mesh(vertices=((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (1.0, 1.0, 0.0), (0.0, 1.0, 0.0)),
+                   faces=((0, 1, 2), (0, 2, 3)))
+    S = pack(scene([obj(mesh, transforms=(ir.Scale((2.0, 2.0, 2.0)),))]))
+    assert list(S.prim_i[:, 0]) == [X.K_TRIANGLE, X.K_TRIANGLE]
+    assert list(S.prim_i[:, 4]) == [0, 0]  # one object id for the whole mesh
+    # A ray down the shared diagonal hits (watertight), at the scaled position.
+    hits = [kernel_hits(S, k, (1.0, 1.0, -1.0), (0.0, 0.0, 1.0)) for k in range(2)]
+    assert any(h == [1.0] for h in hits)
