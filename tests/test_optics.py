@@ -64,7 +64,10 @@ def test_slab_exit_is_parallel_to_entry(theta, eta):
         return
     tir2, out = O.refract(t, N, eta)
     assert not tir2
-    assert np.allclose(out, v, atol=1e-9)
+    # Leaving the slab takes a square root of 1 - eta^2 sin^2, whose rounding error grows
+    # as 1 / cos(theta) near grazing: allow a few ulps times that amplification.
+    tolerance = 1e-12 + 4 * np.finfo(float).eps * eta * eta / math.cos(theta)
+    assert np.allclose(out, v, rtol=0.0, atol=tolerance)
 
 
 @settings(deadline=None)  # the first call loads jitted code
