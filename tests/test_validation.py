@@ -83,12 +83,12 @@ def test_case(case, povray_renders, update_goldens, report):
 
 
 # ------------------------------------------------------------------ negative controls
-def _brighter(scene):
+def _brighter(scene, width, height):
     return dataclasses.replace(scene, lights=tuple(
         dataclasses.replace(l, color=tuple(1.1 * c for c in l.color)) for l in scene.lights))
 
 
-def _no_highlights(scene):
+def _no_highlights(scene, width, height):
     from lang.features import walk_objects
     def strip(obj):
         m = obj.material
@@ -101,25 +101,24 @@ def _no_highlights(scene):
     return dataclasses.replace(scene, objects=tuple(strip(o) for o in scene.objects))
 
 
-def _half_pixel(scene):
-    """Turn the camera by half a pixel to the right (at the image centre)."""
-    c, s = scene.camera, scene.settings
+def _half_pixel(scene, width, height):
+    """Turn the camera by half a pixel of the rendered image to the right (at its centre)."""
+    c = scene.camera
     view = np.subtract(c.look_at, c.location)
     dist = float(np.linalg.norm(view))
     right = np.cross(c.sky, view)
     right /= np.linalg.norm(right)
     if c.angle is not None:
-        step = dist * math.tan(math.radians(c.angle) / 2) / s.width
+        step = dist * math.tan(math.radians(c.angle) / 2) / width
     else:
-        step = 0.5 * dist / s.height / float(np.linalg.norm(c.direction))
+        step = 0.5 * dist / height / float(np.linalg.norm(c.direction))
     look_at = tuple(np.add(c.look_at, step * right))
     return dataclasses.replace(scene, camera=dataclasses.replace(c, look_at=look_at))
 
 
-def _mirrored(scene):
-    s = scene.settings
+def _mirrored(scene, width, height):
     return dataclasses.replace(scene, camera=dataclasses.replace(
-        scene.camera, right=(-s.width / s.height, 0.0, 0.0)))
+        scene.camera, right=(-width / height, 0.0, 0.0)))
 
 
 CONTROLS = [
@@ -145,11 +144,12 @@ def test_negative_control_fails_the_comparison(control, name, change, gamma, pov
     case = next(c for c in CASES if c.name == name)
     w, h = size_of(case)
     scene = lang.parse_file(case.scene)
+    w, h = w or scene.settings.width, h or scene.settings.height
     limits = golden.scene_limits(case.scene.read_text())
     ours = render(scene, w, h, **RENDER)
     honest = compare(povray_renders(case).rgb, ours.rgb, ids=ours.object_ids, limits=limits)
     assert honest.passed, f"the honest translation must pass first: {honest.failures}"
-    wrong_scene = change(scene) if change else scene
+    wrong_scene = change(scene, w, h) if change else scene
     wrong = povray_renders(case, wrong_scene, key=f"{name}/{control}").rgb
     if gamma:
         wrong = np.clip(wrong, 0, None) ** (1 / gamma)
