@@ -20,10 +20,11 @@ jit_alloc = functools.partial(numba.njit, **JIT_FLAGS)  # for kernels that alloc
 pjit = functools.partial(numba.njit, parallel=True, **JIT_FLAGS)
 
 # ------------------------------------------------------------------------------ tolerances
-# Secondary-ray origins move this far, relative to (1 + max|p_i|), along the geometric
-# normal: float64 hit points are good to ~1e-15 relative, so this clears self-hits with a
-# 1e6 margin while staying far below any modelled feature.
-OFFSET_REL = 1e-9
+# Secondary-ray origins move this far along the geometric normal, relative to 1 + the
+# largest coordinate of the hit point or of the primitive: float64 hit points are good to
+# ~1e-15 of that, so this clears self-hits with a 1e5 margin and stays far below any
+# modelled feature.
+OFFSET_REL = 1e-10
 # The torus hit comes from a quartic whose roots are good to ~1e-10 relative near tangency.
 TORUS_OFFSET_REL = 1e-7
 # CSG classifies a hit by probing each side of it this far (relative, as above): larger than

@@ -28,7 +28,7 @@ from renderer.intersect import (K_BOX, K_CONE, K_CYLINDER, K_DISC, K_PLANE, K_SM
 from renderer.optics import (cubic_spline, fade, fr_dielectric, grey, interior_fade,
                              metallic_fresnel, reflect, refract)
 from renderer.pack import (I_HASX, I_INTERIOR, I_KIND, I_MAT, I_NODE, I_OBJECT,
-                           I_PATTERN, LI_KIND, M_PIGMENT, PG_DIR, PG_X, X_OFW, X_WFO,
+                           I_PATTERN, LI_KIND, M_PIGMENT, PG_DIR, PG_X, X_OFW, X_SCALE, X_WFO,
                            CAM_DIRECTION, CAM_LOCATION, CAM_ORTHO, CAM_RIGHT, CAM_UP,
                            FLAG_INVERSE, L_AREA, L_PARALLEL, L_SPOT, LF_AXIS1,
                            LF_AXIS2, LF_COLOR, LF_COS_FALLOFF, LF_COS_RADIUS, LF_DIR,
@@ -199,9 +199,10 @@ def prim_normals(S, i, P):
 @jit(inline='always')
 def offset_origin(S, i, P, ng, toward):
     """P moved off the surface along the geometric normal, to the side `toward` points to,
-    by a scale-aware amount (robustness.md 1): no fixed epsilon."""
+    by an amount relative to the coordinates of P and of the primitive (robustness.md 1):
+    no fixed epsilon."""
     rel = TORUS_OFFSET_REL if (F_TORUS and S.prim_i[i, I_KIND] == K_TORUS) else OFFSET_REL
-    eps = rel * (1.0 + max_abs(P))
+    eps = rel * (1.0 + max(max_abs(P), S.prim_f[i, X_SCALE]))
     if dot(ng, toward) < 0.0:
         eps = -eps
     return madd(P, ng, eps)
@@ -242,7 +243,7 @@ def csg_keep(S, root, prim, o, d, t, val):
     are classified at a point probed just off the surface, on the side that matters."""
     P = madd(o, d, t)
     ng, _ = prim_normals(S, prim, P)
-    probe = CSG_PROBE_REL * (1.0 + max_abs(P))
+    probe = CSG_PROBE_REL * (1.0 + max(max_abs(P), S.prim_f[prim, X_SCALE]))
     child = S.prim_i[prim, I_NODE]
     s = -1.0 if dot(ng, d) > 0.0 else 1.0  # side (along d) where the operand is inside
     if S.node_i[child, 1] & FLAG_INVERSE:

@@ -58,7 +58,8 @@ S_SKIP_CAMERA, S_SKIP_SHADOW = 11, 12
 
 # Primitive columns: floats (prim_f) and ints (prim_i).
 X_OFW, X_WFO = 18, 30          # object_from_world, world_from_object (3x4 row-major each)
-N_PRIM_F = 42
+X_SCALE = 42                   # the coordinate magnitude of the primitive (for ray offsets)
+N_PRIM_F = 43
 I_KIND, I_HASX, I_MAT, I_INTERIOR, I_OBJECT, I_FLAGS, I_PATTERN, I_NODE = range(8)
 # Pigment node columns (pig_f: colour rgbft, pattern_from_parent 3x4, gradient direction).
 PG_COLOR, PG_X, PG_DIR = 0, 5, 17
@@ -122,13 +123,10 @@ INF3 = (np.full(3, -np.inf), np.full(3, np.inf))
 
 # --------------------------------------------------------------------------------- packer
 class _Packer:
-    def __init__(self, scene: ir.Scene, width: int, height: int, alpha: bool):
-        self.scene = scene
-        self.width, self.height, self.alpha = width, height, alpha
+    def __init__(self):
         self.prims: list[dict] = []
         self.nodes: list[dict] = []
         self.items: list[tuple[int, int, int]] = []  # (kind 0 prim / 1 csg, index, flags)
-        self.item_bounds: list[tuple] = []
         self.mats: dict[int, int] = {}
         self.mat_rows: list[np.ndarray] = []
         self.interiors: list[float] = []
@@ -138,7 +136,7 @@ class _Packer:
         self.cmap: list[list[float]] = []
         self.textures: list[np.ndarray] = []
         self.tex_ids: dict[str, int] = {}
-        self.material_objects: list = []  # keeps ids() stable
+        self.material_objects: list = []  # keeps the id()s used as keys alive
 
     # ---- materials and pigments
     def material(self, m: ir.Material) -> int:
@@ -516,7 +514,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
          alpha: bool = False) -> Packed:
     width = width or scene.settings.width
     height = height or scene.settings.height
-    pk = _Packer(scene, width, height, alpha)
+    pk = _Packer()
     for top, obj in enumerate(scene.objects):
         pk.walk(obj, np.eye(4), None, None, top, 0)
 
@@ -592,6 +590,12 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
             p["p"], p["ofw"], p["wfo"])
         prim_i[i] = (p["kind"], p["hasx"], p["mat"], p["interior"], p["object"], p["flags"],
                      p["pattern"], p["node"])
+        # Hit points carry errors relative to the primitive's own coordinates (a huge sphere
+        # far below the origin), not only to the hit's: offsets scale with both.
+        if p["lo"] is not None:
+            prim_f[i, X_SCALE] = max(np.abs(p["lo"]).max(), np.abs(p["hi"]).max())
+        else:
+            prim_f[i, X_SCALE] = abs(p["p"][3]) if p["kind"] == K_PLANE else 0.0
     pig_f = np.zeros((len(pk.pig_nodes), N_PIG_F))
     pig_i = np.zeros((len(pk.pig_nodes), 3), np.int32)
     for i, g in enumerate(pk.pig_nodes):

@@ -62,7 +62,7 @@ def render(scene: ir.Scene, width: int | None = None, height: int | None = None,
 
     t = time.perf_counter()
     flags = specialise.flags_for(S)
-    K = specialise.kernel_module(None if kernel == "all" else flags)
+    K = specialise.kernel_module(None if kernel == "all" else flags)  # None: every feature
     names = specialise.feature_names(flags if kernel == "auto" else
                                      {k: True for k in specialise.FLAGS})
     rgb = np.zeros((height, width, 3), np.float64)

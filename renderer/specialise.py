@@ -5,8 +5,8 @@ written once into the kernel cache (`$WHITTED_CACHE_DIR`, default `~/.cache/whit
 imported from there, so Numba's `cache=True` keeps its machine code next to it and a second
 run starts fast. Closures over jitted functions would never hit Numba's cache; a module per
 feature set does. The module name carries a hash of the kernel's source files and Numba's
-version, so an edit never reuses a stale kernel. With every flag on, `renderer.kernel` itself
-is the kernel (the all-features kernel).
+version, so an edit never reuses a stale kernel. The all-features kernel is the copy with every
+flag on.
 """
 
 from __future__ import annotations
@@ -118,10 +118,11 @@ def _prune(d: Path) -> None:
 
 
 def kernel_module(flags: dict[str, bool] | None = None):
-    """The kernel module for `flags` (None or all on: the all-features `renderer.kernel`)."""
-    if flags is None or all(flags.values()):
-        from renderer import kernel
-        return kernel
+    """The kernel module for `flags` (None: every feature, the all-features kernel). It is
+    always the generated copy, never `renderer.kernel` itself: Numba's cache of a static
+    module would not notice a change in the constants it imports."""
+    if flags is None:
+        flags = {k: True for k in FLAGS}
     text = _TEMPLATE.read_text()
     block = "# --- FEATURE FLAGS BEGIN (generated) ---\n" + "".join(
         f"{k} = {bool(flags[k])}\n" for k in FLAGS) + "# --- FEATURE FLAGS END ---"

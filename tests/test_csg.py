@@ -11,13 +11,15 @@ import pytest
 
 from lang import ir
 from lang.transform import compose
-from renderer import kernel as K
+from renderer.specialise import kernel_module
 from renderer import render
 from renderer.pack import max_csg_leaves, pack
 from renderer.stats import N_COUNTERS
 
 from test_intersect import reference_inside
 from test_render_helpers import camera, color, light, material, obj, scene
+
+K = kernel_module()  # the all-features kernel, shared with render(kernel="all")
 
 
 def classify(o: ir.Object, p) -> bool:

@@ -14,10 +14,12 @@ import pytest
 from lang import ir
 from lang.transform import compose
 from renderer import intersect as X
-from renderer import kernel as K
+from renderer.specialise import kernel_module
 from renderer.pack import pack
 
 from test_render_helpers import obj, scene
+
+K = kernel_module()  # the all-features kernel, shared with render(kernel="all")
 
 N_RAYS = 300
 TOL = 1e-7
@@ -405,3 +407,43 @@ def test_smooth_triangle_normals_interpolate_and_meshes_expand():
     # A ray down the shared diagonal hits (watertight), at the scaled position.
     hits = [kernel_hits(S, k, (1.0, 1.0, -1.0), (0.0, 0.0, 1.0)) for k in range(2)]
     assert any(h == [1.0] for h in hits)
+
+
+@pytest.mark.parametrize("offset", [0.0, 1e3, 1e6], ids=["at0", "at1e3", "at1e6"])
+@pytest.mark.parametrize("scale", [1e-3, 1.0, 1e3], ids=["s1e-3", "s1", "s1e3"])
+@pytest.mark.parametrize("name", ["sphere", "box", "triangle"])
+def test_spawned_rays_never_rehit_their_surface(name, scale, offset):
+    """robustness.md 7.1-7.2: rays spawned from hit points (offset along the geometric
+    normal) leaving a convex surface never hit it again; rays into a sphere hit it once, on
+    the far side. Over scales and distances from the origin."""
+    shape = dict(SHAPES)[name]
+    tf = (ir.Scale((scale,) * 3), ir.Translate((offset, -offset, 0.5 * offset)))
+    S = pack(scene([obj(shape, transforms=tf)]))
+    m = np.array(compose(tf))
+    rng = random.Random(99)
+    spawned = 0
+    for o, d in rays(rng, 1.0, 200):
+        ow = tuple(m[:3, :3] @ o + m[:3, 3])
+        dw = m[:3, :3] @ d
+        dw = tuple(dw / np.linalg.norm(dw))
+        for t in kernel_hits(S, 0, ow, dw):
+            if t <= 0:
+                continue
+            P = K.hit_point(S, 0, ow, dw, t)
+            ng, _ = K.prim_normals(S, 0, P)
+            for _ in range(5):
+                v = np.array([rng.gauss(0, 1) for _ in range(3)])
+                v /= np.linalg.norm(v)
+                if abs(np.dot(v, ng)) < 1e-3:
+                    continue  # (a grazing ray may cross a neighbouring face legitimately)
+                outward = np.dot(v, ng) > 0
+                o2 = K.offset_origin(S, 0, P, ng, tuple(v))
+                again = [u for u in kernel_hits(S, 0, o2, tuple(v)) if u > 0]
+                if outward and name != "triangle":
+                    assert again == [], (P, v, again)
+                elif name == "triangle":
+                    assert again == [], (P, v, again)  # either side: a plane is never re-hit
+                elif name == "sphere":
+                    assert len(again) == 1 and again[0] > 1e-6 * scale, (P, v, again)
+                spawned += 1
+    assert spawned > 200

@@ -9,12 +9,14 @@ import numpy as np
 import pytest
 
 from lang import ir
-from renderer import kernel as K
+from renderer.specialise import kernel_module
 from renderer import render
 from renderer.pack import max_csg_leaves, pack
 from renderer.stats import N_COUNTERS
 
 from test_render_helpers import classic, light, material, obj, scene
+
+K = kernel_module()  # the all-features kernel, shared with render(kernel="all")
 
 W, H = 32, 24
 

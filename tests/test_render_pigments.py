@@ -8,11 +8,13 @@ import numpy as np
 import pytest
 
 from lang import ir
-from renderer import kernel as K
+from renderer.specialise import kernel_module
 from renderer.image import Image
 from renderer.pack import pack
 
 from test_render_helpers import color, material, obj, scene
+
+K = kernel_module()  # the all-features kernel, shared with render(kernel="all")
 
 RED, BLUE, GREEN = color(1, 0, 0), color(0, 0, 1), color(0, 1, 0)
 

@@ -130,3 +130,15 @@ def test_total_internal_reflection_in_a_glass_box():
     img = render(scene([glass, wall], [], CAM, W, H, max_trace_level=10), kernel="all")
     assert img.stats["rays"]["total_internal_reflections"] > 0
     assert img.stats["nan_samples"] == 0
+
+
+def test_camera_inside_an_object_starts_in_its_interior():
+    """The camera at the centre of a clear sphere with fade: every ray leaves through the
+    surface at distance R, so every pixel is the background times 1 / (1 + (R / fd)^p)."""
+    R, fd, fp = 3.0, 2.0, 2.0
+    s = obj(ir.Sphere((0.0, 0.0, 0.0), R),
+            material((1, 1, 1), t=1.0, ambient=(0, 0, 0), diffuse=0.0, fade_distance=fd,
+                     fade_power=fp))
+    cam = camera((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), 60.0)
+    img = render(scene([s], [], cam, W, H, background=color(1, 1, 1)), kernel="all")
+    assert np.allclose(img.rgb, 1 / (1 + (R / fd) ** fp), atol=1e-6)
