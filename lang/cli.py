@@ -7,9 +7,11 @@ import sys
 
 from lang.errors import SceneError
 
-# Subcommands that other packages add: (module, register function).
-PLUGINS = (("renderer.cli", "register"), ("lang.pov_cli", "register"),
-           ("renderer.compare_cli", "register"), ("lang.golden", "register"))
+# Subcommands that other modules add: command -> module with a `register(subparsers)`.
+# Only the module of the command being run is imported, so `whitted render` does not pay
+# for scipy (compare) or POV-Ray's translator.
+PLUGINS = {"render": "renderer.cli", "pov": "lang.pov_cli", "povray": "lang.pov_cli",
+           "compare": "renderer.compare_cli", "golden": "lang.golden"}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -41,7 +43,8 @@ def cmd_fmt(args) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser; with `command`, only that command's plugin is loaded."""
     parser = _Parser(prog="whitted", description="Scene compiler and Whitted ray tracer, "
                      "validated against POV-Ray 3.7.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -53,19 +56,16 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("file", metavar="FILE", help="a .scene file")
         p.set_defaults(func=func)
     import importlib
-    for module, register in PLUGINS:
-        try:
-            mod = importlib.import_module(module)
-        except ModuleNotFoundError as e:
-            if e.name != module:
-                raise
-            continue
-        getattr(mod, register)(sub)
+    modules = [PLUGINS[command]] if command in PLUGINS else list(dict.fromkeys(PLUGINS.values()))
+    for module in modules:
+        importlib.import_module(module).register(sub)
     return parser
 
 
 def main(argv=None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    command = argv[0] if argv and argv[0] in PLUGINS and "-h" not in argv[:1] else None
+    parser = build_parser(command)
     args = parser.parse_args(argv)
     try:
         return args.func(args)
