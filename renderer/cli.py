@@ -30,6 +30,8 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--stats", action="store_true", help="print render statistics")
     p.add_argument("--stats-json", metavar="PATH", help="write render statistics as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--ids", metavar="IDS.exr",
+                   help="also write the object-id buffer (for `whitted compare --ids`)")
     p.add_argument("--kernel", choices=("auto", "all"), default="auto",
                    help="'auto': compile only the features the scene uses (default)")
     p.set_defaults(func=run)
@@ -56,6 +58,8 @@ def run(args) -> int:
             return _usage(f"--{name} must be at least 1")
     if args.aa is not None and args.aa < 1:
         return _usage("--aa must be at least 1")
+    if args.ids is not None and Path(args.ids).suffix.lower() != ".exr":
+        return _usage("--ids must name an .exr file")
 
     import lang
     from lang.errors import SceneError
@@ -91,6 +95,8 @@ def run(args) -> int:
             img.save(out, bits=args.bits or 8, alpha=args.alpha)
         else:
             img.save(out, float32=args.float, alpha=args.alpha)
+        if args.ids is not None:
+            img.save_ids(args.ids)
     except OSError as e:
         print(f"{out}: cannot write: {e}", file=sys.stderr)
         return EXIT_SCENE

@@ -64,3 +64,18 @@ def test_cli_exit_codes(tmp_path):
     mesh.write_text('mesh { file "nothing.obj" }\n')
     r = _cli(mesh, "-o", tmp_path / "x.png", cwd=tmp_path)
     assert r.returncode == 1 and "Traceback" not in r.stderr
+
+
+def test_cli_writes_the_object_id_buffer(tmp_path):
+    from renderer.image import load_image
+    src = next(p for p in EXAMPLES if p.stem == "classic")
+    ids = tmp_path / "ids.exr"
+    r = _cli(src, "-o", tmp_path / "a.exr", "--width", 32, "--height", 24, "--aa", 1,
+             "--ids", ids, "--kernel", "all", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    stored, _ = load_image(ids)
+    direct = render(lang.parse_file(src), 32, 24, kernel="all",
+                    antialias=lang.ir.Antialias("none")).object_ids
+    assert np.array_equal(stored[:, :, 0].astype(np.int32), direct)
+    assert _cli(src, "-o", tmp_path / "b.png", "--ids", tmp_path / "ids.png",
+                cwd=tmp_path).returncode == 2
