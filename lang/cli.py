@@ -26,8 +26,12 @@ def _load(path):
 
 
 def cmd_check(args) -> int:
+    from lang.lint import lint
     from lang.summary import summarize
-    print(summarize(_load(args.file)))
+    scene = _load(args.file)
+    print(summarize(scene))
+    for warning in lint(scene):
+        print(f"warning: {warning}", file=sys.stderr)
     return 0
 
 

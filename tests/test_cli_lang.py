@@ -73,3 +73,19 @@ def test_help():
     assert r.returncode == 0 and "check" in r.stdout and "fmt" in r.stdout
     r = whitted("check", "--help")
     assert r.returncode == 0 and "FILE" in r.stdout
+
+
+def test_check_warns_about_pov_ray_pitfalls(tmp_path):
+    path = tmp_path / "pitfalls.scene"
+    path.write_text("light point { location <0, 5, 0> fade_distance 2 }\n"
+                    "light area { location <0, 5, 0> axis1 x axis2 z samples 3 3 jitter }\n"
+                    "sphere { center 0 radius 1 material { pigment rgbf 1\n"
+                    "  interior { ior 1.5 fade_distance 1 } } }\n")
+    r = whitted("check", path)
+    assert r.returncode == 0
+    lines = r.stderr.splitlines()
+    assert len(lines) == 3 and all(line.startswith(f"warning: {path}:") for line in lines)
+    assert ":1:1: light fade_distance has no effect without fade_power" in lines[0]
+    assert ":2:1: area-light jitter" in lines[1]
+    assert ":4:3: interior fade_distance without fade_power" in lines[2]
+    assert whitted("check", tmp_path.parent / "none.scene").returncode == 1
