@@ -223,8 +223,6 @@ def _context(state) -> str | None:
                     "LBRACE", "RBRACE", "EQUAL") and len(words) < 3:
                 words.insert(0, stack[j].value)
                 j -= 1
-            if j >= 0 and isinstance(stack[j], Token) and stack[j].type == "EQUAL":
-                words = [w for w in words]  # `material a = b {`: the base name is enough
             return " ".join(words) if words else None
     return None
 

@@ -13,7 +13,7 @@ from pathlib import Path
 from lang import defaults
 from lang._parser import parse_syntax
 from lang.errors import Diagnostic, SceneError
-from lang.evaluate import EvalError, Poisoned, Vector, Word, evaluate, type_name, BUILTINS
+from lang.evaluate import BUILTINS, EvalError, Poisoned, Vector, evaluate, type_name
 from lang.ir import (Antialias, Box, Camera, Checker, Color, Cone, Csg, Cylinder, Disc,
                      Finish, Gradient, ImageMap, Interior, Light, Material, Matrix, Mesh,
                      Object, Plane, Pos, Reflection, Rotate, Scale, Scene, Settings,

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from lang.ir import (Checker, Csg, Gradient, ImageMap, Material, Mesh, Object, Scene, Solid,
+from lang.ir import (Checker, Csg, Gradient, ImageMap, Material, Mesh, Scene, Solid,
                      shape_kind)
 
 # Every feature name the language can report, grouped for `whitted check`.

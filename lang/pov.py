@@ -13,7 +13,6 @@ round-trip), so the values POV-Ray reads are exactly the IR's doubles.
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 from pathlib import PurePath
 from typing import Callable, Iterable
 
@@ -25,7 +24,6 @@ from lang.ir import (Box, Camera, Checker, Color, Cone, Csg, Cylinder, Disc, Fin
                      ImageMap, Interior, Light, Material, Matrix, Mesh, Object, Pigment, Plane,
                      Pos, Rotate, Scale, Scene, SmoothTriangle, Solid, Sphere, Torus,
                      Translate, Triangle)
-from lang.transform import compose
 
 INDENT = "  "
 ONE_LINE_LIMIT = 96  # a block whose body is one item stays on one line up to this width

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections import Counter
 
 from lang.features import walk_objects
-from lang.ir import Csg, Mesh, Scene, shape_kind
+from lang.ir import Mesh, Scene, shape_kind
 
 
 def summarize(scene: Scene) -> str:

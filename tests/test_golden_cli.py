@@ -4,7 +4,6 @@ update rewrites only what fails."""
 
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest

@@ -89,7 +89,6 @@ def _brighter(scene, width, height):
 
 
 def _no_highlights(scene, width, height):
-    from lang.features import walk_objects
     def strip(obj):
         m = obj.material
         if m is not None:
