@@ -3,7 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+
+# OpenBLAS (numpy's, and scipy's, which Numba imports) starts a pool of threads that spin
+# while the process starts up, taking cores from it; whitted's kernels make no BLAS calls.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from lang.errors import SceneError
 

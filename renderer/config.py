@@ -1,6 +1,8 @@
 """Numba compiler flags and the renderer's named tolerances, in one place.
 
-Every kernel module uses `jit` (serial) or `pjit` (parallel). `error_model='numpy'` keeps IEEE
+Every kernel module uses `jit` (or `jit_alloc`). Kernels are serial and release the GIL
+(`nogil`): `renderer.render` runs them on several threads at once, which compiles in much less
+time than Numba's `parallel=True` and runs as fast. `error_model='numpy'` keeps IEEE
 semantics (1/0 = inf, no ZeroDivisionError); there is no fastmath anywhere, because the
 watertight triangle test and the NaN checks need exact IEEE behaviour.
 """
@@ -17,7 +19,6 @@ JIT_FLAGS = dict(cache=True, error_model="numpy", nogil=True)
 # (atomically, on counters shared by all threads), which cost more than the ray tests.
 jit = functools.partial(numba.njit, _nrt=False, **JIT_FLAGS)
 jit_alloc = functools.partial(numba.njit, **JIT_FLAGS)  # for kernels that allocate arrays
-pjit = functools.partial(numba.njit, parallel=True, **JIT_FLAGS)
 
 # ------------------------------------------------------------------------------ tolerances
 # Secondary-ray origins move this far along the geometric normal, relative to 1 + the

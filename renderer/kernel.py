@@ -13,12 +13,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import prange
 
 from renderer.bvh import node_slab
 from renderer.config import (CHECKER_BIAS, CSG_PROBE_REL, EPSILON, IOR_EQUAL_TOL, MAX_DISTANCE,
                              MAX_INTERIORS, OFFSET_REL, SHADOW_TOLERANCE, TORUS_OFFSET_REL,
-                             jit, jit_alloc, pjit)
+                             jit, jit_alloc)
 from renderer.intersect import (K_BOX, K_CONE, K_CYLINDER, K_DISC, K_PLANE, K_SMOOTH, K_SPHERE,
                                 K_TORUS, K_TRIANGLE, barycentric, box_hits, box_inside,
                                 box_normal, cone_hits, cone_inside, cone_normal, disc_hits,
@@ -924,12 +923,13 @@ def render_row(S, j, n, pov, W, rgb, alpha, ids, cnt):
         ids[j, i] = oid
 
 
-@pjit
-def render_rows(S, row0, row1, n, pov, csg_leaves, rgb, alpha, ids, counters):
-    """Rows [row0, row1) in parallel (see render_row); counters has one row per image row."""
-    for jj in prange(row1 - row0):
-        render_row(S, row0 + jj, n, pov, make_work(S, csg_leaves), rgb, alpha, ids,
-                   counters[jj])
+@jit
+def render_rows(S, row0, row1, n, pov, W, rgb, alpha, ids, counters):
+    """Rows [row0, row1) (see render_row) with the scratch W of make_work; counters has one
+    row per image row. Serial and nogil: `render` runs several calls at once, one per thread
+    (see render._rows), each thread with its own W."""
+    for jj in range(row1 - row0):
+        render_row(S, row0 + jj, n, pov, W, rgb, alpha, ids, counters[jj])
 
 
 @jit
@@ -969,9 +969,9 @@ def refine_row(S, j, n, threshold, W, centre, rgb, alpha, cnt):
         alpha[j, i] = a * k
 
 
-@pjit
+@jit_alloc
 def refine_rows(S, row0, row1, n, threshold, csg_leaves, centre, rgb, alpha, counters):
-    for jj in prange(row1 - row0):
+    for jj in range(row1 - row0):
         refine_row(S, row0 + jj, n, threshold, make_work(S, csg_leaves), centre, rgb, alpha,
                    counters[jj])
 
@@ -984,10 +984,10 @@ def corner_row(S, j, W, corners, cnt):
         corners[j, i, 0], corners[j, i, 1], corners[j, i, 2], corners[j, i, 3] = r, g, b, a
 
 
-@pjit
+@jit_alloc
 def corner_rows(S, row0, row1, csg_leaves, corners, counters):
-    """Rows [row0, row1) of the (H + 1) x (W + 1) corner grid, in parallel."""
-    for jj in prange(row1 - row0):
+    """Rows [row0, row1) of the (H + 1) x (W + 1) corner grid."""
+    for jj in range(row1 - row0):
         corner_row(S, row0 + jj, make_work(S, csg_leaves), corners, counters[jj])
 
 
@@ -1047,10 +1047,10 @@ def adaptive_row(S, j, depth, threshold, W, corners, rgb, alpha, ids, cnt):
         ids[j, i] = pixel_id(S, i, j, W, cnt)
 
 
-@pjit
+@jit_alloc
 def adaptive_rows(S, row0, row1, depth, threshold, csg_leaves, corners, rgb, alpha, ids,
                   counters):
-    for jj in prange(row1 - row0):
+    for jj in range(row1 - row0):
         adaptive_row(S, row0 + jj, depth, threshold, make_work(S, csg_leaves), corners, rgb,
                      alpha, ids, counters[jj])
 

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import sys
+import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import numba
 import numpy as np
@@ -13,6 +15,35 @@ from renderer import pack as P
 from renderer import specialise, stats as st
 from renderer.image import Image
 
+
+def _rows(pool, nthreads: int, call, row0: int, row1: int) -> None:
+    """call(r0, r1) over rows [row0, row1), one row at a time, on `nthreads` threads: the
+    kernels are serial and release the GIL (`nogil`), and rows cost unequal amounts, so
+    each thread takes the next row when it is done with one (Numba's `parallel=True` would
+    do the same, but adds seconds to every kernel's compile time)."""
+    if nthreads <= 1 or row1 - row0 <= 1:
+        call(row0, row1)
+        return
+    nxt = [row0]
+    lock = threading.Lock()
+
+    def worker():
+        while True:
+            with lock:
+                r = nxt[0]
+                if r >= row1:
+                    return
+                nxt[0] = r + 1
+            call(r, r + 1)
+
+    futures = [pool.submit(worker) for _ in range(nthreads)]
+    try:
+        for f in futures:
+            f.result()
+    except BaseException:  # an error or Ctrl-C: the other threads take no more rows
+        with lock:
+            nxt[0] = row1
+        raise
 
 
 class _Progress:
@@ -77,33 +108,40 @@ def render(scene: ir.Scene, width: int | None = None, height: int | None = None,
         K.adaptive_rows(S, 0, 0, max(1, aa.depth), aa.threshold, csg_leaves, corners, rgb,
                         alpha_, ids, counters)
     else:
-        K.render_rows(S, 0, 0, n if method != "none" else 1, method == "pov", csg_leaves, rgb,
-                      alpha_, ids, counters)
+        K.render_rows(S, 0, 0, n if method != "none" else 1, method == "pov",
+                      K.make_work(S, csg_leaves), rgb, alpha_, ids, counters)
         if method == "pov" and aa.threshold > 0:
             K.refine_rows(S, 0, 0, n, aa.threshold, csg_leaves, rgb.copy(), rgb, alpha_,
                           counters)
     times["compile"] = time.perf_counter() - t
 
-    old_threads = numba.get_num_threads()
+    nthreads = numba.get_num_threads()
     if threads:
-        numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
-    old_chunk = numba.get_parallel_chunksize()
-    numba.set_parallel_chunksize(1)  # rows cost unequal amounts: hand them out one by one
-    # One kernel call for the whole image, or bands of rows to keep a progress bar live
-    # (each call wakes the thread pool, which costs milliseconds on a busy machine).
+        nthreads = max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS))
+    # One pass over the whole image, or bands of rows to keep a progress bar live.
     band = max(8, height // 40) if progress else height + 1
+    pool = ThreadPoolExecutor(nthreads) if nthreads > 1 else None
+    local = threading.local()
+
+    def work():  # this thread's scratch for render_rows
+        if not hasattr(local, "W"):
+            local.W = K.make_work(S, csg_leaves)
+        return local.W
+
     t = time.perf_counter()
     try:
         if method == "adaptive":
             bar = _Progress(2 * height + 1, progress)
             for r0 in range(0, height + 1, band):
                 r1 = min(height + 1, r0 + band)
-                K.corner_rows(S, r0, r1, csg_leaves, corners, counters[r0:r1])
+                _rows(pool, nthreads, lambda a, b: K.corner_rows(
+                    S, a, b, csg_leaves, corners, counters[a:b]), r0, r1)
                 bar.step(r1 - r0)
             for r0 in range(0, height, band):
                 r1 = min(height, r0 + band)
-                K.adaptive_rows(S, r0, r1, max(1, aa.depth), aa.threshold, csg_leaves, corners,
-                                rgb, alpha_, ids, counters[r0:r1])
+                _rows(pool, nthreads, lambda a, b: K.adaptive_rows(
+                    S, a, b, max(1, aa.depth), aa.threshold, csg_leaves, corners, rgb, alpha_,
+                    ids, counters[a:b]), r0, r1)
                 bar.step(r1 - r0)
         else:
             refine = method == "pov" and aa.threshold > 0
@@ -111,25 +149,27 @@ def render(scene: ir.Scene, width: int | None = None, height: int | None = None,
             first_n = 1 if method == "none" or refine else n
             for r0 in range(0, height, band):
                 r1 = min(height, r0 + band)
-                K.render_rows(S, r0, r1, first_n, method == "pov", csg_leaves, rgb, alpha_, ids,
-                              counters[r0:r1])
+                _rows(pool, nthreads, lambda a, b: K.render_rows(
+                    S, a, b, first_n, method == "pov", work(), rgb, alpha_, ids,
+                    counters[a:b]), r0, r1)
                 bar.step(r1 - r0)
             if refine:
                 centre = rgb.copy()
                 for r0 in range(0, height, band):
                     r1 = min(height, r0 + band)
-                    K.refine_rows(S, r0, r1, n, aa.threshold, csg_leaves, centre, rgb, alpha_,
-                                  counters[r0:r1])
+                    _rows(pool, nthreads, lambda a, b: K.refine_rows(
+                        S, a, b, n, aa.threshold, csg_leaves, centre, rgb, alpha_,
+                        counters[a:b]), r0, r1)
                     bar.step(r1 - r0)
         bar.close()
     finally:
-        numba.set_parallel_chunksize(old_chunk)
-        numba.set_num_threads(old_threads)
+        if pool is not None:
+            pool.shutdown()
     times["render"] = time.perf_counter() - t
 
     info = st.summarize(counters)
     info.update(width=width, height=height, antialias=method, features=names,
-                kernel=K.__name__, threads=int(threads or old_threads), times=times)
+                kernel=K.__name__, threads=int(threads or nthreads), times=times)
     if not alpha:
         alpha_[:] = np.clip(alpha_, 0.0, 1.0)
     return Image(rgb.astype(np.float32), alpha_.astype(np.float32), ids, stats=info)
