@@ -107,16 +107,3 @@ def run(args) -> int:
     if args.stats_json:
         Path(args.stats_json).write_text(st.to_json(info) + "\n")
     return EXIT_OK
-
-
-def main(argv=None) -> int:
-    """Stand-alone entry (`python -m renderer.cli render ...`), for use before lang/cli.py."""
-    parser = argparse.ArgumentParser(prog="whitted")
-    sub = parser.add_subparsers(dest="command", required=True)
-    register(sub)
-    args = parser.parse_args(argv)
-    return args.func(args)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -900,6 +900,19 @@ def pixel_id(S, i, j, W, cnt):
 
 
 @jit(inline='always')
+def grid_sum(S, i, j, n, r, g, b, a, W, cnt):
+    """(r, g, b, a) plus the n x n samples at the sub-pixel centres of pixel (i, j)."""
+    for u in range(n):
+        for v in range(n):
+            r2, g2, b2, a2, _ = sample(S, i + (u + 0.5) / n, j + (v + 0.5) / n, W, cnt)
+            r += r2
+            g += g2
+            b += b2
+            a += a2
+    return r, g, b, a
+
+
+@jit(inline='always')
 def render_row(S, j, n, pov, W, rgb, alpha, ids, cnt):
     """Row j: one centre sample per pixel (n = 1), or an n x n grid per pixel, box-averaged,
     or with `pov` POV-Ray's method-1 weighting (centre + grid) / (n*n + 1)."""
@@ -909,13 +922,7 @@ def render_row(S, j, n, pov, W, rgb, alpha, ids, cnt):
         else:
             r, g, b, a, oid = 0.0, 0.0, 0.0, 0.0, pixel_id(S, i, j, W, cnt)
         if n > 1:
-            for u in range(n):
-                for v in range(n):
-                    r2, g2, b2, a2, _ = sample(S, i + (u + 0.5) / n, j + (v + 0.5) / n, W, cnt)
-                    r += r2
-                    g += g2
-                    b += b2
-                    a += a2
+            r, g, b, a = grid_sum(S, i, j, n, r, g, b, a, W, cnt)
             k = 1.0 / (n * n + 1) if pov else 1.0 / (n * n)
             r, g, b, a = r * k, g * k, b * k, a * k
         rgb[j, i, 0], rgb[j, i, 1], rgb[j, i, 2] = r, g, b
@@ -956,14 +963,7 @@ def refine_row(S, j, n, threshold, W, centre, rgb, alpha, cnt):
                     need = True
         if not need:
             continue
-        r, g, b, a = c0, c1, c2, alpha[j, i]
-        for u in range(n):
-            for v in range(n):
-                r2, g2, b2, a2, _ = sample(S, i + (u + 0.5) / n, j + (v + 0.5) / n, W, cnt)
-                r += r2
-                g += g2
-                b += b2
-                a += a2
+        r, g, b, a = grid_sum(S, i, j, n, c0, c1, c2, alpha[j, i], W, cnt)
         k = 1.0 / (n * n + 1)
         rgb[j, i, 0], rgb[j, i, 1], rgb[j, i, 2] = r * k, g * k, b * k
         alpha[j, i] = a * k
