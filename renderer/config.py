@@ -48,3 +48,9 @@ SLAB_PAD = 1.0 + 2.0 * (3 * _U) / (1 - 3 * _U)
 ROOT_TOL = 1e-14
 # Interior lists (objects a ray is inside) hold at most this many entries.
 MAX_INTERIORS = 8
+
+# Before any kernel compiles: Numba's inliner copies each inlined function's variables once
+# per basic block (see renderer/inline_fix.py); the fix makes that once per function.
+from renderer import inline_fix as _inline_fix  # noqa: E402
+
+_inline_fix.install()

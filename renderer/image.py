@@ -17,6 +17,7 @@ one left alive in a module global makes the wheel print ``nanobind: leaked ...``
 
 from __future__ import annotations
 
+import functools
 import os
 import tempfile
 import uuid
@@ -73,6 +74,46 @@ def quantize(values: np.ndarray, bits: int) -> np.ndarray:
     v = np.nan_to_num(np.asarray(values, dtype=np.float64), nan=0.0, posinf=1.0, neginf=0.0)
     q = np.floor(np.clip(v, 0.0, 1.0) * top + 0.5)
     return q.astype(np.uint8 if bits == 8 else np.uint16)
+
+
+_LUT_SHIFT = 15  # 8-bit codes: float32 patterns >> 15 (8 mantissa bits) make the buckets
+
+
+@functools.lru_cache(maxsize=1)
+def _srgb8_table() -> tuple[np.ndarray, np.ndarray]:
+    """For 8-bit sRGB codes: per bucket of float32 bit patterns in [0, 1], the code at the
+    bucket's start and the one threshold inside it (the smallest x whose code is one more),
+    found by bisection over float32 patterns with the float64 formula itself, so
+    `encode_srgb8` gives quantize(srgb_encode(x), 8) bit for bit."""
+    top = 255
+    k = np.arange(1, top + 1, dtype=np.float64)
+    lo = np.zeros(top, np.int64)                                  # code(lo) < k
+    hi = np.full(top, np.float32(1.0).view(np.int32), np.int64)  # code(hi) >= k
+    while np.any(hi - lo > 1):
+        mid = (lo + hi) // 2
+        x = mid.astype(np.int32).view(np.float32).astype(np.float64)
+        ok = np.floor(np.clip(srgb_encode(x), 0.0, 1.0) * top + 0.5) >= k
+        hi, lo = np.where(ok, mid, hi), np.where(ok, lo, mid)
+    thresholds = hi.astype(np.int32).view(np.float32)            # ascending
+    n = (int(np.float32(1.0).view(np.int32)) >> _LUT_SHIFT) + 1
+    start = (np.arange(n, dtype=np.int64) << _LUT_SHIFT).astype(np.int32).view(np.float32)
+    base = np.searchsorted(thresholds, start, side="right")
+    last = (((np.arange(n, dtype=np.int64) + 1) << _LUT_SHIFT) - 1).astype(np.int32)
+    assert np.all(np.searchsorted(thresholds, last.view(np.float32), side="right") - base
+                  <= 1), "a bucket holds two thresholds"
+    nxt = np.append(thresholds, np.float32(np.inf))[base]
+    return base.astype(np.uint8), nxt
+
+
+def encode_srgb8(linear: np.ndarray) -> np.ndarray:
+    """quantize(srgb_encode(x), 8) for float32 x, bit for bit, from a table indexed by the
+    float32 bit pattern (see `_srgb8_table`): several times faster than the power curve."""
+    base, nxt = _srgb8_table()
+    x = np.nan_to_num(np.asarray(linear, dtype=np.float32), nan=0.0)  # NaN -> 0, as quantize
+    x = np.clip(x, np.float32(0.0), np.float32(1.0))
+    x[x == 0] = 0.0  # -0.0 -> +0.0: its sign bit would index past the table
+    b = x.view(np.int32) >> _LUT_SHIFT
+    return base[b] + (x >= nxt[b])
 
 
 # ---------------------------------------------------------------------------------------
@@ -176,13 +217,15 @@ class Image:
         return path
 
     def _png_pixels(self, bits: int, alpha: bool, linear: bool):
-        rgb = self.rgb.astype(np.float64)
         if alpha:
+            rgb = self.rgb.astype(np.float64)
             a = self.alpha.astype(np.float64)[:, :, None]
             # Un-premultiply for PNG; uncovered pixels have no colour to recover.
             rgb = np.divide(rgb, a, out=np.zeros_like(rgb), where=a > 0.0)
-        encoded = rgb if linear else srgb_encode(rgb)
-        q = quantize(encoded, bits)
+            q = quantize(rgb if linear else srgb_encode(rgb), bits)
+        else:
+            q = (encode_srgb8(self.rgb) if bits == 8 and not linear else
+                 quantize(self.rgb if linear else srgb_encode(self.rgb), bits))
         if alpha:
             # Alpha is coverage, never gamma-encoded.
             q = np.dstack([q, quantize(self.alpha, bits)])

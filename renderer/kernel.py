@@ -332,10 +332,11 @@ def item_hit(S, it, o, d, tmin, tmax, W, cnt):
     return INF, -1
 
 
-@jit
+@jit(inline='always')
 def closest_hit(S, o, d, tmin, tmax, skip, W, cnt):
     """Nearest hit along the ray in (tmin, tmax): (t, prim), prim -1 on a miss. Items with
-    any of the flags `skip` are ignored (shadow rays skip `no_shadow` objects)."""
+    any of the flags `skip` are ignored (shadow rays skip `no_shadow` objects). Inlined (see
+    `trace`)."""
     best_t, best_p = tmax, -1
     for u in range(S.unbounded.shape[0]):
         it = S.unbounded[u]
@@ -721,10 +722,14 @@ def push(W, sp, o, d, w, wscalar, level, continued, kind, ilist, nint, cnt):
     return sp + 1
 
 
-@jit
-def trace(S, o, d, W, cnt):
+@jit(inline='always')
+def trace(S, o, d, W, cnt, id_only):
     """The Whitted tree of one camera ray, depth first through an explicit stack (no Python
-    recursion). Returns (r, g, b, covered, first object id)."""
+    recursion). Returns (r, g, b, covered, first object id); with `id_only` only the first
+    hit is found (colour 0).
+
+    Inlined, as closest_hit is: a call would copy the packed scene's array descriptors (some
+    250 words) onto the stack each time, which cost more than the ray tests themselves."""
     st = S.settings
     max_level = int(st[S_MAX_LEVEL])
     adc = st[S_ADC]
@@ -773,6 +778,8 @@ def trace(S, o, d, W, cnt):
         if kind == R_CAMERA:
             covered = 1.0
             obj_id = S.prim_i[prim, I_OBJECT]
+            if id_only:
+                break
         # Surface: point, normals facing the ray, pigment.
         P = hit_point(S, prim, o, d, t)
         ng, ns = prim_normals(S, prim, P)
@@ -880,63 +887,91 @@ def make_work(S, csg_leaves):
 
 
 @jit(inline='always')
-def sample(S, sx, sy, W, cnt):
-    """One camera sample: (r, g, b, alpha, id); NaN or inf never leaves (counted)."""
+def sample(S, sx, sy, W, cnt, id_only):
+    """One camera sample: (r, g, b, alpha, id); NaN or inf never leaves (counted). With
+    `id_only`, just the id (and coverage) of the first hit, not counted as a sample."""
     o, d = camera_ray(S, sx, sy)
-    cnt[C_SAMPLES] += 1
-    r, g, b, a, oid = trace(S, o, d, W, cnt)
+    if not id_only:
+        cnt[C_SAMPLES] += 1
+    r, g, b, a, oid = trace(S, o, d, W, cnt, id_only)
     if not (math.isfinite(r) and math.isfinite(g) and math.isfinite(b)):
         cnt[C_NAN] += 1
         r, g, b = 0.0, 0.0, 0.0
     return r, g, b, a, oid
 
 
-@jit(inline='always')
-def pixel_id(S, i, j, W, cnt):
-    """The object seen through the centre of pixel (i, j), -1 for none (first hit only)."""
-    o, d = camera_ray(S, i + 0.5, j + 0.5)
-    t, prim = closest_hit(S, o, d, 0.0, MAX_DISTANCE, int(S.settings[S_SKIP_CAMERA]), W, cnt)
-    return S.prim_i[prim, I_OBJECT] if prim >= 0 else -1
+@jit
+def sample_call(S, sx, sy, W, cnt, id_only):
+    """`sample` as a called function, for the adaptive passes (one copy of `trace` there)."""
+    return sample(S, sx, sy, W, cnt, id_only)
 
 
 @jit(inline='always')
-def grid_sum(S, i, j, n, r, g, b, a, W, cnt):
-    """(r, g, b, a) plus the n x n samples at the sub-pixel centres of pixel (i, j)."""
-    for u in range(n):
-        for v in range(n):
-            r2, g2, b2, a2, _ = sample(S, i + (u + 0.5) / n, j + (v + 0.5) / n, W, cnt)
+def aa_needed(centre, i, j, threshold):
+    """Method 1's test: does pixel (i, j)'s centre sample differ from a 4-neighbour's by
+    >= threshold?"""
+    height, width = centre.shape[0], centre.shape[1]
+    if threshold <= 0.0:
+        return True
+    c0, c1, c2 = centre[j, i, 0], centre[j, i, 1], centre[j, i, 2]
+    for di, dj in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+        x, y = i + di, j + dj
+        if 0 <= x < width and 0 <= y < height:
+            if aa_distance(c0, c1, c2, centre[y, x, 0], centre[y, x, 1],
+                           centre[y, x, 2]) >= threshold:
+                return True
+    return False
+
+
+@jit(inline='always')
+def render_row(S, j, n, pov, refine, threshold, W, centre, rgb, alpha, ids, cnt):
+    """Row j, every sample through one call site of `sample` (so `trace` is inlined once).
+
+    Sample 0 is the pixel centre, samples 1 .. n*n the n x n grid at sub-pixel centres.
+    n = 1: the centre only. Grid (not `pov`): the grid, box-averaged; the centre ray only
+    finds the id. `pov`: POV-Ray's method 1, (centre + grid) / (n*n + 1). `refine`: method 1's
+    second pass: pixels that `aa_needed` on the centre image `centre` get the grid added."""
+    grid = n * n if n > 1 else 0
+    k = 1.0 / (grid + 1) if (pov or refine or n == 1) else 1.0 / grid
+    for i in range(rgb.shape[1]):
+        r, g, b, a, oid = 0.0, 0.0, 0.0, 0.0, -1
+        first = 0
+        if refine:
+            if not aa_needed(centre, i, j, threshold):
+                continue
+            r, g, b, a = centre[j, i, 0], centre[j, i, 1], centre[j, i, 2], alpha[j, i]
+            first = 1
+        for s in range(first, grid + 1):
+            if s == 0:
+                sx, sy = i + 0.5, j + 0.5
+            else:
+                u, v = (s - 1) // n, (s - 1) % n
+                sx, sy = i + (u + 0.5) / n, j + (v + 0.5) / n
+            id_only = s == 0 and n > 1 and not pov
+            r2, g2, b2, a2, id2 = sample(S, sx, sy, W, cnt, id_only)
+            if s == 0:
+                oid = id2
+                if id_only:
+                    continue
             r += r2
             g += g2
             b += b2
             a += a2
-    return r, g, b, a
-
-
-@jit(inline='always')
-def render_row(S, j, n, pov, W, rgb, alpha, ids, cnt):
-    """Row j: one centre sample per pixel (n = 1), or an n x n grid per pixel, box-averaged,
-    or with `pov` POV-Ray's method-1 weighting (centre + grid) / (n*n + 1)."""
-    for i in range(rgb.shape[1]):
-        if n == 1 or pov:
-            r, g, b, a, oid = sample(S, i + 0.5, j + 0.5, W, cnt)
-        else:
-            r, g, b, a, oid = 0.0, 0.0, 0.0, 0.0, pixel_id(S, i, j, W, cnt)
-        if n > 1:
-            r, g, b, a = grid_sum(S, i, j, n, r, g, b, a, W, cnt)
-            k = 1.0 / (n * n + 1) if pov else 1.0 / (n * n)
-            r, g, b, a = r * k, g * k, b * k, a * k
-        rgb[j, i, 0], rgb[j, i, 1], rgb[j, i, 2] = r, g, b
-        alpha[j, i] = a
-        ids[j, i] = oid
+        rgb[j, i, 0], rgb[j, i, 1], rgb[j, i, 2] = r * k, g * k, b * k
+        alpha[j, i] = a * k
+        if not refine:
+            ids[j, i] = oid
 
 
 @jit
-def render_rows(S, row0, row1, n, pov, W, rgb, alpha, ids, counters):
+def render_rows(S, row0, row1, n, pov, refine, threshold, W, centre, rgb, alpha, ids,
+                counters):
     """Rows [row0, row1) (see render_row) with the scratch W of make_work; counters has one
     row per image row. Serial and nogil: `render` runs several calls at once, one per thread
     (see render._rows), each thread with its own W."""
     for jj in range(row1 - row0):
-        render_row(S, row0 + jj, n, pov, W, rgb, alpha, ids, counters[jj])
+        render_row(S, row0 + jj, n, pov, refine, threshold, W, centre, rgb, alpha, ids,
+                   counters[jj])
 
 
 @jit
@@ -948,39 +983,10 @@ def aa_distance(a0, a1, a2, b0, b1, b2):
 
 
 @jit
-def refine_row(S, j, n, threshold, W, centre, rgb, alpha, cnt):
-    """POV-Ray's method 1 second pass over row j: pixels whose centre sample differs from a
-    4-neighbour's by >= threshold get (centre + n x n grid) / (n*n + 1)."""
-    height, width = centre.shape[0], centre.shape[1]
-    for i in range(width):
-        c0, c1, c2 = centre[j, i, 0], centre[j, i, 1], centre[j, i, 2]
-        need = threshold <= 0.0
-        for di, dj in ((-1, 0), (1, 0), (0, -1), (0, 1)):
-            x, y = i + di, j + dj
-            if not need and 0 <= x < width and 0 <= y < height:
-                if aa_distance(c0, c1, c2, centre[y, x, 0], centre[y, x, 1],
-                               centre[y, x, 2]) >= threshold:
-                    need = True
-        if not need:
-            continue
-        r, g, b, a = grid_sum(S, i, j, n, c0, c1, c2, alpha[j, i], W, cnt)
-        k = 1.0 / (n * n + 1)
-        rgb[j, i, 0], rgb[j, i, 1], rgb[j, i, 2] = r * k, g * k, b * k
-        alpha[j, i] = a * k
-
-
-@jit_alloc
-def refine_rows(S, row0, row1, n, threshold, csg_leaves, centre, rgb, alpha, counters):
-    for jj in range(row1 - row0):
-        refine_row(S, row0 + jj, n, threshold, make_work(S, csg_leaves), centre, rgb, alpha,
-                   counters[jj])
-
-
-@jit
 def corner_row(S, j, W, corners, cnt):
     """Adaptive pass 1: samples at the pixel corners (i, j) of corner-grid row j."""
     for i in range(corners.shape[1]):
-        r, g, b, a, _ = sample(S, float(i), float(j), W, cnt)
+        r, g, b, a, _ = sample_call(S, float(i), float(j), W, cnt, False)
         corners[j, i, 0], corners[j, i, 1], corners[j, i, 2], corners[j, i, 3] = r, g, b, a
 
 
@@ -1029,7 +1035,7 @@ def adaptive_row(S, j, depth, threshold, W, corners, rgb, alpha, ids, cnt):
             x1, y1 = x0 + size, y0 + size
             for (cx, cy) in ((x0, y0), (x1, y0), (x0, y1), (x1, y1)):
                 if math.isnan(cache[cy, cx, 0]):
-                    r, g, b, a, _ = sample(S, i + cx / m, j + cy / m, W, cnt)
+                    r, g, b, a, _ = sample_call(S, i + cx / m, j + cy / m, W, cnt, False)
                     cache[cy, cx, 0], cache[cy, cx, 1], cache[cy, cx, 2] = r, g, b
                     cache[cy, cx, 3] = a
             if size > 1 and differ(cache, x0, y0, x1, y1, threshold):
@@ -1044,7 +1050,7 @@ def adaptive_row(S, j, depth, threshold, W, corners, rgb, alpha, ids, cnt):
                     acc[k] += wgt * cache[cy, cx, k]
         rgb[j, i, 0], rgb[j, i, 1], rgb[j, i, 2] = acc[0], acc[1], acc[2]
         alpha[j, i] = acc[3]
-        ids[j, i] = pixel_id(S, i, j, W, cnt)
+        ids[j, i] = sample_call(S, i + 0.5, j + 0.5, W, cnt, True)[4]
 
 
 @jit_alloc

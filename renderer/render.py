@@ -108,11 +108,8 @@ def render(scene: ir.Scene, width: int | None = None, height: int | None = None,
         K.adaptive_rows(S, 0, 0, max(1, aa.depth), aa.threshold, csg_leaves, corners, rgb,
                         alpha_, ids, counters)
     else:
-        K.render_rows(S, 0, 0, n if method != "none" else 1, method == "pov",
-                      K.make_work(S, csg_leaves), rgb, alpha_, ids, counters)
-        if method == "pov" and aa.threshold > 0:
-            K.refine_rows(S, 0, 0, n, aa.threshold, csg_leaves, rgb.copy(), rgb, alpha_,
-                          counters)
+        K.render_rows(S, 0, 0, n if method != "none" else 1, method == "pov", False, 0.0,
+                      K.make_work(S, csg_leaves), rgb, rgb, alpha_, ids, counters)
     times["compile"] = time.perf_counter() - t
 
     nthreads = numba.get_num_threads()
@@ -150,16 +147,16 @@ def render(scene: ir.Scene, width: int | None = None, height: int | None = None,
             for r0 in range(0, height, band):
                 r1 = min(height, r0 + band)
                 _rows(pool, nthreads, lambda a, b: K.render_rows(
-                    S, a, b, first_n, method == "pov", work(), rgb, alpha_, ids,
-                    counters[a:b]), r0, r1)
+                    S, a, b, first_n, method == "pov", False, 0.0, work(), rgb, rgb, alpha_,
+                    ids, counters[a:b]), r0, r1)
                 bar.step(r1 - r0)
-            if refine:
+            if refine:  # the same kernel (one compile) in its second-pass mode
                 centre = rgb.copy()
                 for r0 in range(0, height, band):
                     r1 = min(height, r0 + band)
-                    _rows(pool, nthreads, lambda a, b: K.refine_rows(
-                        S, a, b, n, aa.threshold, csg_leaves, centre, rgb, alpha_,
-                        counters[a:b]), r0, r1)
+                    _rows(pool, nthreads, lambda a, b: K.render_rows(
+                        S, a, b, n, True, True, float(aa.threshold), work(), centre, rgb,
+                        alpha_, ids, counters[a:b]), r0, r1)
                     bar.step(r1 - r0)
         bar.close()
     finally:

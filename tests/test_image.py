@@ -217,3 +217,21 @@ def test_png_matches_pov_ray_pixels(tmp_path, options, ours):
     mine, my_info = load_image(tmp_path / "ours.png")
     assert pov_info["decoded_srgb"] == my_info["decoded_srgb"]
     np.testing.assert_array_equal(pov, mine)
+
+
+def test_table_srgb8_encoder_is_the_formula_bit_for_bit():
+    from renderer.image import _srgb8_table, encode_srgb8
+    patterns = np.arange(0, 0x3F800001, 7919, dtype=np.int64).astype(np.int32)
+    x = patterns.view(np.float32)
+    thresholds = np.unique(_srgb8_table()[1])
+    thresholds = thresholds[np.isfinite(thresholds)]
+    near = np.concatenate([np.nextafter(thresholds, np.float32(0)), thresholds,
+                           np.nextafter(thresholds, np.float32(2))]).astype(np.float32)
+    odd = np.array([0.0, -0.0, -1e-30, -2.0, 1.0, 1.5, np.inf, -np.inf, np.nan, 1e-45,
+                    0.0031308], np.float32)
+    x = np.concatenate([x, near, odd])
+    want = quantize(srgb_encode(x.astype(np.float64)), 8)
+    got = encode_srgb8(x)
+    assert got.dtype == np.uint8
+    np.testing.assert_array_equal(got, want)
+    assert len(thresholds) == 255  # every code boundary was found

@@ -68,7 +68,7 @@ def test_adaptive_threshold_0_is_the_tent_weighted_corner_grid():
         for a in range(m + 1):
             for b in range(m + 1):
                 w = (1 if a in (0, m) else 2) * (1 if b in (0, m) else 2) / (4 * m * m)
-                acc += w * np.array(K.sample(S, i + a / m, j + b / m, Wk, cnt)[:3])
+                acc += w * np.array(K.sample_call(S, i + a / m, j + b / m, Wk, cnt, False)[:3])
         assert np.allclose(img.rgb[j, i], acc, atol=1e-6), (i, j)
 
 
