@@ -87,9 +87,11 @@ def test_fresnel_at_normal_incidence(n):
 
 
 @settings(deadline=None)  # the first call loads jitted code
-@given(st.floats(1.05, 3.0), st.floats(0.0, 1.0))
+@given(st.floats(1.05, 3.0), st.floats(0.0, 1.0 - 1e-9))
 def test_fresnel_is_one_past_the_critical_angle(n_inside, frac):
-    """Leaving a denser medium (n = 1/n_inside < 1) past the critical angle reflects all."""
+    """Leaving a denser medium (n = 1/n_inside < 1) past the critical angle reflects all.
+    (Past it by more than rounding: at the angle itself, hypothesis found n_inside 2.015625
+    where the rounded critical cosine leaves g^2 = 2e-16 and F = 1 - 2e-7, continuous.)"""
     n = 1.0 / n_inside
     crit_cos = math.sqrt(1.0 - n * n)
     cos_i = crit_cos * frac
@@ -162,3 +164,4 @@ def test_metallic_fresnel_and_spot_spline():
     assert O.cubic_spline(0.5, 0.8, 0.4) == 0.0
     assert O.cubic_spline(0.5, 0.8, 0.9) == 1.0
     assert np.isclose(O.cubic_spline(0.5, 0.8, 0.65), 0.5)
+
