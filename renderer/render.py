@@ -46,6 +46,19 @@ def _rows(pool, nthreads: int, call, row0: int, row1: int) -> None:
         raise
 
 
+CACHE_LINE = 64  # bytes
+
+
+def _counter_rows(n: int) -> np.ndarray:
+    """Per-row statistics counters, each row on cache lines of its own: threads render
+    neighbouring rows at the same time and bump their counters on every ray, so rows that
+    shared a line would make the cores fight over it (false sharing)."""
+    width = -(-st.N_COUNTERS * 8 // CACHE_LINE) * CACHE_LINE // 8
+    raw = np.zeros(n * width + CACHE_LINE // 8, np.int64)
+    skip = (-raw.ctypes.data % CACHE_LINE) // 8
+    return raw[skip:skip + n * width].reshape(n, width)
+
+
 class _Progress:
     def __init__(self, total: int, enabled: bool):
         self.total, self.enabled, self.done = total, enabled, 0
@@ -99,7 +112,7 @@ def render(scene: ir.Scene, width: int | None = None, height: int | None = None,
     rgb = np.zeros((height, width, 3), np.float64)
     alpha_ = np.zeros((height, width), np.float64)
     ids = np.full((height, width), -1, np.int32)
-    counters = np.zeros((height + 1, st.N_COUNTERS), np.int64)
+    counters = _counter_rows(height + 1)
     method, n = aa.method, max(1, int(aa.samples))
     corners = np.zeros((height + 1, width + 1, 4)) if method == "adaptive" else None
     # Calls over zero rows compile the kernels without rendering (timed as "compile").
