@@ -144,28 +144,36 @@ def prim_inside(S, i, P):
     return False
 
 
-@jit(inline='always')
-def hit_point(S, i, o, d, t):
+@jit
+def surface_point(pf, pi, i, o, d, t):
     """The hit point; on spheres re-projected onto the surface (robustness.md 1)."""
     P = madd(o, d, t)
-    if F_SPHERE and S.prim_i[i, I_KIND] == K_SPHERE:
-        p = S.prim_f
+    if F_SPHERE and pi[i, I_KIND] == K_SPHERE:
+        p = pf
         c = (p[i, 0], p[i, 1], p[i, 2])
-        x = xform_point(S.prim_f, i, X_OFW, P) if S.prim_i[i, I_HASX] else P
+        x = xform_point(pf, i, X_OFW, P) if pi[i, I_HASX] else P
         q = sub(x, c)
         lq = math.sqrt(dot(q, q))
         if lq > 0.0:
             x = madd(c, q, p[i, 3] / lq)
-            P = xform_point(S.prim_f, i, X_WFO, x) if S.prim_i[i, I_HASX] else x
+            P = xform_point(pf, i, X_WFO, x) if pi[i, I_HASX] else x
     return P
 
 
+# hit_point, prim_normals, offset_origin and push are inlined wrappers around plain functions
+# of the one or two arrays they read: the bodies compile once, and a call passes a few words
+# (LLVM inlines them anyway), where inlining each body at every site cost compile time.
 @jit(inline='always')
-def prim_normals(S, i, P):
+def hit_point(S, i, o, d, t):
+    return surface_point(S.prim_f, S.prim_i, i, o, d, t)
+
+
+@jit
+def surface_normals(pf, pi, i, P):
     """(geometric, shading) unit outward normals of primitive i at world point P."""
-    kind = S.prim_i[i, I_KIND]
-    p = S.prim_f
-    x = xform_point(S.prim_f, i, X_OFW, P) if S.prim_i[i, I_HASX] else P
+    kind = pi[i, I_KIND]
+    p = pf
+    x = xform_point(pf, i, X_OFW, P) if pi[i, I_HASX] else P
     n = (0.0, 0.0, 1.0)
     if F_SPHERE and kind == K_SPHERE:
         n = sphere_normal(x, (p[i, 0], p[i, 1], p[i, 2]))
@@ -189,22 +197,32 @@ def prim_normals(S, i, P):
                   u * p[i, 10] + v * p[i, 13] + w * p[i, 16],
                   u * p[i, 11] + v * p[i, 14] + w * p[i, 17])
             return normalize(n), normalize(ns)
-    if S.prim_i[i, I_HASX]:
-        n = xform_normal(S.prim_f, i, X_OFW, n)
+    if pi[i, I_HASX]:
+        n = xform_normal(pf, i, X_OFW, n)
     n = normalize(n)
     return n, n
 
 
 @jit(inline='always')
-def offset_origin(S, i, P, ng, toward):
+def prim_normals(S, i, P):
+    return surface_normals(S.prim_f, S.prim_i, i, P)
+
+
+@jit
+def offset_point(pf, pi, i, P, ng, toward):
     """P moved off the surface along the geometric normal, to the side `toward` points to,
     by an amount relative to the coordinates of P and of the primitive (robustness.md 1):
     no fixed epsilon."""
-    rel = TORUS_OFFSET_REL if (F_TORUS and S.prim_i[i, I_KIND] == K_TORUS) else OFFSET_REL
-    eps = rel * (1.0 + max(max_abs(P), S.prim_f[i, X_SCALE]))
+    rel = TORUS_OFFSET_REL if (F_TORUS and pi[i, I_KIND] == K_TORUS) else OFFSET_REL
+    eps = rel * (1.0 + max(max_abs(P), pf[i, X_SCALE]))
     if dot(ng, toward) < 0.0:
         eps = -eps
     return madd(P, ng, eps)
+
+
+@jit(inline='always')
+def offset_origin(S, i, P, ng, toward):
+    return offset_point(S.prim_f, S.prim_i, i, P, ng, toward)
 
 
 # ====================================================================================== CSG
@@ -706,9 +724,8 @@ def reflectivity(S, mat, cos_i, obj, ilist, nint):
 
 
 # ============================================================================ the ray stack
-@jit(inline='always')
-def push(W, sp, o, d, w, wscalar, level, continued, kind, ilist, nint, cnt):
-    fs, is_ = W[0], W[1]
+@jit
+def push_ray(fs, is_, sp, o, d, w, wscalar, level, continued, kind, ilist, nint, cnt):
     if sp >= fs.shape[0]:
         cnt[C_STACK_FULL] += 1
         return sp
@@ -720,6 +737,12 @@ def push(W, sp, o, d, w, wscalar, level, continued, kind, ilist, nint, cnt):
     for k in range(nint):
         is_[sp, 4 + k] = ilist[k]
     return sp + 1
+
+
+@jit(inline='always')
+def push(W, sp, o, d, w, wscalar, level, continued, kind, ilist, nint, cnt):
+    return push_ray(W[0], W[1], sp, o, d, w, wscalar, level, continued, kind, ilist, nint,
+                    cnt)
 
 
 @jit(inline='always')
