@@ -125,10 +125,12 @@ def main(argv=None) -> int:
         pov.write_text(SDL.replace("{W}", str(a.width)).replace("{H}", str(a.height)))
         print(f"classic scene {a.width}x{a.height}, {a.threads} threads, "
               f"AA method 1 on every pixel (+A0.0 +AM1 +R3 -J)")
+        cold_wall = None
         if a.cold:
             env = dict(os.environ, WHITTED_CACHE_DIR=str(tmp / "cold-cache"))
-            wall, st = run_whitted(scene, tmp / "cold.png", a.width, a.height, a.threads, env)
-            print(f"whitted, empty kernel cache: whole process {wall:7.2f} s "
+            cold_wall, st = run_whitted(scene, tmp / "cold.png", a.width, a.height, a.threads,
+                                        env)
+            print(f"whitted, empty kernel cache: whole process {cold_wall:7.2f} s "
                   f"(compile {st['times']['compile']:.2f} s, render {st['times']['render']:.2f} s)")
         run_whitted(scene, tmp / "warmup.png", 64, 36, a.threads)  # fill the kernel cache
         best_w = None
@@ -155,6 +157,9 @@ def main(argv=None) -> int:
               f"features: {', '.join(st['features'])}")
         print("target: whole process <= 1/3 of POV-Ray's: "
               + ("met" if wall <= p_wall / 3 else "NOT met"))
+        if cold_wall is not None:
+            print("target: empty kernel cache under 15 s: "
+                  + ("met" if cold_wall < 15.0 else "NOT met"))
     return 0
 
 
