@@ -163,9 +163,11 @@ def surface_point(pf, pi, i, o, d, t):
 # hit_point, prim_normals, offset_origin and push are inlined wrappers around plain functions
 # of the one or two arrays they read: the bodies compile once, and a call passes a few words
 # (LLVM inlines them anyway), where inlining each body at every site cost compile time.
+# (np.int64(...) turns literal constants into plain integers: Numba compiles a callee once per
+# literal value it is called with.)
 @jit(inline='always')
 def hit_point(S, i, o, d, t):
-    return surface_point(S.prim_f, S.prim_i, i, o, d, t)
+    return surface_point(S.prim_f, S.prim_i, np.int64(i), o, d, t)
 
 
 @jit
@@ -205,7 +207,7 @@ def surface_normals(pf, pi, i, P):
 
 @jit(inline='always')
 def prim_normals(S, i, P):
-    return surface_normals(S.prim_f, S.prim_i, i, P)
+    return surface_normals(S.prim_f, S.prim_i, np.int64(i), P)
 
 
 @jit
@@ -222,7 +224,7 @@ def offset_point(pf, pi, i, P, ng, toward):
 
 @jit(inline='always')
 def offset_origin(S, i, P, ng, toward):
-    return offset_point(S.prim_f, S.prim_i, i, P, ng, toward)
+    return offset_point(S.prim_f, S.prim_i, np.int64(i), P, ng, toward)
 
 
 # ====================================================================================== CSG
@@ -741,8 +743,8 @@ def push_ray(fs, is_, sp, o, d, w, wscalar, level, continued, kind, ilist, nint,
 
 @jit(inline='always')
 def push(W, sp, o, d, w, wscalar, level, continued, kind, ilist, nint, cnt):
-    return push_ray(W[0], W[1], sp, o, d, w, wscalar, level, continued, kind, ilist, nint,
-                    cnt)
+    return push_ray(W[0], W[1], np.int64(sp), o, d, w, np.float64(wscalar), np.int64(level),
+                    np.int64(continued), np.int64(kind), ilist, np.int64(nint), cnt)
 
 
 @jit(inline='always')
@@ -898,10 +900,9 @@ def camera_ray(S, sx, sy):
     return loc, normalize(madd(madd(dr, rt, x0), up, y0))
 
 
-@jit_alloc
 def make_work(S, csg_leaves):
-    """Per-row scratch: ray stack (floats, ints), CSG hit list, CSG node values, BVH stack,
-    interior lists."""
+    """Per-thread scratch: ray stack (floats, ints), CSG hit list, CSG node values, BVH stack,
+    interior lists. Plain Python (numpy): compiling it took a second."""
     return (np.empty((STACK_CAP, 10)), np.empty((STACK_CAP, 4 + MAX_INTERIORS), np.int32),
             np.empty(max(1, 4 * csg_leaves)), np.empty(max(1, 4 * csg_leaves), np.int32),
             np.empty(max(1, S.node_i.shape[0]), np.bool_), np.empty(BVH_STACK, np.int32),
@@ -1013,11 +1014,11 @@ def corner_row(S, j, W, corners, cnt):
         corners[j, i, 0], corners[j, i, 1], corners[j, i, 2], corners[j, i, 3] = r, g, b, a
 
 
-@jit_alloc
-def corner_rows(S, row0, row1, csg_leaves, corners, counters):
-    """Rows [row0, row1) of the (H + 1) x (W + 1) corner grid."""
+@jit
+def corner_rows(S, row0, row1, W, corners, counters):
+    """Rows [row0, row1) of the (H + 1) x (W + 1) corner grid, with the scratch W."""
     for jj in range(row1 - row0):
-        corner_row(S, row0 + jj, make_work(S, csg_leaves), corners, counters[jj])
+        corner_row(S, row0 + jj, W, corners, counters[jj])
 
 
 @jit
@@ -1077,11 +1078,9 @@ def adaptive_row(S, j, depth, threshold, W, corners, rgb, alpha, ids, cnt):
 
 
 @jit_alloc
-def adaptive_rows(S, row0, row1, depth, threshold, csg_leaves, corners, rgb, alpha, ids,
-                  counters):
+def adaptive_rows(S, row0, row1, depth, threshold, W, corners, rgb, alpha, ids, counters):
     for jj in range(row1 - row0):
-        adaptive_row(S, row0 + jj, depth, threshold, make_work(S, csg_leaves), corners, rgb,
-                     alpha, ids, counters[jj])
+        adaptive_row(S, row0 + jj, depth, threshold, W, corners, rgb, alpha, ids, counters[jj])
 
 
 def n_counters() -> int:

@@ -117,9 +117,9 @@ def render(scene: ir.Scene, width: int | None = None, height: int | None = None,
     corners = np.zeros((height + 1, width + 1, 4)) if method == "adaptive" else None
     # Calls over zero rows compile the kernels without rendering (timed as "compile").
     if method == "adaptive":
-        K.corner_rows(S, 0, 0, csg_leaves, corners, counters)
-        K.adaptive_rows(S, 0, 0, max(1, aa.depth), aa.threshold, csg_leaves, corners, rgb,
-                        alpha_, ids, counters)
+        K.corner_rows(S, 0, 0, K.make_work(S, csg_leaves), corners, counters)
+        K.adaptive_rows(S, 0, 0, max(1, aa.depth), aa.threshold, K.make_work(S, csg_leaves),
+                        corners, rgb, alpha_, ids, counters)
     else:
         K.render_rows(S, 0, 0, n if method != "none" else 1, method == "pov", False, 0.0,
                       K.make_work(S, csg_leaves), rgb, rgb, alpha_, ids, counters)
@@ -145,12 +145,12 @@ def render(scene: ir.Scene, width: int | None = None, height: int | None = None,
             for r0 in range(0, height + 1, band):
                 r1 = min(height + 1, r0 + band)
                 _rows(pool, nthreads, lambda a, b: K.corner_rows(
-                    S, a, b, csg_leaves, corners, counters[a:b]), r0, r1)
+                    S, a, b, work(), corners, counters[a:b]), r0, r1)
                 bar.step(r1 - r0)
             for r0 in range(0, height, band):
                 r1 = min(height, r0 + band)
                 _rows(pool, nthreads, lambda a, b: K.adaptive_rows(
-                    S, a, b, max(1, aa.depth), aa.threshold, csg_leaves, corners, rgb, alpha_,
+                    S, a, b, max(1, aa.depth), aa.threshold, work(), corners, rgb, alpha_,
                     ids, counters[a:b]), r0, r1)
                 bar.step(r1 - r0)
         else:
