@@ -38,8 +38,8 @@ from renderer.pack import (I_HASX, I_INTERIOR, I_KIND, I_MAT, I_NODE, I_OBJECT,
                            M_PHONG, M_PHONG_SIZE, M_REFL_MAX, M_REFL_MIN, M_SPEC_EXP,
                            M_SPECULAR, OP_DIFFERENCE, OP_INTERSECTION, OP_LEAF, OP_MERGE,
                            P_CHECKER, P_GRADIENT, P_IMAGE, P_SOLID, S_ADC, S_ALPHA,
-                           S_AMBIENT_LIGHT, S_BACKGROUND, S_HEIGHT, S_MAX_LEVEL, S_SKIP_CAMERA,
-                           S_SKIP_SHADOW, S_WIDTH)
+                           S_AMBIENT_LIGHT, S_BACKGROUND, S_HEIGHT, S_MAX_LEVEL, S_ORDERED_SHADOWS,
+                           S_SKIP_CAMERA, S_SKIP_SHADOW, S_WIDTH)
 from renderer.stats import (C_ADC_CUT, C_BVH_NODES, C_DEPTH_CUT, C_HITS, C_MAX_LEVEL, C_NAN,
                             C_REFLECTED, C_REFRACTED, C_SAMPLES, C_SHADOW, C_STACK_FULL,
                             C_TESTS, C_TIR, C_TRANSMITTED, N_COUNTERS)
@@ -514,11 +514,100 @@ def interior_index(ilist, n, obj):
 
 
 @jit(inline='always')
+def crossing_filter(S, prim, o, d, t):
+    """`pig * filter + transmit` where a shadow ray crosses primitive prim at t; 0 where prim
+    is opaque."""
+    mat = S.prim_i[prim, I_MAT]
+    if not F_TRANSPARENCY or S.mat_f[mat, M_OPAQUE] != 0.0:
+        return (0.0, 0.0, 0.0)
+    pig = pigment_at(S, prim, hit_point(S, prim, o, d, t))
+    return (pig[0] * pig[3] + pig[4], pig[1] * pig[3] + pig[4], pig[2] * pig[3] + pig[4])
+
+
+@jit(inline='always')
+def item_filter(S, it, o, d, tmax, W, cnt):
+    """The product of `crossing_filter` over every surface of top-level item `it` on the
+    segment (0, tmax) (the kept hits of a CSG item); 0 as soon as one is opaque."""
+    f = (1.0, 1.0, 1.0)
+    idx = S.item_i[it, 1]
+    if F_CSG and S.item_i[it, 0] == 1:
+        nh = csg_hits(S, idx, o, d, 0.0, tmax, W, cnt)
+        for k in range(nh):
+            prim, t = W[3][k], W[2][k]
+            if csg_keep(S, idx, prim, o, d, t, W[4]):
+                f = hadamard(f, crossing_filter(S, prim, o, d, t))
+                if max3(f) <= 0.0:
+                    return (0.0, 0.0, 0.0)
+        return f
+    n, t0, t1, t2, t3 = prim_hits(S, idx, o, d)
+    kind = S.prim_i[idx, I_KIND]
+    cnt[C_TESTS + kind] += 1
+    hit = False
+    for t in (t0, t1, t2, t3):
+        if 0.0 < t < tmax:
+            hit = True
+            f = hadamard(f, crossing_filter(S, idx, o, d, t))
+            if max3(f) <= 0.0:
+                break
+    if hit:
+        cnt[C_HITS + kind] += 1
+    return f
+
+
+@jit(inline='always')
+def shadow_pass(S, o, d, tmax, skip, W, cnt):
+    """Light fraction along the segment (0, tmax) in one traversal, without order: the
+    product of every crossing's filter, 0 at the first opaque one. Right when no interior
+    fade is involved (the product does not depend on order then). The unbounded items come
+    first as a pseudo-leaf, so `item_filter` is reached from one site."""
+    f = (1.0, 1.0, 1.0)
+    inv = (1.0 / d[0], 1.0 / d[1], 1.0 / d[2])
+    stack = W[5]
+    sp = 0
+    node = 0
+    bvh = False  # False while visiting the unbounded items
+    a, n = 0, S.unbounded.shape[0]
+    while True:
+        if bvh:
+            cnt[C_BVH_NODES] += 1
+            hit, tn = node_slab(o, d, inv, S.bvh_f, node, tmax)
+            n = 0
+            if hit:
+                if S.bvh_i[node, 1] == 0:
+                    if sp < stack.shape[0]:
+                        stack[sp] = S.bvh_i[node, 0]
+                        sp += 1
+                    node = node + 1
+                    continue
+                a, n = S.bvh_i[node, 0], S.bvh_i[node, 1]
+        for k in range(a, a + n):
+            it = S.bvh_items[k] if bvh else S.unbounded[k]
+            if F_NO_SHADOW and (S.item_i[it, 2] & skip):
+                continue
+            f = hadamard(f, item_filter(S, it, o, d, tmax, W, cnt))
+            if max3(f) <= 0.0:
+                return (0.0, 0.0, 0.0)
+        if not bvh:
+            if S.bvh_i.shape[0] == 0:
+                return f
+            bvh = True
+            continue
+        if sp == 0:
+            return f
+        sp -= 1
+        node = stack[sp]
+
+
+@jit(inline='always')
 def shadow_filter(S, prim0, P, ng, L, dist, ilist0, nint0, W, cnt):
     """Light fraction reaching P from distance `dist` along L: 0 behind any opaque occluder,
-    else the product of `pig * filter + transmit` at every surface crossed (no refraction)."""
+    else the product of `pig * filter + transmit` at every surface crossed (no refraction).
+    In one unordered pass unless an interior fade needs the crossings in order."""
     o = offset_origin(S, prim0, P, ng, L)
     remaining = dist - SHADOW_TOLERANCE
+    if not F_INTERIOR_FADE or S.settings[S_ORDERED_SHADOWS] == 0.0:
+        cnt[C_SHADOW] += 1
+        return shadow_pass(S, o, L, remaining, int(S.settings[S_SKIP_SHADOW]), W, cnt)
     f = (1.0, 1.0, 1.0)
     ilist = W[6]
     nint = nint0

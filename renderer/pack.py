@@ -55,6 +55,9 @@ S_BACKGROUND, S_AMBIENT_LIGHT, S_MAX_LEVEL, S_ADC, S_WIDTH, S_HEIGHT, S_ALPHA = 
 # Item flags each ray kind skips: data rather than literal arguments, so Numba compiles one
 # closest-hit routine instead of one per constant.
 S_SKIP_CAMERA, S_SKIP_SHADOW = 11, 12
+# 1 where some transparent material has an interior fade: shadow rays must then visit their
+# crossings in order (the fade depends on the distance inside); else one pass, any order.
+S_ORDERED_SHADOWS = 13
 
 # Primitive columns: floats (prim_f) and ints (prim_i).
 X_OFW, X_WFO = 18, 30          # object_from_world, world_from_object (3x4 row-major each)
@@ -565,7 +568,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     cam[CAM_UP:CAM_UP + 3] = up
 
     st = scene.settings
-    settings = np.zeros(13)
+    settings = np.zeros(14)
     bg = st.background
     settings[S_BACKGROUND:S_BACKGROUND + 3] = np.array(bg.rgb) * (1.0 - bg.transmit)
     settings[S_AMBIENT_LIGHT:S_AMBIENT_LIGHT + 3] = st.ambient_light
@@ -608,6 +611,9 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     def mat2(rows, width_):
         return np.ascontiguousarray(np.array(rows, dtype=np.float64).reshape(-1, width_))
 
+    mat_f = mat2(pk.mat_rows, N_MAT)
+    settings[S_ORDERED_SHADOWS] = float(np.any((mat_f[:, M_OPAQUE] == 0.0)
+                                               & (mat_f[:, M_FADE_DIST] != 0.0)))
     return Packed(
         prim_f=prim_f, prim_i=prim_i,
         item_i=np.array(pk.items, np.int32).reshape(-1, 3),
@@ -615,7 +621,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
         bvh_i=np.ascontiguousarray(np.stack([b_a, b_n, b_axis], axis=1).astype(np.int32)),
         bvh_items=np.ascontiguousarray(bvh_items, np.int32),
         unbounded=np.array(unbounded, np.int32), node_i=node_i,
-        mat_f=mat2(pk.mat_rows, N_MAT), interior_ior=np.array(pk.interiors, np.float64),
+        mat_f=mat_f, interior_ior=np.array(pk.interiors, np.float64),
         pattern_x=mat2(pk.patterns, 12), pig_f=pig_f, pig_i=pig_i, cmap=mat2(pk.cmap, 6),
         tex_data=tex_data, tex_info=tex_info, light_f=np.ascontiguousarray(lf), light_i=li,
         area_w=np.array(area_w, np.float64), cam=cam, settings=settings, init_interiors=init,

@@ -142,3 +142,37 @@ def test_camera_inside_an_object_starts_in_its_interior():
     cam = camera((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), 60.0)
     img = render(scene([s], [], cam, W, H, background=color(1, 1, 1)), kernel="all")
     assert np.allclose(img.rgb, 1 / (1 + (R / fd) ** fp), atol=1e-6)
+
+
+def test_one_pass_shadows_equal_the_ordered_crossings(monkeypatch):
+    """Without interior fade a shadow ray takes all its crossings in one unordered pass (the
+    product of filters does not depend on order). Forcing the ordered crossing loop on the
+    same scene (overlapping filters, a transparent merge, an opaque box, a filtered box in
+    front of it) must give the same image."""
+    from renderer import pack as P
+    floor = obj(ir.Plane((0.0, 1.0, 0.0), -1.0), material((1, 1, 1), ambient=(0, 0, 0),
+                                                          diffuse=1.0))
+    a = obj(ir.Sphere((-0.3, 0.0, 0.0), 0.5), material((1.0, 0.6, 0.3), f=1.0))
+    b = obj(ir.Sphere((0.2, 0.1, 0.1), 0.45), material((0.4, 0.9, 1.0), f=0.7, t=0.2))
+    merged = obj(ir.Csg("merge", (obj(ir.Sphere((1.2, 0.0, 0.8), 0.4)),
+                                  obj(ir.Sphere((1.5, 0.0, 0.8), 0.4)))),
+                 material((0.9, 0.9, 0.2), f=0.8))
+    opaque = obj(ir.Box((-1.6, -0.6, 0.6), (-1.1, 0.2, 1.0)), material((1, 1, 1)))
+    filt = obj(ir.Box((-1.7, -0.9, -0.2), (-1.0, -0.5, 0.1)), material((0.5, 1, 0.5), t=0.6))
+    cam = camera((-1.0, 4.0, -3.5), (0.0, -1.0, 0.5), 55.0)
+    sc = scene([floor, a, b, merged, opaque, filt], [light((4.0, 9.0, -1.0))], cam, 64, 48)
+    one_pass = render(sc, kernel="all")
+    pack = P.pack
+
+    def ordered(*args, **kwargs):
+        S = pack(*args, **kwargs)
+        S.settings[P.S_ORDERED_SHADOWS] = 1.0
+        return S
+
+    monkeypatch.setattr(P, "pack", ordered)
+    crossings = render(sc, kernel="all")
+    assert crossings.stats["rays"]["shadow"] > one_pass.stats["rays"]["shadow"]  # loop ran
+    on_floor = one_pass.object_ids == 0
+    tinted = (one_pass.rgb[on_floor] < 0.99 * one_pass.rgb[on_floor].max()).any(axis=1)
+    assert tinted.sum() > 50
+    assert np.abs(one_pass.rgb - crossings.rgb).max() <= 1e-6
