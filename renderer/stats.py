@@ -11,7 +11,7 @@ from renderer.intersect import KIND_NAMES, N_KINDS
 
 # Counter columns.
 C_SAMPLES = 0          # camera samples (= camera rays)
-C_SHADOW = 1           # shadow rays (one per light sample; with interior fade, one per crossing too)
+C_SHADOW = 1           # shadow rays: one per light sample (with interior fade, per crossing)
 C_REFLECTED = 2
 C_REFRACTED = 3
 C_TRANSMITTED = 4      # equal-ior pass-throughs ("continued" rays, no trace level used)
