@@ -161,8 +161,8 @@ def surface_point(pf, pi, i, o, d, t):
 
 
 # hit_point, prim_normals, offset_origin and push are inlined wrappers around plain functions
-# of the one or two arrays they read: the bodies compile once, and a call passes a few words
-# (LLVM inlines them anyway), where inlining each body at every site cost compile time.
+# of the one or two arrays they read: the bodies compile once and a call passes a few words,
+# where inlining each body at every site cost compile time (and ran no faster).
 # (np.int64(...) turns literal constants into plain integers: Numba compiles a callee once per
 # literal value it is called with.)
 @jit(inline='always')
