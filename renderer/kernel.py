@@ -1043,29 +1043,44 @@ def render_row(S, j, n, pov, refine, threshold, W, centre, rgb, alpha, ids, cnt)
     Sample 0 is the pixel centre, samples 1 .. n*n the n x n grid at sub-pixel centres.
     n = 1: the centre only. Grid (not `pov`): the grid, box-averaged; the centre ray only
     finds the id. `pov`: POV-Ray's method 1, (centre + grid) / (n*n + 1). `refine`: method 1's
-    second pass: pixels that `aa_needed` on the centre image `centre` get the grid added."""
+    second pass: pixels that `aa_needed` on the centre image `centre` get the grid added.
+    For odd n the middle grid sample is the pixel centre itself, the same ray as sample 0:
+    its result is reused (method 1) or gives the id (grid), not traced twice."""
     grid = n * n if n > 1 else 0
     k = 1.0 / (grid + 1) if (pov or refine or n == 1) else 1.0 / grid
+    mid = 1 + (n // 2) * (n + 1) if (n > 1 and n % 2 == 1) else -1
+    # The loop compares sample numbers, not flags: branches on loop-invariant flags let LLVM
+    # unswitch the loop, duplicating the inlined trace (about a second more to compile).
+    reuse = mid if (pov or refine) else -1  # the sample that repeats the centre's result
+    id_ray = 0 if (n > 1 and not pov) else -1  # the sample traced for its id only
+    start = 1 if (n > 1 and not pov and mid > 0) else 0  # box grid: mid gives the id
     for i in range(rgb.shape[1]):
         r, g, b, a, oid = 0.0, 0.0, 0.0, 0.0, -1
-        first = 0
+        c = (0.0, 0.0, 0.0, 0.0)  # the centre sample, once known
+        first = start
         if refine:
             if not aa_needed(centre, i, j, threshold):
                 continue
-            r, g, b, a = centre[j, i, 0], centre[j, i, 1], centre[j, i, 2], alpha[j, i]
+            c = (centre[j, i, 0], centre[j, i, 1], centre[j, i, 2], alpha[j, i])
+            r, g, b, a = c
             first = 1
         for s in range(first, grid + 1):
-            if s == 0:
-                sx, sy = i + 0.5, j + 0.5
+            if s == reuse:
+                r2, g2, b2, a2 = c
             else:
-                u, v = (s - 1) // n, (s - 1) % n
-                sx, sy = i + (u + 0.5) / n, j + (v + 0.5) / n
-            id_only = s == 0 and n > 1 and not pov
-            r2, g2, b2, a2, id2 = sample(S, sx, sy, W, cnt, id_only)
-            if s == 0:
-                oid = id2
-                if id_only:
-                    continue
+                if s == 0:
+                    sx, sy = i + 0.5, j + 0.5
+                else:
+                    u, v = (s - 1) // n, (s - 1) % n
+                    sx, sy = i + (u + 0.5) / n, j + (v + 0.5) / n
+                id_only = s == id_ray
+                r2, g2, b2, a2, id2 = sample(S, sx, sy, W, cnt, id_only)
+                if s == 0 or s == mid:
+                    oid = id2
+                if s == 0:
+                    c = (r2, g2, b2, a2)
+                    if id_only:
+                        continue
             r += r2
             g += g2
             b += b2

@@ -44,6 +44,21 @@ def test_pov_method_1_weights_centre_and_grid():
     assert pov.stats["samples"] == W * H * (n * n + 1)
 
 
+def test_odd_grids_trace_the_pixel_centre_once():
+    """With n odd the middle grid sample is the pixel centre: method 1 reuses the centre
+    sample's result for it (n*n rays a pixel, not n*n + 1) and a box grid takes the id from
+    it; the image is what tracing it again would give."""
+    n = 3
+    none = render(base_scene(), kernel="all")
+    grid = render(base_scene(), antialias=ir.Antialias("grid", n), kernel="all")
+    pov = render(base_scene(), antialias=ir.Antialias("pov", n, 0.0), kernel="all")
+    want = (none.rgb.astype(np.float64) + n * n * grid.rgb.astype(np.float64)) / (n * n + 1)
+    assert np.abs(pov.rgb - want).max() < 1e-5
+    assert pov.stats["samples"] == W * H * n * n
+    assert np.array_equal(grid.object_ids, none.object_ids)
+    assert np.array_equal(pov.object_ids, none.object_ids)
+
+
 def test_pov_method_1_threshold_supersamples_only_where_neighbours_differ():
     n = 3
     none = render(base_scene(), kernel="all").rgb
