@@ -12,13 +12,16 @@ made most of the kernels' compile time. Two changes, nothing else:
   the blocks of one callee share one memo, so its scope is copied once, as one deepcopy of
   the whole IR would.
 
-If Numba's internals are not the ones this was written against (see `install`), nothing is
-patched and compiling is only slower. tests/test_inline_fix.py checks it is in place.
+It is applied only to the Numba releases it was read against and tested with (`VERIFIED`),
+and only if their code looks as expected: elsewhere nothing is patched and compiling is only
+slower. tests/test_inline_fix.py checks it is in place (and says so when it is skipped).
 """
 
 from __future__ import annotations
 
 import copy as _copy
+
+VERIFIED = ("0.68.",)  # Numba releases whose inline_closurecall this was checked against
 
 
 class _InlineCopy:
@@ -46,6 +49,9 @@ def install() -> bool:
     """Patch numba.core.inline_closurecall once; False (and no patch) if it is not the
     code this was written for."""
     try:
+        import numba
+        if not numba.__version__.startswith(VERIFIED):
+            return False
         from numba.core import inline_closurecall as icc
         from numba.core import ir
         worker = icc.InlineWorker
