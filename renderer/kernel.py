@@ -25,7 +25,7 @@ from renderer.intersect import (K_BOX, K_CONE, K_CYLINDER, K_DISC, K_PLANE, K_SM
                                 sphere_normal, torus_hits, torus_inside, torus_normal,
                                 triangle_hits, triangle_normal)
 from renderer.optics import (cubic_spline, fade, fr_dielectric, grey, interior_fade,
-                             metallic_fresnel, reflect, refract)
+                             metallic_fresnel, reflect, refract, transmitted)
 from renderer.pack import (I_HASX, I_INTERIOR, I_KIND, I_MAT, I_NODE, I_OBJECT,
                            I_PATTERN, LI_KIND, M_PIGMENT, PG_DIR, PG_X, X_OFW, X_SCALE, X_WFO,
                            CAM_DIRECTION, CAM_LOCATION, CAM_ORTHO, CAM_RIGHT, CAM_UP,
@@ -521,7 +521,7 @@ def crossing_filter(S, prim, o, d, t):
     if not F_TRANSPARENCY or S.mat_f[mat, M_OPAQUE] != 0.0:
         return (0.0, 0.0, 0.0)
     pig = pigment_at(S, prim, hit_point(S, prim, o, d, t))
-    return (pig[0] * pig[3] + pig[4], pig[1] * pig[3] + pig[4], pig[2] * pig[3] + pig[4])
+    return transmitted(pig)
 
 
 @jit(inline='always')
@@ -627,7 +627,7 @@ def shadow_filter(S, prim0, P, ng, L, dist, ilist0, nint0, W, cnt):
             return (0.0, 0.0, 0.0)
         Q = hit_point(S, prim, o, L, t)
         pig = pigment_at(S, prim, Q)
-        fil = (pig[0] * pig[3] + pig[4], pig[1] * pig[3] + pig[4], pig[2] * pig[3] + pig[4])
+        fil = transmitted(pig)
         if F_INTERIOR_FADE:
             obj = S.prim_i[prim, I_INTERIOR]
             k = interior_index(ilist, nint, obj)
@@ -910,7 +910,7 @@ def trace(S, o, d, W, cnt, id_only):
             refl, refl_w = reflectivity(S, mat, cos_i, obj, cur, nint)
         tir = False
         if F_TRANSPARENCY:
-            fil = (pig[0] * pig[3] + pig[4], pig[1] * pig[3] + pig[4], pig[2] * pig[3] + pig[4])
+            fil = transmitted(pig)
             if F_CONSERVE and S.mat_f[mat, M_CONSERVE] != 0.0:
                 fil = (fil[0] * min(1.0, 1.0 - refl[0]), fil[1] * min(1.0, 1.0 - refl[1]),
                        fil[2] * min(1.0, 1.0 - refl[2]))

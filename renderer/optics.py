@@ -12,6 +12,13 @@ GREY_WEIGHTS = (0.297, 0.589, 0.114)
 
 
 @jit
+def transmitted(pig):
+    """The light a pigment (r, g, b, filter, transmit) lets through, per channel: the colour
+    times filter, plus transmit (POV-Ray's `pigment * filter + transmit`)."""
+    return (pig[0] * pig[3] + pig[4], pig[1] * pig[3] + pig[4], pig[2] * pig[3] + pig[4])
+
+
+@jit
 def reflect(v, n):
     """Mirror the incoming direction v about the normal n: v - 2 (v.n) n."""
     k = 2.0 * (v[0] * n[0] + v[1] * n[1] + v[2] * n[2])

@@ -1,7 +1,6 @@
 """renderer/inline_fix.py: Numba's inliner with one deepcopy memo per inlined function."""
 
 import numba
-import numpy as np
 import pytest
 
 from renderer import config  # noqa: F401  (installs the fix)
@@ -43,7 +42,7 @@ def _twice(x, n):
 def test_inlined_copies_compute_what_python_computes():
     for x, n in [(0.5, 7), (2.0, 0), (-1.25, 13)]:
         want = _branchy.py_func(x, n) + 2.0 * _branchy.py_func(x + 1.0, n + 1)
-        assert np.isclose(_twice(x, n), want, rtol=0, atol=0)
+        assert _twice(x, n) == want
 
 
 def test_the_inlined_function_still_compiles_on_its_own():
