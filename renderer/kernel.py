@@ -144,23 +144,30 @@ def prim_inside(S, i, P):
     return False
 
 
+@jit(inline='always')
+def sphere_project(c, r, x):
+    """x moved radially onto the sphere (c, r) and the unit outward normal there (robustness.md
+    1: hit points re-projected onto the surface); (x, zero) at the centre itself."""
+    q = sub(x, c)
+    lq = math.sqrt(dot(q, q))
+    if lq > 0.0:
+        n = (q[0] / lq, q[1] / lq, q[2] / lq)
+        return madd(c, n, r), n
+    return x, (0.0, 0.0, 0.0)
+
+
 @jit
 def surface_point(pf, pi, i, o, d, t):
-    """The hit point; on spheres re-projected onto the surface (robustness.md 1)."""
+    """The hit point; on spheres re-projected onto the surface."""
     P = madd(o, d, t)
     if F_SPHERE and pi[i, I_KIND] == K_SPHERE:
-        p = pf
-        c = (p[i, 0], p[i, 1], p[i, 2])
         x = xform_point(pf, i, X_OFW, P) if pi[i, I_HASX] else P
-        q = sub(x, c)
-        lq = math.sqrt(dot(q, q))
-        if lq > 0.0:
-            x = madd(c, q, p[i, 3] / lq)
-            P = xform_point(pf, i, X_WFO, x) if pi[i, I_HASX] else x
+        x, _ = sphere_project((pf[i, 0], pf[i, 1], pf[i, 2]), pf[i, 3], x)
+        P = xform_point(pf, i, X_WFO, x) if pi[i, I_HASX] else x
     return P
 
 
-# hit_point, prim_normals, offset_origin and push are inlined wrappers around plain functions
+# hit_point, prim_normals, hit_frame, offset_origin and push are inlined wrappers around plain functions
 # of the one or two arrays they read: the bodies compile once and a call passes a few words,
 # where inlining each body at every site cost compile time (and ran no faster).
 # (np.int64(...) turns literal constants into plain integers: Numba compiles a callee once per
@@ -208,6 +215,32 @@ def surface_normals(pf, pi, i, P):
 @jit(inline='always')
 def prim_normals(S, i, P):
     return surface_normals(S.prim_f, S.prim_i, np.int64(i), P)
+
+
+@jit
+def surface_frame(pf, pi, i, o, d, t):
+    """(P, geometric normal, shading normal) where the world ray (o, d) hits primitive i at t,
+    normals unit and outward. On spheres P is re-projected onto the surface (robustness.md 1)
+    by the same square root that normalises the normal."""
+    P = madd(o, d, t)
+    kind = pi[i, I_KIND]
+    if F_SPHERE and kind == K_SPHERE:
+        x = xform_point(pf, i, X_OFW, P) if pi[i, I_HASX] else P
+        x, n = sphere_project((pf[i, 0], pf[i, 1], pf[i, 2]), pf[i, 3], x)
+        if not pi[i, I_HASX]:
+            return x, n, n
+        n = normalize(xform_normal(pf, i, X_OFW, n))
+        return xform_point(pf, i, X_WFO, x), n, n
+    if F_PLANE and kind == K_PLANE and not pi[i, I_HASX]:
+        n = (pf[i, 0], pf[i, 1], pf[i, 2])  # unit already (pack)
+        return P, n, n
+    ng, ns = surface_normals(pf, pi, i, P)
+    return P, ng, ns
+
+
+@jit(inline='always')
+def hit_frame(S, i, o, d, t):
+    return surface_frame(S.prim_f, S.prim_i, np.int64(i), o, d, t)
 
 
 @jit
@@ -520,6 +553,10 @@ def crossing_filter(S, prim, o, d, t):
     mat = S.prim_i[prim, I_MAT]
     if not F_TRANSPARENCY or S.mat_f[mat, M_OPAQUE] != 0.0:
         return (0.0, 0.0, 0.0)
+    node = int(S.mat_f[mat, M_PIGMENT])
+    if S.pig_i[node, 0] == P_SOLID:  # the same everywhere: no need for the point
+        c = S.pig_f
+        return transmitted((c[node, 0], c[node, 1], c[node, 2], c[node, 3], c[node, 4]))
     pig = pigment_at(S, prim, hit_point(S, prim, o, d, t))
     return transmitted(pig)
 
@@ -625,7 +662,7 @@ def shadow_filter(S, prim0, P, ng, L, dist, ilist0, nint0, W, cnt):
         mat = S.prim_i[prim, I_MAT]
         if S.mat_f[mat, M_OPAQUE] != 0.0:
             return (0.0, 0.0, 0.0)
-        Q = hit_point(S, prim, o, L, t)
+        Q, gq, _ = hit_frame(S, prim, o, L, t)
         pig = pigment_at(S, prim, Q)
         fil = transmitted(pig)
         if F_INTERIOR_FADE:
@@ -647,7 +684,6 @@ def shadow_filter(S, prim0, P, ng, L, dist, ilist0, nint0, W, cnt):
         f = hadamard(f, fil)
         if max3(f) <= 0.0:
             return (0.0, 0.0, 0.0)
-        gq, _ = prim_normals(S, prim, Q)
         o = offset_origin(S, prim, Q, gq, L)
         remaining -= t
     return f
@@ -895,8 +931,7 @@ def trace(S, o, d, W, cnt, id_only):
             if id_only:
                 break
         # Surface: point, normals facing the ray, pigment.
-        P = hit_point(S, prim, o, d, t)
-        ng, ns = prim_normals(S, prim, P)
+        P, ng, ns = hit_frame(S, prim, o, d, t)
         N = neg(ns) if dot(ns, d) > 0.0 else ns
         pig = pigment_at(S, prim, P)
         mat = S.prim_i[prim, I_MAT]

@@ -3,9 +3,10 @@ reads. Nothing here runs per ray.
 
 Objects become *primitives* (one row per sphere, box, ... triangle; inline meshes become
 triangles with world-space vertices). Top-level *items* are primitives or CSG roots; a SAH
-BVH covers the finite items and unbounded ones (planes, ...) are listed apart. `group` and
-`union` outside any other CSG operation are flattened (all their surfaces are kept anyway),
-so CSG nodes exist only where classification is needed.
+BVH covers the finite items and unbounded ones (planes, ...) are listed apart, as are all
+items of a scene with at most `DIRECT_ITEMS` finite ones. `group` and `union` outside any
+other CSG operation are flattened (all their surfaces are kept anyway), so CSG nodes exist
+only where classification is needed.
 """
 
 from __future__ import annotations
@@ -35,6 +36,10 @@ L_POINT, L_SPOT, L_PARALLEL, L_AREA = range(4)
 _LIGHT_KIND = {"point": L_POINT, "spot": L_SPOT, "parallel": L_PARALLEL, "area": L_AREA}
 # Flags on primitives and items.
 FLAG_INVERSE, FLAG_NO_SHADOW = 1, 2
+
+# Scenes with at most this many finite items get no BVH (it would be a single leaf, see
+# bvh.LEAF_SIZE): on the classic scene's two spheres that renders 6 % faster.
+DIRECT_ITEMS = bvh.LEAF_SIZE
 
 # Finish / material columns (mat_f).
 M_AMBIENT, M_EMISSION, M_DIFFUSE, M_BRILLIANCE, M_PHONG, M_PHONG_SIZE = 0, 3, 6, 7, 8, 9
@@ -521,7 +526,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     for top, obj in enumerate(scene.objects):
         pk.walk(obj, np.eye(4), None, None, top, 0)
 
-    # Items: bounded ones go into the BVH, the rest are tested one by one.
+    # Items: bounded ones go into the BVH, the rest (`unbounded`) are tested one by one.
     bounded, lo, hi, unbounded = [], [], [], []
     for i, (kind, index, _) in enumerate(pk.items):
         if kind == 0:
@@ -535,6 +540,10 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
             hi.append(b[1])
         elif not (np.all(np.isfinite(b[0])) and np.all(b[0] > b[1])):
             unbounded.append(i)  # (an empty intersection is dropped)
+    if len(bounded) <= DIRECT_ITEMS:
+        # The hierarchy would be one leaf: its single box decides little for a few items and
+        # costs about a primitive test per ray, so they are tested one by one instead.
+        unbounded, bounded, lo, hi = unbounded + bounded, [], [], []
     b_lo, b_hi, b_a, b_n, b_axis, b_items = bvh.build(np.array(lo).reshape(-1, 3),
                                                       np.array(hi).reshape(-1, 3))
     bvh_items = np.array(bounded, np.int32)[b_items] if len(bounded) else np.zeros(0, np.int32)

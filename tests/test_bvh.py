@@ -1,0 +1,56 @@
+"""The BVH against testing every item: the same closest hits, shadows and ids; and the pack
+rule that a scene of a few finite items gets no hierarchy."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lang import ir
+from renderer import pack as P
+from renderer import render
+
+from test_render_helpers import camera, classic, color, light, material, obj, scene
+
+
+def spheres_and_boxes(n: int, seed: int = 7) -> ir.Scene:
+    """n random (overlapping) spheres and boxes over a plane, mirrors and glass among them."""
+    rng = np.random.default_rng(seed)
+    objs = [obj(ir.Plane((0.0, 1.0, 0.0), -1.0), material((0.8, 0.8, 0.8)))]
+    for k in range(n):
+        c = tuple(float(x) for x in rng.uniform((-3, -1, -1), (3, 2, 4)))
+        r = float(rng.uniform(0.2, 0.7))
+        if k % 5 == 3:
+            m = material((1, 1, 1), f=0.9, ior=1.5, diffuse=0.0, phong=0.5)
+        else:
+            m = material(tuple(float(x) for x in rng.uniform(0.2, 1.0, 3)), phong=0.4,
+                         reflection=((0.3, 0.3, 0.3), (0.3, 0.3, 0.3), 1.0, False)
+                         if k % 4 == 0 else None)
+        shape = (ir.Sphere(c, r) if k % 3 else
+                 ir.Box(tuple(x - r for x in c), tuple(x + r for x in c)))
+        objs.append(obj(shape, m))
+    return scene(objs, [light((-4.0, 6.0, -5.0)), light((3.0, 4.0, -6.0))],
+                 camera((0.0, 1.5, -7.0), (0.0, 0.5, 0.0), 60.0), 64, 48,
+                 background=color(0.1, 0.2, 0.4))
+
+
+def test_bvh_and_direct_tests_render_the_same(monkeypatch):
+    sc = spheres_and_boxes(40)
+    assert P.pack(sc, 64, 48, False).bvh_i.shape[0] > 1  # a real hierarchy
+    with_bvh = render(sc)
+    monkeypatch.setattr(P, "DIRECT_ITEMS", 10_000)
+    assert P.pack(sc, 64, 48, False).bvh_i.shape[0] == 0
+    direct = render(sc)
+    assert with_bvh.stats["bvh_nodes_visited"] > 0 and direct.stats["bvh_nodes_visited"] == 0
+    assert with_bvh.stats["rays"] == direct.stats["rays"]
+    assert np.array_equal(with_bvh.object_ids, direct.object_ids)
+    assert np.array_equal(with_bvh.rgb, direct.rgb)
+
+
+@pytest.mark.parametrize("n,has_bvh", [(P.DIRECT_ITEMS, False), (P.DIRECT_ITEMS + 1, True)])
+def test_a_few_finite_items_get_no_hierarchy(n, has_bvh):
+    S = P.pack(spheres_and_boxes(n), 64, 48, False)
+    assert (S.bvh_i.shape[0] > 0) == has_bvh
+    assert S.unbounded.shape[0] == 1 + (0 if has_bvh else n)  # the plane, and the few
+    # The classic scene (two spheres and a plane) is one of those.
+    assert P.pack(classic(), 64, 48, False).bvh_i.shape[0] == 0
