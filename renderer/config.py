@@ -10,8 +10,30 @@ watertight triangle test and the NaN checks need exact IEEE behaviour.
 from __future__ import annotations
 
 import functools
+import sys
 
-import numba
+
+def _import_numba():
+    """Import Numba and its array-math module without its BLAS probe.
+
+    `numba.np.arraymath` checks for a BLAS when it loads (on the first kernel call) by
+    importing scipy.linalg: 0.15-0.25 s of a 5 s render. The kernels use no BLAS, so the probe
+    is answered "absent" (the one effect: Numba's np.correlate/np.convolve use their own
+    loop). Only while scipy.linalg is not loaded yet: the sentinel makes importing it fail."""
+    if "numba.np.arraymath" in sys.modules or "scipy.linalg" in sys.modules:
+        import numba
+        return numba
+    sys.modules["scipy.linalg"] = None
+    try:
+        import numba
+        import numba.np.arraymath  # noqa: F401
+    finally:
+        if sys.modules.get("scipy.linalg", 0) is None:
+            del sys.modules["scipy.linalg"]
+    return numba
+
+
+numba = _import_numba()
 
 JIT_FLAGS = dict(cache=True, error_model="numpy", nogil=True)
 # Kernels that allocate nothing run without Numba's reference counting (`_nrt=False`): with

@@ -26,6 +26,8 @@ from typing import Any
 
 import numpy as np
 
+from renderer.config import jit
+
 SUPPORTED_EXTENSIONS = (".png", ".exr")
 
 # sRGB transfer function constants (IEC 61966-2-1), as POV-Ray's SRGBGammaCurve uses them.
@@ -107,13 +109,27 @@ def _srgb8_table() -> tuple[np.ndarray, np.ndarray]:
 
 def encode_srgb8(linear: np.ndarray) -> np.ndarray:
     """quantize(srgb_encode(x), 8) for float32 x, bit for bit, from a table indexed by the
-    float32 bit pattern (see `_srgb8_table`): several times faster than the power curve."""
+    float32 bit pattern (see `_srgb8_table`): several times faster than the power curve,
+    and in one pass (a 1080p image in ~10 ms; numpy's eight passes took 0.1-0.25 s)."""
     base, nxt = _srgb8_table()
-    x = np.nan_to_num(np.asarray(linear, dtype=np.float32), nan=0.0)  # NaN -> 0, as quantize
-    x = np.clip(x, np.float32(0.0), np.float32(1.0))
-    x[x == 0] = 0.0  # -0.0 -> +0.0: its sign bit would index past the table
-    b = x.view(np.int32) >> _LUT_SHIFT
-    return base[b] + (x >= nxt[b])
+    x = np.ascontiguousarray(linear, dtype=np.float32).reshape(-1)
+    out = np.empty(x.shape, np.uint8)
+    _encode_by_table(x, x.view(np.int32), base, nxt, out)
+    return out.reshape(np.shape(linear))
+
+
+@jit
+def _encode_by_table(x, bits, base, nxt, out):
+    """`encode_srgb8` over flat x; `bits` is x's memory read as int32."""
+    for k in range(x.shape[0]):
+        v = x[k]
+        if v >= 1.0:
+            out[k] = 255
+        elif v > 0.0:
+            b = bits[k] >> _LUT_SHIFT
+            out[k] = base[b] + (1 if v >= nxt[b] else 0)
+        else:  # zero (either sign), negative or NaN: as quantize, 0
+            out[k] = 0
 
 
 # ---------------------------------------------------------------------------------------
