@@ -59,6 +59,7 @@ F_TORUS = True
 F_TRIANGLE = True
 F_SMOOTH = True
 F_CSG = True
+F_TRANSFORM = True
 F_SPOT = True
 F_PARALLEL = True
 F_AREA = True
@@ -98,7 +99,7 @@ def prim_hits(S, i, o, d):
     """All roots of primitive i with the world ray (o, d): (n, t0, t1, t2, t3)."""
     kind = S.prim_i[i, I_KIND]
     p = S.prim_f
-    if S.prim_i[i, I_HASX]:
+    if F_TRANSFORM and S.prim_i[i, I_HASX]:
         o = xform_point(S.prim_f, i, X_OFW, o)
         d = xform_vector(S.prim_f, i, X_OFW, d)
     if F_SPHERE and kind == K_SPHERE:
@@ -126,7 +127,7 @@ def prim_inside(S, i, P):
     """Is the world point P inside primitive i (before its inverse flag)?"""
     kind = S.prim_i[i, I_KIND]
     p = S.prim_f
-    x = xform_point(S.prim_f, i, X_OFW, P) if S.prim_i[i, I_HASX] else P
+    x = xform_point(S.prim_f, i, X_OFW, P) if (F_TRANSFORM and S.prim_i[i, I_HASX]) else P
     if F_SPHERE and kind == K_SPHERE:
         return sphere_inside(x, (p[i, 0], p[i, 1], p[i, 2]), p[i, 3])
     if F_PLANE and kind == K_PLANE:
@@ -161,9 +162,9 @@ def surface_point(pf, pi, i, o, d, t):
     """The hit point; on spheres re-projected onto the surface."""
     P = madd(o, d, t)
     if F_SPHERE and pi[i, I_KIND] == K_SPHERE:
-        x = xform_point(pf, i, X_OFW, P) if pi[i, I_HASX] else P
+        x = xform_point(pf, i, X_OFW, P) if (F_TRANSFORM and pi[i, I_HASX]) else P
         x, _ = sphere_project((pf[i, 0], pf[i, 1], pf[i, 2]), pf[i, 3], x)
-        P = xform_point(pf, i, X_WFO, x) if pi[i, I_HASX] else x
+        P = xform_point(pf, i, X_WFO, x) if (F_TRANSFORM and pi[i, I_HASX]) else x
     return P
 
 
@@ -182,7 +183,7 @@ def surface_normals(pf, pi, i, P):
     """(geometric, shading) unit outward normals of primitive i at world point P."""
     kind = pi[i, I_KIND]
     p = pf
-    x = xform_point(pf, i, X_OFW, P) if pi[i, I_HASX] else P
+    x = xform_point(pf, i, X_OFW, P) if (F_TRANSFORM and pi[i, I_HASX]) else P
     n = (0.0, 0.0, 1.0)
     if F_SPHERE and kind == K_SPHERE:
         n = sphere_normal(x, (p[i, 0], p[i, 1], p[i, 2]))
@@ -206,7 +207,7 @@ def surface_normals(pf, pi, i, P):
                   u * p[i, 10] + v * p[i, 13] + w * p[i, 16],
                   u * p[i, 11] + v * p[i, 14] + w * p[i, 17])
             return normalize(n), normalize(ns)
-    if pi[i, I_HASX]:
+    if F_TRANSFORM and pi[i, I_HASX]:
         n = xform_normal(pf, i, X_OFW, n)
     n = normalize(n)
     return n, n
@@ -225,13 +226,13 @@ def surface_frame(pf, pi, i, o, d, t):
     P = madd(o, d, t)
     kind = pi[i, I_KIND]
     if F_SPHERE and kind == K_SPHERE:
-        x = xform_point(pf, i, X_OFW, P) if pi[i, I_HASX] else P
+        x = xform_point(pf, i, X_OFW, P) if (F_TRANSFORM and pi[i, I_HASX]) else P
         x, n = sphere_project((pf[i, 0], pf[i, 1], pf[i, 2]), pf[i, 3], x)
-        if not pi[i, I_HASX]:
+        if not (F_TRANSFORM and pi[i, I_HASX]):
             return x, n, n
         n = normalize(xform_normal(pf, i, X_OFW, n))
         return xform_point(pf, i, X_WFO, x), n, n
-    if F_PLANE and kind == K_PLANE and not pi[i, I_HASX]:
+    if F_PLANE and kind == K_PLANE and not (F_TRANSFORM and pi[i, I_HASX]):
         n = (pf[i, 0], pf[i, 1], pf[i, 2])  # unit already (pack)
         return P, n, n
     ng, ns = surface_normals(pf, pi, i, P)

@@ -67,6 +67,7 @@ def flags_for(S: P.Packed) -> dict[str, bool]:
         "F_DISC": K_DISC in kinds, "F_TORUS": K_TORUS in kinds,
         "F_TRIANGLE": K_TRIANGLE in kinds, "F_SMOOTH": K_SMOOTH in kinds,
         "F_CSG": bool(np.any(S.item_i[:, 0] == 1)),
+        "F_TRANSFORM": bool(np.any(S.prim_i[:, P.I_HASX])),
         "F_SPOT": P.L_SPOT in lk, "F_PARALLEL": P.L_PARALLEL in lk, "F_AREA": P.L_AREA in lk,
         "F_JITTER": bool(np.any(S.light_i[area, P.LI_JITTER])) if area.any() else False,
         "F_LIGHT_FADE": bool(np.any((lf[:, P.LF_FADE_POWER] > 0)
