@@ -43,16 +43,16 @@ def sphere(o, d, c, r):
     """Haines' test with stable roots, as renderer.intersect.sphere_hits."""
     f0, f1, f2 = o[0] - c[0], o[1] - c[1], o[2] - c[2]
     a = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+    ia = 1.0 / a
     b = f0 * d[0] + f1 * d[1] + f2 * d[2]
-    k = b / a
+    k = b * ia
     v0, v1, v2 = f0 - k * d[0], f1 - k * d[1], f2 - k * d[2]
-    lv = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
-    disc = a * (r + lv) * (r - lv)
+    disc = a * (r * r - (v0 * v0 + v1 * v1 + v2 * v2))
     if not disc >= 0.0:
         return INF, INF
     cc = f0 * f0 + f1 * f1 + f2 * f2 - r * r
     q = -(b + math.copysign(math.sqrt(disc), b))
-    t0, t1 = q / a, cc / q
+    t0, t1 = q * ia, cc / q
     return (t0, t1) if t0 <= t1 else (t1, t0)
 
 
@@ -104,9 +104,9 @@ def render(w, h, out, stack):
                 d = (dz[0] * dl + rt[0] * rl * x0 + up[0] * y0,
                      dz[1] * dl + rt[1] * rl * x0 + up[1] * y0,
                      dz[2] * dl + rt[2] * rl * x0 + up[2] * y0)
-                n = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
+                n = 1.0 / math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
                 stack[0, 0], stack[0, 1], stack[0, 2] = loc
-                stack[0, 3], stack[0, 4], stack[0, 5] = d[0] / n, d[1] / n, d[2] / n
+                stack[0, 3], stack[0, 4], stack[0, 5] = d[0] * n, d[1] * n, d[2] * n
                 stack[0, 6], stack[0, 7], stack[0, 8] = 1.0, 1.0, 1.0
                 stack[0, 9], stack[0, 10] = 0.0, 0.0  # level, inside the glass
                 sp = 1
@@ -134,8 +134,8 @@ def render(w, h, out, stack):
                     else:
                         c = MIRROR_C if p == MIRROR else GLASS_C
                         q = (P[0] - c[0], P[1] - c[1], P[2] - c[2])
-                        lq = math.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2)
-                        ng = (q[0] / lq, q[1] / lq, q[2] / lq)
+                        lq = 1.0 / math.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2)
+                        ng = (q[0] * lq, q[1] * lq, q[2] * lq)
                         P = (c[0] + ng[0], c[1] + ng[1], c[2] + ng[2])  # re-projected
                         if p == MIRROR:
                             pig, amb, dif, phong, size, refl = (0.05, 0.05, 0.05), 0.0, 0.1, 1.0, 80.0, 0.9
@@ -148,7 +148,7 @@ def render(w, h, out, stack):
                     c2 += wb * pig[2] * amb
                     to = (LIGHT[0] - P[0], LIGHT[1] - P[1], LIGHT[2] - P[2])
                     dist = math.sqrt(to[0] ** 2 + to[1] ** 2 + to[2] ** 2)
-                    L = (to[0] / dist, to[1] / dist, to[2] / dist)
+                    L = (to[0] * (1.0 / dist), to[1] * (1.0 / dist), to[2] * (1.0 / dist))
                     cl = N[0] * L[0] + N[1] * L[1] + N[2] * L[2]
                     if cl >= EPSILON:
                         rays += 1
@@ -172,8 +172,8 @@ def render(w, h, out, stack):
                         continue
                     cosi = min(1.0, -(d[0] * N[0] + d[1] * N[1] + d[2] * N[2]))
                     R = (d[0] + 2 * cosi * N[0], d[1] + 2 * cosi * N[1], d[2] + 2 * cosi * N[2])
-                    n = math.sqrt(R[0] ** 2 + R[1] ** 2 + R[2] ** 2)
-                    R = (R[0] / n, R[1] / n, R[2] / n)
+                    n = 1.0 / math.sqrt(R[0] ** 2 + R[1] ** 2 + R[2] ** 2)
+                    R = (R[0] * n, R[1] * n, R[2] * n)
                     if p == GLASS:
                         refl = 0.04 + 0.96 * (1.0 - cosi) ** 5  # reflection {0.04, 1 falloff 5}
                         eta = 1.0 / 1.5 if inside == 0.0 else 1.5

@@ -48,21 +48,24 @@ def _pack(t0, t1, t2, t3):
 # ------------------------------------------------------------------------------------ sphere
 @jit
 def sphere_hits(o, d, c, r):
-    """Haines et al.: discriminant a (r + |v|)(r - |v|), v = f - (f.d/a) d; stable roots."""
+    """Haines et al. (Ray Tracing Gems, ch. 7): discriminant a (r^2 - |v|^2) with
+    v = f - (f.d/a) d, which has no cancellation of b^2 against a c (and is as accurate near
+    tangency as the factored a (r + |v|)(r - |v|), without its square root on a miss);
+    stable roots. One reciprocal of a serves both divisions by a."""
     f0, f1, f2 = o[0] - c[0], o[1] - c[1], o[2] - c[2]
     a = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+    ia = 1.0 / a
     b = f0 * d[0] + f1 * d[1] + f2 * d[2]  # half the usual b
-    k = b / a
+    k = b * ia
     v0, v1, v2 = f0 - k * d[0], f1 - k * d[1], f2 - k * d[2]
-    lv = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
-    disc = a * (r + lv) * (r - lv)
+    disc = a * (r * r - (v0 * v0 + v1 * v1 + v2 * v2))
     if not disc >= 0.0:
         return 0, INF, INF, INF, INF
     cc = f0 * f0 + f1 * f1 + f2 * f2 - r * r
     q = -(b + math.copysign(math.sqrt(disc), b))
     if q == 0.0:
         return 1, 0.0, INF, INF, INF
-    t0, t1 = q / a, cc / q
+    t0, t1 = q * ia, cc / q
     if t0 > t1:
         t0, t1 = t1, t0
     return 2, t0, t1, INF, INF

@@ -152,7 +152,8 @@ def sphere_project(c, r, x):
     q = sub(x, c)
     lq = math.sqrt(dot(q, q))
     if lq > 0.0:
-        n = (q[0] / lq, q[1] / lq, q[2] / lq)
+        k = 1.0 / lq
+        n = (q[0] * k, q[1] * k, q[2] * k)
         return madd(c, n, r), n
     return x, (0.0, 0.0, 0.0)
 
@@ -599,7 +600,7 @@ def shadow_pass(S, o, d, tmax, skip, W, cnt):
     fade is involved (the product does not depend on order then). The unbounded items come
     first as a pseudo-leaf, so `item_filter` is reached from one site."""
     f = (1.0, 1.0, 1.0)
-    inv = (1.0 / d[0], 1.0 / d[1], 1.0 / d[2])
+    inv = (0.0, 0.0, 0.0)  # 1/d, once the BVH is reached (three divisions)
     stack = W[5]
     sp = 0
     node = 0
@@ -629,6 +630,7 @@ def shadow_pass(S, o, d, tmax, skip, W, cnt):
             if S.bvh_i.shape[0] == 0:
                 return f
             bvh = True
+            inv = (1.0 / d[0], 1.0 / d[1], 1.0 / d[2])
             continue
         if sp == 0:
             return f

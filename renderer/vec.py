@@ -53,7 +53,8 @@ def normalize(a):
     n = math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
     if n == 0.0:
         return a
-    return (a[0] / n, a[1] / n, a[2] / n)
+    k = 1.0 / n  # one division, not three: the kernel waits on its divider (perf)
+    return (a[0] * k, a[1] * k, a[2] * k)
 
 
 @jit
