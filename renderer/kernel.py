@@ -1027,14 +1027,16 @@ def camera_ray(S, sx, sy):
     return loc, normalize(madd(madd(dr, rt, x0), up, y0))
 
 
-def make_work(S, csg_leaves):
+def make_work(S, csg_leaves, n=1):
     """Per-thread scratch: ray stack (floats, ints), CSG hit list, CSG node values, BVH stack,
-    interior lists. Plain Python (numpy): compiling it took a second."""
+    interior lists, and the sub-pixel offsets (u + 0.5) / n of an n x n grid (two divisions
+    a camera ray fewer; render_rows needs W made for at least its n). Plain Python (numpy):
+    compiling it took a second."""
     return (np.empty((STACK_CAP, 10)), np.empty((STACK_CAP, 4 + MAX_INTERIORS), np.int32),
             np.empty(max(1, 4 * csg_leaves)), np.empty(max(1, 4 * csg_leaves), np.int32),
             np.empty(max(1, S.node_i.shape[0]), np.bool_), np.empty(BVH_STACK, np.int32),
             np.empty(MAX_INTERIORS, np.int32), np.empty(MAX_INTERIORS, np.int32),
-            np.empty(MAX_INTERIORS, np.int32))
+            np.empty(MAX_INTERIORS, np.int32), (np.arange(max(1, n)) + 0.5) / max(1, n))
 
 
 @jit(inline='always')
@@ -1085,6 +1087,7 @@ def render_row(S, j, n, pov, refine, threshold, W, centre, rgb, alpha, ids, cnt)
     For odd n the middle grid sample is the pixel centre itself, the same ray as sample 0:
     its result is reused (method 1) or gives the id (grid), not traced twice."""
     grid = n * n if n > 1 else 0
+    sub = W[9]  # the grid's sub-pixel offsets (u + 0.5) / n, divided once in make_work
     k = 1.0 / (grid + 1) if (pov or refine or n == 1) else 1.0 / grid
     mid = 1 + (n // 2) * (n + 1) if (n > 1 and n % 2 == 1) else -1
     # The loop compares sample numbers, not flags: branches on loop-invariant flags let LLVM
@@ -1102,15 +1105,19 @@ def render_row(S, j, n, pov, refine, threshold, W, centre, rgb, alpha, ids, cnt)
             c = (centre[j, i, 0], centre[j, i, 1], centre[j, i, 2], alpha[j, i])
             r, g, b, a = c
             first = 1
+        u, v = 0, -1  # grid cell of sample s >= 1: (s - 1) // n, (s - 1) % n
         for s in range(first, grid + 1):
+            if s > 0:
+                v += 1
+                if v == n:
+                    u, v = u + 1, 0
             if s == reuse:
                 r2, g2, b2, a2 = c
             else:
                 if s == 0:
                     sx, sy = i + 0.5, j + 0.5
                 else:
-                    u, v = (s - 1) // n, (s - 1) % n
-                    sx, sy = i + (u + 0.5) / n, j + (v + 0.5) / n
+                    sx, sy = i + sub[u], j + sub[v]
                 id_only = s == id_ray
                 r2, g2, b2, a2, id2 = sample(S, sx, sy, W, cnt, id_only)
                 if s == 0 or s == mid:

@@ -122,7 +122,7 @@ def render(scene: ir.Scene, width: int | None = None, height: int | None = None,
                         corners, rgb, alpha_, ids, counters)
     else:
         K.render_rows(S, 0, 0, n if method != "none" else 1, method == "pov", False, 0.0,
-                      K.make_work(S, csg_leaves), rgb, rgb, alpha_, ids, counters)
+                      K.make_work(S, csg_leaves, n), rgb, rgb, alpha_, ids, counters)
     times["compile"] = time.perf_counter() - t
 
     nthreads = numba.get_num_threads()
@@ -135,7 +135,7 @@ def render(scene: ir.Scene, width: int | None = None, height: int | None = None,
 
     def work():  # this thread's scratch for render_rows
         if not hasattr(local, "W"):
-            local.W = K.make_work(S, csg_leaves)
+            local.W = K.make_work(S, csg_leaves, n)
         return local.W
 
     t = time.perf_counter()
