@@ -1003,7 +1003,7 @@ def trace(S, o, d, W, cnt, id_only):
                         sp = push(W, sp, o2, T, hadamard(hadamard(w, att), fil), tw, level, 0,
                                   R_REFRACTED, nxt, nn, cnt)
         if F_REFLECTION and not tir and max3(refl) > 0.0:
-            R = normalize(reflect(d, N))
+            R = reflect(d, N)  # unit to a few ulps (d and N are): no normalising needed
             o2 = offset_origin(S, prim, P, ng, R)
             sp = push(W, sp, o2, R, hadamard(w, refl), wscalar * refl_w, level, 0,
                       R_REFLECTED, cur, nint, cnt)
