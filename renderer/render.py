@@ -49,6 +49,16 @@ def _rows(pool, nthreads: int, call, row0: int, row1: int) -> None:
 CACHE_LINE = 64  # bytes
 
 
+def _default_threads() -> int:
+    """Numba's thread count: the one numba.set_num_threads chose while Numba's threading
+    layer runs, else NUMBA_NUM_THREADS. (Asking the layer starts it, 35 ms, and the renderer's
+    threads are its own.)"""
+    from numba.np.ufunc import parallel
+    if getattr(parallel, "_is_initialized", True):
+        return numba.get_num_threads()
+    return numba.config.NUMBA_NUM_THREADS
+
+
 def _counter_rows(n: int) -> np.ndarray:
     """Per-row statistics counters, each row on cache lines of its own: threads render
     neighbouring rows at the same time and bump their counters on every ray, so rows that
@@ -125,7 +135,7 @@ def render(scene: ir.Scene, width: int | None = None, height: int | None = None,
                       K.make_work(S, csg_leaves, n), rgb, rgb, alpha_, ids, counters)
     times["compile"] = time.perf_counter() - t
 
-    nthreads = numba.get_num_threads()
+    nthreads = _default_threads()
     if threads:
         nthreads = max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS))
     # One pass over the whole image, or bands of rows to keep a progress bar live.

@@ -1,5 +1,6 @@
-"""Start-up cost: rendering does not import scipy.linalg (Numba's BLAS probe, 0.2 s), and
-Numba's linear algebra still works afterwards in the same process."""
+"""Start-up cost: rendering does not import scipy.linalg (Numba's BLAS probe, 0.2 s) and does
+not start Numba's threading layer (35 ms); Numba's linear algebra and set_num_threads still
+work afterwards in the same process."""
 
 from __future__ import annotations
 
@@ -33,3 +34,19 @@ def test_a_render_does_not_load_scipy_linalg_and_numba_blas_still_works():
         print(float(dot(np.eye(2), np.ones(2))[0]))
         """)
     assert out.splitlines() == ["False", "1.0"], out
+
+
+def test_the_default_thread_count_does_not_start_numbas_threading_layer():
+    out = run("""
+        import numba
+        from numba.np.ufunc import parallel
+        from lang.build import build_scene
+        import renderer
+        sc = build_scene("camera { location <0, 0, -5>  look_at <0, 0, 0> }\\n"
+                         "sphere { center <0, 0, 0>  radius 1 }\\n")
+        img = renderer.render(sc, width=8, height=6)
+        print(img.stats["threads"] == numba.config.NUMBA_NUM_THREADS, parallel._is_initialized)
+        numba.set_num_threads(1)  # starts the layer; the renderer follows it from then on
+        print(renderer.render(sc, width=8, height=6).stats["threads"])
+        """)
+    assert out.splitlines() == ["True False", "1"], out
