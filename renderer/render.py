@@ -191,5 +191,5 @@ def render(scene: ir.Scene, width: int | None = None, height: int | None = None,
     info.update(width=width, height=height, antialias=method, features=names,
                 kernel=K.__name__, threads=int(threads or nthreads), times=times)
     if not alpha:
-        alpha_[:] = np.clip(alpha_, 0.0, 1.0)
+        np.clip(alpha_, 0.0, 1.0, out=alpha_)
     return Image(rgb.astype(np.float32), alpha_.astype(np.float32), ids, stats=info)
