@@ -138,9 +138,11 @@ def render(w, h, out, stack):
                         ng = (q[0] * lq, q[1] * lq, q[2] * lq)
                         P = (c[0] + ng[0], c[1] + ng[1], c[2] + ng[2])  # re-projected
                         if p == MIRROR:
-                            pig, amb, dif, phong, size, refl = (0.05, 0.05, 0.05), 0.0, 0.1, 1.0, 80.0, 0.9
+                            pig, amb, dif = (0.05, 0.05, 0.05), 0.0, 0.1
+                            phong, size, refl = 1.0, 80.0, 0.9
                         else:
-                            pig, amb, dif, phong, size, refl = (1.0, 1.0, 1.0), 0.0, 0.0, 1.0, 120.0, -1.0
+                            pig, amb, dif = (1.0, 1.0, 1.0), 0.0, 0.0
+                            phong, size, refl = 1.0, 120.0, -1.0
                     dn = ng[0] * d[0] + ng[1] * d[1] + ng[2] * d[2]
                     N = (-ng[0], -ng[1], -ng[2]) if dn > 0.0 else ng
                     c0 += wr * pig[0] * amb

@@ -169,9 +169,9 @@ def surface_point(pf, pi, i, o, d, t):
     return P
 
 
-# hit_point, prim_normals, hit_frame, offset_origin and push are inlined wrappers around plain functions
-# of the one or two arrays they read: the bodies compile once and a call passes a few words,
-# where inlining each body at every site cost compile time (and ran no faster).
+# hit_point, prim_normals, hit_frame, offset_origin and push are inlined wrappers around plain
+# functions of the one or two arrays they read: the bodies compile once and a call passes a
+# few words, where inlining each body at every site cost compile time (and ran no faster).
 # (np.int64(...) turns literal constants into plain integers: Numba compiles a callee once per
 # literal value it is called with.)
 @jit(inline='always')
