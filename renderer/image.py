@@ -110,7 +110,7 @@ def _srgb8_table() -> tuple[np.ndarray, np.ndarray]:
 def encode_srgb8(linear: np.ndarray) -> np.ndarray:
     """quantize(srgb_encode(x), 8) for float32 x, bit for bit, from a table indexed by the
     float32 bit pattern (see `_srgb8_table`): several times faster than the power curve,
-    and in one pass (a 1080p image in ~10 ms; numpy's eight passes took 0.1-0.25 s)."""
+    and in one pass (a 1080p image in ~18 ms; numpy's eight passes took 0.1-0.25 s)."""
     base, nxt = _srgb8_table()
     x = np.ascontiguousarray(linear, dtype=np.float32).reshape(-1)
     out = np.empty(x.shape, np.uint8)

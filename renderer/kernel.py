@@ -158,27 +158,11 @@ def sphere_project(c, r, x):
     return x, (0.0, 0.0, 0.0)
 
 
-@jit
-def surface_point(pf, pi, i, o, d, t):
-    """The hit point; on spheres re-projected onto the surface."""
-    P = madd(o, d, t)
-    if F_SPHERE and pi[i, I_KIND] == K_SPHERE:
-        x = xform_point(pf, i, X_OFW, P) if (F_TRANSFORM and pi[i, I_HASX]) else P
-        x, _ = sphere_project((pf[i, 0], pf[i, 1], pf[i, 2]), pf[i, 3], x)
-        P = xform_point(pf, i, X_WFO, x) if (F_TRANSFORM and pi[i, I_HASX]) else x
-    return P
-
-
 # hit_point, prim_normals, hit_frame, offset_origin and push are inlined wrappers around plain
 # functions of the one or two arrays they read: the bodies compile once and a call passes a
 # few words, where inlining each body at every site cost compile time (and ran no faster).
 # (np.int64(...) turns literal constants into plain integers: Numba compiles a callee once per
 # literal value it is called with.)
-@jit(inline='always')
-def hit_point(S, i, o, d, t):
-    return surface_point(S.prim_f, S.prim_i, np.int64(i), o, d, t)
-
-
 @jit
 def surface_normals(pf, pi, i, P):
     """(geometric, shading) unit outward normals of primitive i at world point P."""
@@ -243,6 +227,12 @@ def surface_frame(pf, pi, i, o, d, t):
 @jit(inline='always')
 def hit_frame(S, i, o, d, t):
     return surface_frame(S.prim_f, S.prim_i, np.int64(i), o, d, t)
+
+
+@jit(inline='always')
+def hit_point(S, i, o, d, t):
+    """The hit point alone (surface_frame's: on spheres the same square root serves both)."""
+    return hit_frame(S, i, o, d, t)[0]
 
 
 @jit

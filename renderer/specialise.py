@@ -83,7 +83,7 @@ def flags_for(S: P.Packed) -> dict[str, bool]:
         "F_FRESNEL": bool(np.any(m[:, P.M_FRESNEL] != 0)),
         "F_TRANSPARENCY": bool(np.any(transparent)),
         "F_REFRACTION": bool(np.any(transparent)) and bool(np.any(S.interior_ior != 1.0)),
-        "F_INTERIOR_FADE": bool(np.any(transparent & (m[:, P.M_FADE_DIST] != 0))),
+        "F_INTERIOR_FADE": bool(S.settings[P.S_ORDERED_SHADOWS]),  # (pack decides it)
         "F_CONSERVE": bool(np.any(transparent & (m[:, P.M_CONSERVE] != 0))),
         "F_CHECKER": P.P_CHECKER in pk, "F_GRADIENT": P.P_GRADIENT in pk,
         "F_IMAGE_MAP": P.P_IMAGE in pk,
