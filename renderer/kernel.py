@@ -378,11 +378,55 @@ def item_hit(S, it, o, d, tmin, tmax, W, cnt):
 
 
 @jit(inline='always')
+def direct_sphere(df, u, o, d, cnt):
+    """The two roots of direct sphere u (`direct_f` row: centre, radius), counted."""
+    n, t0, t1, t2, t3 = sphere_hits(o, d, (df[u, 0], df[u, 1], df[u, 2]), df[u, 3])
+    cnt[C_TESTS + K_SPHERE] += 1
+    return t0, t1
+
+
+@jit(inline='always')
+def direct_plane(df, u, o, d, cnt):
+    """The root of direct plane u (`direct_f` row: unit normal, offset), counted."""
+    n, t0, t1, t2, t3 = plane_hits(o, d, (df[u, 0], df[u, 1], df[u, 2]), df[u, 3])
+    cnt[C_TESTS + K_PLANE] += 1
+    return t0
+
+
+@jit(inline='always')
+def direct_closest(S, o, d, tmin, best_t, best_p, skip, cnt):
+    """`closest_hit` over the direct spheres and planes (pack): one loop per kind, so the
+    test is known in each (a dispatch per item cost 15 % of the classic scene's time)."""
+    df, di = S.direct_f, S.direct_i
+    ns, npl = S.direct_n[0], S.direct_n[1]
+    if F_SPHERE:
+        for u in range(ns):
+            if F_NO_SHADOW and (di[u, 1] & skip):
+                continue
+            t0, t1 = direct_sphere(df, u, o, d, cnt)
+            if tmin < t0 < best_t:
+                cnt[C_HITS + K_SPHERE] += 1
+                best_t, best_p = t0, di[u, 0]
+            elif tmin < t1 < best_t:
+                cnt[C_HITS + K_SPHERE] += 1
+                best_t, best_p = t1, di[u, 0]
+    if F_PLANE:
+        for u in range(ns, ns + npl):
+            if F_NO_SHADOW and (di[u, 1] & skip):
+                continue
+            t0 = direct_plane(df, u, o, d, cnt)
+            if tmin < t0 < best_t:
+                cnt[C_HITS + K_PLANE] += 1
+                best_t, best_p = t0, di[u, 0]
+    return best_t, best_p
+
+
+@jit(inline='always')
 def closest_hit(S, o, d, tmin, tmax, skip, W, cnt):
     """Nearest hit along the ray in (tmin, tmax): (t, prim), prim -1 on a miss. Items with
     any of the flags `skip` are ignored (shadow rays skip `no_shadow` objects). Inlined (see
     `trace`)."""
-    best_t, best_p = tmax, -1
+    best_t, best_p = direct_closest(S, o, d, tmin, tmax, -1, skip, cnt)
     for u in range(S.unbounded.shape[0]):
         it = S.unbounded[u]
         if F_NO_SHADOW and (S.item_i[it, 2] & skip):
@@ -584,12 +628,47 @@ def item_filter(S, it, o, d, tmax, W, cnt):
 
 
 @jit(inline='always')
+def direct_filter(S, o, d, tmax, skip, cnt):
+    """`shadow_pass` over the direct spheres and planes (see `direct_closest`)."""
+    f = (1.0, 1.0, 1.0)
+    df, di = S.direct_f, S.direct_i
+    ns, npl = S.direct_n[0], S.direct_n[1]
+    if F_SPHERE:
+        for u in range(ns):
+            if F_NO_SHADOW and (di[u, 1] & skip):
+                continue
+            t0, t1 = direct_sphere(df, u, o, d, cnt)
+            h0, h1 = 0.0 < t0 < tmax, 0.0 < t1 < tmax
+            if h0 or h1:
+                cnt[C_HITS + K_SPHERE] += 1
+                if h0:
+                    f = hadamard(f, crossing_filter(S, di[u, 0], o, d, t0))
+                if h1:
+                    f = hadamard(f, crossing_filter(S, di[u, 0], o, d, t1))
+                if max3(f) <= 0.0:
+                    return (0.0, 0.0, 0.0)
+    if F_PLANE:
+        for u in range(ns, ns + npl):
+            if F_NO_SHADOW and (di[u, 1] & skip):
+                continue
+            t0 = direct_plane(df, u, o, d, cnt)
+            if 0.0 < t0 < tmax:
+                cnt[C_HITS + K_PLANE] += 1
+                f = hadamard(f, crossing_filter(S, di[u, 0], o, d, t0))
+                if max3(f) <= 0.0:
+                    return (0.0, 0.0, 0.0)
+    return f
+
+
+@jit(inline='always')
 def shadow_pass(S, o, d, tmax, skip, W, cnt):
     """Light fraction along the segment (0, tmax) in one traversal, without order: the
     product of every crossing's filter, 0 at the first opaque one. Right when no interior
     fade is involved (the product does not depend on order then). The unbounded items come
     first as a pseudo-leaf, so `item_filter` is reached from one site."""
-    f = (1.0, 1.0, 1.0)
+    f = direct_filter(S, o, d, tmax, skip, cnt)
+    if max3(f) <= 0.0:
+        return f
     inv = (0.0, 0.0, 0.0)  # 1/d, once the BVH is reached (three divisions)
     stack = W[5]
     sp = 0

@@ -4,7 +4,8 @@ reads. Nothing here runs per ray.
 Objects become *primitives* (one row per sphere, box, ... triangle; inline meshes become
 triangles with world-space vertices). Top-level *items* are primitives or CSG roots; a SAH
 BVH covers the finite items and unbounded ones (planes, ...) are listed apart, as are all
-items of a scene with at most `DIRECT_ITEMS` finite ones. `group` and `union` outside any
+items of a scene with at most `DIRECT_ITEMS` finite ones (plain spheres and planes among those
+in lists of their own, `direct_*`). `group` and `union` outside any
 other CSG operation are flattened (all their surfaces are kept anyway), so CSG nodes exist
 only where classification is needed.
 """
@@ -40,6 +41,9 @@ FLAG_INVERSE, FLAG_NO_SHADOW = 1, 2
 # Scenes with at most this many finite items get no BVH (it would be a single leaf, see
 # bvh.LEAF_SIZE): on the classic scene's two spheres that renders 6 % faster.
 DIRECT_ITEMS = bvh.LEAF_SIZE
+# Kinds that items outside the BVH are tested as by a loop of their own (`direct_*`, when
+# untransformed); the kernel has those loops for these two. A test empties it to compare.
+DIRECT_KINDS = (K_SPHERE, K_PLANE)
 
 # Finish / material columns (mat_f).
 M_AMBIENT, M_EMISSION, M_DIFFUSE, M_BRILLIANCE, M_PHONG, M_PHONG_SIZE = 0, 3, 6, 7, 8, 9
@@ -79,6 +83,7 @@ Packed = namedtuple("Packed", [
     "prim_f", "prim_i",            # primitives: params[18] + matrices; kind, material, ...
     "item_i",                      # top-level items: kind (0 prim, 1 CSG root), index, flags
     "bvh_f", "bvh_i", "bvh_items", "unbounded",  # BVH boxes (lo, hi); a, n, axis; items
+    "direct_f", "direct_i", "direct_n",  # spheres, then planes, outside the BVH (see pack)
     "node_i",                      # CSG nodes, pre-order: op, flags, parent, end, prim
     "mat_f", "interior_ior", "pattern_x",         # materials, interiors, pattern spaces
     "pig_f", "pig_i", "cmap", "tex_data", "tex_info",  # pigment nodes, colour maps, images
@@ -544,6 +549,22 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
         # The hierarchy would be one leaf: its single box decides little for a few items and
         # costs about a primitive test per ray, so they are tested one by one instead.
         unbounded, bounded, lo, hi = unbounded + bounded, [], [], []
+    # The untransformed spheres and planes among the items outside the BVH get loops of their
+    # own in the kernel, the kind known (no dispatch per item: 15 % of the classic scene's
+    # time): direct_f holds their parameters (centre and radius; unit normal and offset),
+    # direct_i their primitive and item flags, direct_n how many of each, spheres first.
+    # The rest (CSG, other kinds, transformed) stay in `unbounded`; scene order in each.
+    direct = {K_SPHERE: [], K_PLANE: []}
+    rest = []
+    for i in unbounded:
+        kind, index, _ = pk.items[i]
+        p = pk.prims[index] if kind == 0 else None
+        if p is not None and not p["hasx"] and p["kind"] in DIRECT_KINDS:
+            direct[p["kind"]].append(i)
+        else:
+            rest.append(i)
+    unbounded = rest
+    direct_items = direct[K_SPHERE] + direct[K_PLANE]
     b_lo, b_hi, b_a, b_n, b_axis, b_items = bvh.build(np.array(lo).reshape(-1, 3),
                                                       np.array(hi).reshape(-1, 3))
     bvh_items = np.array(bounded, np.int32)[b_items] if len(bounded) else np.zeros(0, np.int32)
@@ -629,7 +650,12 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
         bvh_f=np.ascontiguousarray(np.hstack([b_lo, b_hi])),
         bvh_i=np.ascontiguousarray(np.stack([b_a, b_n, b_axis], axis=1).astype(np.int32)),
         bvh_items=np.ascontiguousarray(bvh_items, np.int32),
-        unbounded=np.array(unbounded, np.int32), node_i=node_i,
+        unbounded=np.array(unbounded, np.int32),
+        direct_f=np.ascontiguousarray(
+            prim_f[[pk.items[i][1] for i in direct_items], :4].reshape(-1, 4)),
+        direct_i=np.array([pk.items[i][1:] for i in direct_items], np.int32).reshape(-1, 2),
+        direct_n=np.array([len(direct[K_SPHERE]), len(direct[K_PLANE])], np.int32),
+        node_i=node_i,
         mat_f=mat_f, interior_ior=np.array(pk.interiors, np.float64),
         pattern_x=mat2(pk.patterns, 12), pig_f=pig_f, pig_i=pig_i, cmap=mat2(pk.cmap, 6),
         tex_data=tex_data, tex_info=tex_info, light_f=np.ascontiguousarray(lf), light_i=li,

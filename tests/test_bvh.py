@@ -51,6 +51,35 @@ def test_bvh_and_direct_tests_render_the_same(monkeypatch):
 def test_a_few_finite_items_get_no_hierarchy(n, has_bvh):
     S = P.pack(spheres_and_boxes(n), 64, 48, False)
     assert (S.bvh_i.shape[0] > 0) == has_bvh
-    assert S.unbounded.shape[0] == 1 + (0 if has_bvh else n)  # the plane, and the few
+    # The plane, and the few (spheres with the plane in direct_*, boxes in unbounded).
+    assert S.unbounded.shape[0] + S.direct_i.shape[0] == 1 + (0 if has_bvh else n)
     # The classic scene (two spheres and a plane) is one of those.
     assert P.pack(classic(), 64, 48, False).bvh_i.shape[0] == 0
+
+
+def test_direct_loops_and_the_generic_dispatch_render_the_same(monkeypatch):
+    """Spheres and planes outside the BVH are tested by loops of their own (pack.DIRECT_KINDS);
+    with that off, every item goes through the generic per-item dispatch. Same image, rays
+    and ids, with the groups mixed: transformed spheres and boxes stay generic, a no_shadow
+    sphere is skipped by shadow rays in both, and there are two planes."""
+    base = spheres_and_boxes(P.DIRECT_ITEMS)
+    extra = [obj(ir.Sphere((0.5, 0.3, 0.5), 0.5), material((0.3, 0.9, 0.3)),
+                 transforms=(ir.Scale((1.5, 0.6, 1.0)),)),
+             obj(ir.Sphere((-1.5, 1.5, -1.0), 0.4), material((0.9, 0.9, 0.2)), no_shadow=True),
+             obj(ir.Plane((0.0, 0.0, -1.0), -6.0), material((0.5, 0.5, 0.9)))]
+    sc = scene(list(base.objects) + extra, base.lights, base.camera, 64, 48,
+               background=color(0.1, 0.2, 0.4))
+    monkeypatch.setattr(P, "DIRECT_ITEMS", 10_000)
+    S = P.pack(sc, 64, 48, False)
+    assert S.bvh_i.shape[0] == 0
+    assert list(S.direct_n) == [3, 2] and S.unbounded.shape[0] == 3  # 2 boxes, 1 scaled sphere
+    direct = render(sc)
+    monkeypatch.setattr(P, "DIRECT_KINDS", ())
+    S = P.pack(sc, 64, 48, False)
+    assert S.direct_i.shape[0] == 0 and S.unbounded.shape[0] == 8
+    generic = render(sc)
+    assert direct.stats["rays"] == generic.stats["rays"]
+    # (Test counts differ: a shadow ray stops at the first opaque occluder it meets, and the
+    # two visit the items in another order.)
+    assert np.array_equal(direct.object_ids, generic.object_ids)
+    assert np.abs(direct.rgb - generic.rgb).max() <= 1e-6  # filter products in another order
