@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import gc
 import sys
 import time
 from pathlib import Path
@@ -61,22 +62,31 @@ def run(args) -> int:
     if args.ids is not None and Path(args.ids).suffix.lower() != ".exr":
         return _usage("--ids must name an .exr file")
 
-    import lang
-    from lang.errors import SceneError
-    from lang.ir import Antialias
-    from renderer import stats as st
-    from renderer.render import render
-
-    t = time.perf_counter()
+    # Start-up (Numba's imports, lark's, the parse) makes some 90,000 container objects that
+    # live to the end, and almost no garbage; the cyclic collector walked them again and
+    # again (0.15-0.25 s of a run, measured). It is off until the scene is parsed, and what
+    # exists then is frozen out of later collections (gc.freeze), which go on as usual.
+    gc.disable()
     try:
-        scene = lang.parse_file(args.file)
-    except SceneError as e:
-        print(str(e), file=sys.stderr)
-        return EXIT_SCENE
-    except OSError as e:
-        print(f"{args.file}: {e.strerror or e}", file=sys.stderr)
-        return EXIT_SCENE
-    parse_time = time.perf_counter() - t
+        import lang
+        from lang.errors import SceneError
+        from lang.ir import Antialias
+        from renderer import stats as st
+        from renderer.render import render
+
+        t = time.perf_counter()
+        try:
+            scene = lang.parse_file(args.file)
+        except SceneError as e:
+            print(str(e), file=sys.stderr)
+            return EXIT_SCENE
+        except OSError as e:
+            print(f"{args.file}: {e.strerror or e}", file=sys.stderr)
+            return EXIT_SCENE
+        parse_time = time.perf_counter() - t
+    finally:
+        gc.freeze()
+        gc.enable()
 
     aa = scene.settings.antialias
     if args.aa is not None:  # as `whitted povray --aa N`: an N x N grid, 1 for none

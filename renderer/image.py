@@ -29,6 +29,7 @@ import numpy as np
 from renderer.config import jit
 
 SUPPORTED_EXTENSIONS = (".png", ".exr")
+PNG_FILTER_SUB = 16  # libpng's PNG_FILTER_SUB, as OpenImageIO's "png:filter" takes it
 
 # sRGB transfer function constants (IEC 61966-2-1), as POV-Ray's SRGBGammaCurve uses them.
 SRGB_ENCODE_KNEE = 0.0031308  # linear value below which the curve is a straight line
@@ -324,6 +325,11 @@ def _write_file(path: Path, pixels: np.ndarray, pixel_type: str, colorspace: str
     if colorspace == "lin_rec709":
         # PNG's gAMA chunk: 1.0 marks linear data, as POV-Ray's File_Gamma=1.0 writes.
         spec.attribute("oiio:Gamma", 1.0)
+    if path.suffix.lower() == ".png":
+        # libpng's default tries all five row filters on every row and keeps the best; the
+        # Sub filter alone writes a 1080p render 25-45 % faster, and the file comes out 6 %
+        # smaller to 10 % larger on our examples (rendered images are smooth along rows).
+        spec.attribute("png:filter", PNG_FILTER_SUB)
     if not buf.write(str(path), formats[pixel_type]):
         message = _one_line(buf.geterror() or oiio.geterror()) or "unknown OpenImageIO error"
         raise ImageWriteError(f"cannot write image {str(target or path)!r}: {message}")

@@ -69,6 +69,26 @@ def test_png8_bytes_are_pov_ray_encoding(tmp_path):
     np.testing.assert_array_equal(np.round(srgb_encode(px) * 255), 188)
 
 
+def test_png_rows_use_the_sub_filter(tmp_path):
+    """PNG rows are written with the Sub filter (image.PNG_FILTER_SUB), not libpng's
+    try-all-five default: every row's filter-type byte in the inflated IDAT data is 1."""
+    import struct
+    import zlib
+    img = make_image(height=5, width=7)
+    img.save(tmp_path / "f.png")
+    data = (tmp_path / "f.png").read_bytes()
+    pos, idat = 8, b""
+    while pos < len(data):
+        n, tag = struct.unpack(">I4s", data[pos:pos + 8])
+        if tag == b"IDAT":
+            idat += data[pos + 8:pos + 8 + n]
+        pos += 12 + n
+    raw = zlib.decompress(idat)
+    stride = 1 + 7 * 3
+    assert len(raw) == 5 * stride
+    assert [raw[y * stride] for y in range(5)] == [1] * 5
+
+
 def test_png_alpha_is_straight(tmp_path):
     img = make_image()
     img.save(tmp_path / "a.png", alpha=True, bits=16)

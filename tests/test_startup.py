@@ -50,3 +50,22 @@ def test_the_default_thread_count_does_not_start_numbas_threading_layer():
         print(renderer.render(sc, width=8, height=6).stats["threads"])
         """)
     assert out.splitlines() == ["True False", "1"], out
+
+
+def test_the_render_command_turns_the_garbage_collector_back_on(tmp_path):
+    """`whitted render` keeps the cyclic collector off only while it starts up (and on a
+    scene error too): run in-process, it leaves collection on."""
+    scene = tmp_path / "s.scene"
+    scene.write_text("camera { location <0, 0, -5>  look_at <0, 0, 0> }\n"
+                     "sphere { center <0, 0, 0>  radius 1 }\n")
+    bad = tmp_path / "bad.scene"
+    bad.write_text("sphere { radius }\n")
+    out = run(f"""
+        import gc
+        from lang.cli import main
+        r1 = main(["render", {str(scene)!r}, "-o", {str(tmp_path / "o.png")!r}, "--quiet"])
+        on1 = gc.isenabled()
+        r2 = main(["render", {str(bad)!r}, "-o", {str(tmp_path / "b.png")!r}, "--quiet"])
+        print(r1, on1, r2, gc.isenabled())
+        """)
+    assert out.splitlines()[-1] == "0 True 1 True", out
