@@ -25,7 +25,7 @@ from renderer.intersect import (K_BOX, K_CONE, K_CYLINDER, K_DISC, K_PLANE, K_SM
                                 sphere_normal, torus_hits, torus_inside, torus_normal,
                                 triangle_hits, triangle_normal)
 from renderer.optics import (cubic_spline, fade, fr_dielectric, grey, interior_fade,
-                             metallic_fresnel, reflect, refract, transmitted)
+                             metallic_fresnel, power, reflect, refract, transmitted)
 from renderer.pack import (I_HASX, I_INTERIOR, I_KIND, I_MAT, I_NODE, I_OBJECT,
                            I_PATTERN, LI_KIND, M_PIGMENT, PG_DIR, PG_X, X_OFW, X_SCALE, X_WFO,
                            CAM_DIRECTION, CAM_LOCATION, CAM_ORTHO, CAM_RIGHT, CAM_UP,
@@ -828,7 +828,7 @@ def light_ray(S, l, P):
         if cth <= 0.0:
             return L, dist, (0.0, 0.0, 0.0)
         tight = lf[l, LF_TIGHTNESS]
-        att = cth ** tight if tight != 0.0 else 1.0
+        att = power(cth, tight) if tight != 0.0 else 1.0
         cr = lf[l, LF_COS_RADIUS]
         if cr > 0.0 and cth < cr:
             att *= cubic_spline(lf[l, LF_COS_FALLOFF], cr, cth)
@@ -871,7 +871,7 @@ def shade_local(S, prim, P, ng, N, V, pig, ilist, nint, W, cnt):
             if max3(Lc) <= 0.0:
                 continue
         # Diffuse, with brilliance.
-        intensity = cos_l ** m[mat, M_BRILLIANCE] if F_BRILLIANCE else cos_l
+        intensity = power(cos_l, m[mat, M_BRILLIANCE]) if F_BRILLIANCE else cos_l
         C = add(C, mul(hadamard(rgb, Lc), intensity * diffuse * opacity))
         if shadowless:
             continue  # fill lights give no highlights
@@ -884,7 +884,7 @@ def shade_local(S, prim, P, ng, N, V, pig, ilist, nint, W, cnt):
             c = dot(reflect(V, N), L)
             size = m[mat, M_PHONG_SIZE]
             if c > 0.0 and not (size >= 60.0 and c <= 0.0008):
-                C = add(C, mul(hadamard(Lc, tint), m[mat, M_PHONG] * c ** size))
+                C = add(C, mul(hadamard(Lc, tint), m[mat, M_PHONG] * power(c, size)))
         # Blinn specular: the half vector, exponent 1/roughness.
         if F_SPECULAR and m[mat, M_SPECULAR] > 0.0:
             h = mul(sub(L, V), 0.5)
@@ -892,7 +892,7 @@ def shade_local(S, prim, P, ng, N, V, pig, ilist, nint, W, cnt):
             if lh > 0.0:
                 c = dot(h, N) / lh
                 if c > 0.0:
-                    s = m[mat, M_SPECULAR] * c ** m[mat, M_SPEC_EXP]
+                    s = m[mat, M_SPECULAR] * power(c, m[mat, M_SPEC_EXP])
                     C = add(C, mul(hadamard(Lc, tint), s))
     return C
 
@@ -917,7 +917,7 @@ def reflectivity(S, mat, cos_i, obj, ilist, nint):
         r = madd(mul(rmin, 1.0 - F), rmax, F)
         return r, max3(r)
     falloff = m[mat, M_FALLOFF]
-    frac = (1.0 - cos_i) if falloff == 1.0 else (1.0 - cos_i) ** falloff  # (pow is slow)
+    frac = power(1.0 - cos_i, falloff)
     r = madd(mul(rmin, 1.0 - frac), rmax, frac)
     return r, max(max3(rmax), max3(rmin))
 

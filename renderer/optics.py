@@ -7,8 +7,31 @@ import math
 
 from renderer.config import jit
 
+# Whole exponents up to this go by repeated squaring (`power`): relative error at most about
+# n ulps, under 3e-13 here, where libm's pow is within one.
+WHOLE_POWER_MAX = 1024
+
 # POV-Ray's grey weights for "how transparent is this filter colour" (RED_INTENSITY etc.).
 GREY_WEIGHTS = (0.297, 0.589, 0.114)
+
+
+@jit
+def power(x, e):
+    """x ** e for the finish's exponents (Phong size, specular 1/roughness, reflection
+    falloff, brilliance, spot tightness): by repeated squaring when e is a whole number in
+    [1, WHOLE_POWER_MAX], as they mostly are (libm's pow took 8 % of the classic scene's
+    render), otherwise pow."""
+    n = int(e) if 1.0 <= e <= WHOLE_POWER_MAX else 0
+    if n == 0 or n != e:
+        return x ** e
+    r = 1.0
+    while True:
+        if n & 1:
+            r *= x
+        n >>= 1
+        if n == 0:
+            return r
+        x *= x
 
 
 @jit

@@ -165,3 +165,25 @@ def test_metallic_fresnel_and_spot_spline():
     assert O.cubic_spline(0.5, 0.8, 0.9) == 1.0
     assert np.isclose(O.cubic_spline(0.5, 0.8, 0.65), 0.5)
 
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(0.0, 1.0), st.integers(1, O.WHOLE_POWER_MAX))
+@example(0.9999999, O.WHOLE_POWER_MAX)
+@example(0.0, 1)
+@example(0.5, 1)
+def test_power_by_squaring_agrees_with_pow_for_whole_exponents(x, n):
+    """Whole exponents go by repeated squaring: within about n ulps of the exact power (here
+    against the pow of long doubles), and exact for n = 1."""
+    got = O.power(x, float(n))
+    exact = float(np.longdouble(x) ** n)
+    assert abs(got - exact) <= 2.0 * n * np.finfo(float).eps * exact + 1e-300
+    if n == 1:
+        assert got == x
+
+
+@given(st.floats(0.0, 1.0), st.floats(0.0, 2000.0))
+def test_power_of_other_exponents_is_pow(x, e):
+    if e == int(e) and 1 <= e <= O.WHOLE_POWER_MAX:
+        e += 0.5
+    assert O.power(x, e) == x ** e
