@@ -25,6 +25,8 @@ from numba import njit
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_classic import SCENE  # noqa: E402
 
+from renderer.optics import power  # noqa: E402  (whitted's finish exponents, the same way)
+
 INF = math.inf
 OFFSET_REL = 1e-10       # as renderer.config.OFFSET_REL
 SHADOW_TOLERANCE = 1e-3  # as renderer.config.SHADOW_TOLERANCE
@@ -166,7 +168,7 @@ def render(w, h, out, stack):
                                      d[2] - 2 * dn * N[2])
                                 cr = R[0] * L[0] + R[1] * L[1] + R[2] * L[2]
                                 if cr > 0.0:
-                                    hl = phong * cr ** size
+                                    hl = phong * power(cr, size)
                                     c0 += wr * hl
                                     c1 += wg * hl
                                     c2 += wb * hl

@@ -582,6 +582,13 @@ def interior_index(ilist, n, obj):
     return -1
 
 
+@jit
+def pattern_crossing(S, prim, o, d, t):
+    """`crossing_filter` of a patterned pigment: a real call (it is rare, and inlining the
+    pigment code at every crossing site doubled compile time)."""
+    return transmitted(pigment_at(S, prim, hit_point(S, prim, o, d, t)))
+
+
 @jit(inline='always')
 def crossing_filter(S, prim, o, d, t):
     """`pig * filter + transmit` where a shadow ray crosses primitive prim at t; 0 where prim
@@ -593,8 +600,7 @@ def crossing_filter(S, prim, o, d, t):
     if S.pig_i[node, 0] == P_SOLID:  # the same everywhere: no need for the point
         c = S.pig_f
         return transmitted((c[node, 0], c[node, 1], c[node, 2], c[node, 3], c[node, 4]))
-    pig = pigment_at(S, prim, hit_point(S, prim, o, d, t))
-    return transmitted(pig)
+    return pattern_crossing(S, np.int64(prim), o, d, np.float64(t))
 
 
 @jit(inline='always')
@@ -633,30 +639,24 @@ def direct_filter(S, o, d, tmax, skip, cnt):
     f = (1.0, 1.0, 1.0)
     df, di = S.direct_f, S.direct_i
     ns, npl = S.direct_n[0], S.direct_n[1]
-    if F_SPHERE:
-        for u in range(ns):
-            if F_NO_SHADOW and (di[u, 1] & skip):
-                continue
+    for u in range(ns + npl):
+        if F_NO_SHADOW and (di[u, 1] & skip):
+            continue
+        if F_SPHERE and u < ns:
             t0, t1 = direct_sphere(df, u, o, d, cnt)
-            h0, h1 = 0.0 < t0 < tmax, 0.0 < t1 < tmax
-            if h0 or h1:
-                cnt[C_HITS + K_SPHERE] += 1
-                if h0:
-                    f = hadamard(f, crossing_filter(S, di[u, 0], o, d, t0))
-                if h1:
-                    f = hadamard(f, crossing_filter(S, di[u, 0], o, d, t1))
-                if max3(f) <= 0.0:
-                    return (0.0, 0.0, 0.0)
-    if F_PLANE:
-        for u in range(ns, ns + npl):
-            if F_NO_SHADOW and (di[u, 1] & skip):
-                continue
-            t0 = direct_plane(df, u, o, d, cnt)
-            if 0.0 < t0 < tmax:
-                cnt[C_HITS + K_PLANE] += 1
-                f = hadamard(f, crossing_filter(S, di[u, 0], o, d, t0))
-                if max3(f) <= 0.0:
-                    return (0.0, 0.0, 0.0)
+            kind = K_SPHERE
+        else:
+            t0, t1 = direct_plane(df, u, o, d, cnt), INF
+            kind = K_PLANE
+        hit = False
+        for t in (t0, t1):
+            if 0.0 < t < tmax:
+                hit = True
+                f = hadamard(f, crossing_filter(S, di[u, 0], o, d, t))
+        if hit:
+            cnt[C_HITS + kind] += 1
+            if max3(f) <= 0.0:
+                return (0.0, 0.0, 0.0)
     return f
 
 
