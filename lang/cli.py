@@ -72,21 +72,40 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    return _main(argv)[0]
+
+
+def _main(argv):
+    """(exit code, whether the process may end without the interpreter's teardown)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     command = argv[0] if argv and argv[0] in PLUGINS and "-h" not in argv[:1] else None
     parser = build_parser(command)
     args = parser.parse_args(argv)
+    fast = getattr(args, "fast_exit", False)
     try:
-        return args.func(args)
+        return args.func(args), fast
     except SceneError as e:
         print(str(e), file=sys.stderr)
-        return 1
+        return 1, fast
     except BrokenPipeError:
-        return 0
+        return 0, False
     except KeyboardInterrupt:
         print("whitted: interrupted", file=sys.stderr)
-        return 130
+        return 130, False
+
+
+def entry() -> None:
+    """The `whitted` console script and `python -m lang.cli`. A command that closes all its
+    outputs itself (`fast_exit`, the render command) ends the process with os._exit after
+    flushing stdout and stderr: the interpreter's teardown (freeing every module, the image
+    buffers and the JIT's memory) took 60-90 ms of a 1080p render and writes nothing."""
+    code, fast = _main(None)
+    if fast:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

@@ -35,7 +35,7 @@ def register(subparsers) -> argparse.ArgumentParser:
                    help="also write the object-id buffer (for `whitted compare --ids`)")
     p.add_argument("--kernel", choices=("auto", "all"), default="auto",
                    help="'auto': compile only the features the scene uses (default)")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, fast_exit=True)  # every output is closed when run returns
     return p
 
 
