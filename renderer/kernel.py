@@ -248,6 +248,16 @@ def offset_point(pf, pi, i, P, ng, toward):
 
 
 @jit(inline='always')
+def leaving(S, prim, ng, v):
+    """prim, where a ray leaving it along v cannot meet it again (any plane; a sphere left
+    outward, being convex), else -1: the direct-item loops skip it for that ray."""
+    kind = S.prim_i[prim, I_KIND]
+    if (F_PLANE and kind == K_PLANE) or (F_SPHERE and kind == K_SPHERE and dot(ng, v) > 0.0):
+        return prim
+    return -1
+
+
+@jit(inline='always')
 def offset_origin(S, i, P, ng, toward):
     return offset_point(S.prim_f, S.prim_i, np.int64(i), P, ng, toward)
 
@@ -394,14 +404,14 @@ def direct_plane(df, u, o, d, cnt):
 
 
 @jit(inline='always')
-def direct_closest(S, o, d, tmin, best_t, best_p, skip, cnt):
+def direct_closest(S, o, d, tmin, best_t, best_p, skip, origin, cnt):
     """`closest_hit` over the direct spheres and planes (pack): one loop per kind, so the
     test is known in each (a dispatch per item cost 15 % of the classic scene's time)."""
     df, di = S.direct_f, S.direct_i
     ns, npl = S.direct_n[0], S.direct_n[1]
     if F_SPHERE:
         for u in range(ns):
-            if F_NO_SHADOW and (di[u, 1] & skip):
+            if (F_NO_SHADOW and (di[u, 1] & skip)) or di[u, 0] == origin:
                 continue
             t0, t1 = direct_sphere(df, u, o, d, cnt)
             if tmin < t0 < best_t:
@@ -412,7 +422,7 @@ def direct_closest(S, o, d, tmin, best_t, best_p, skip, cnt):
                 best_t, best_p = t1, di[u, 0]
     if F_PLANE:
         for u in range(ns, ns + npl):
-            if F_NO_SHADOW and (di[u, 1] & skip):
+            if (F_NO_SHADOW and (di[u, 1] & skip)) or di[u, 0] == origin:
                 continue
             t0 = direct_plane(df, u, o, d, cnt)
             if tmin < t0 < best_t:
@@ -422,11 +432,11 @@ def direct_closest(S, o, d, tmin, best_t, best_p, skip, cnt):
 
 
 @jit(inline='always')
-def closest_hit(S, o, d, tmin, tmax, skip, W, cnt):
+def closest_hit(S, o, d, tmin, tmax, skip, origin, W, cnt):
     """Nearest hit along the ray in (tmin, tmax): (t, prim), prim -1 on a miss. Items with
     any of the flags `skip` are ignored (shadow rays skip `no_shadow` objects). Inlined (see
     `trace`)."""
-    best_t, best_p = direct_closest(S, o, d, tmin, tmax, -1, skip, cnt)
+    best_t, best_p = direct_closest(S, o, d, tmin, tmax, -1, skip, origin, cnt)
     for u in range(S.unbounded.shape[0]):
         it = S.unbounded[u]
         if F_NO_SHADOW and (S.item_i[it, 2] & skip):
@@ -634,13 +644,13 @@ def item_filter(S, it, o, d, tmax, W, cnt):
 
 
 @jit(inline='always')
-def direct_filter(S, o, d, tmax, skip, cnt):
+def direct_filter(S, o, d, tmax, skip, origin, cnt):
     """`shadow_pass` over the direct spheres and planes (see `direct_closest`)."""
     f = (1.0, 1.0, 1.0)
     df, di = S.direct_f, S.direct_i
     ns, npl = S.direct_n[0], S.direct_n[1]
     for u in range(ns + npl):
-        if F_NO_SHADOW and (di[u, 1] & skip):
+        if (F_NO_SHADOW and (di[u, 1] & skip)) or di[u, 0] == origin:
             continue
         if F_SPHERE and u < ns:
             t0, t1 = direct_sphere(df, u, o, d, cnt)
@@ -661,12 +671,12 @@ def direct_filter(S, o, d, tmax, skip, cnt):
 
 
 @jit(inline='always')
-def shadow_pass(S, o, d, tmax, skip, W, cnt):
+def shadow_pass(S, o, d, tmax, skip, origin, W, cnt):
     """Light fraction along the segment (0, tmax) in one traversal, without order: the
     product of every crossing's filter, 0 at the first opaque one. Right when no interior
     fade is involved (the product does not depend on order then). The unbounded items come
     first as a pseudo-leaf, so `item_filter` is reached from one site."""
-    f = direct_filter(S, o, d, tmax, skip, cnt)
+    f = direct_filter(S, o, d, tmax, skip, origin, cnt)
     if max3(f) <= 0.0:
         return f
     inv = (0.0, 0.0, 0.0)  # 1/d, once the BVH is reached (three divisions)
@@ -716,7 +726,8 @@ def shadow_filter(S, prim0, P, ng, L, dist, ilist0, nint0, W, cnt):
     remaining = dist - SHADOW_TOLERANCE
     if not F_INTERIOR_FADE or S.settings[S_ORDERED_SHADOWS] == 0.0:
         cnt[C_SHADOW] += 1
-        return shadow_pass(S, o, L, remaining, int(S.settings[S_SKIP_SHADOW]), W, cnt)
+        return shadow_pass(S, o, L, remaining, int(S.settings[S_SKIP_SHADOW]),
+                           leaving(S, prim0, ng, L), W, cnt)
     f = (1.0, 1.0, 1.0)
     ilist = W[6]
     nint = nint0
@@ -725,7 +736,7 @@ def shadow_filter(S, prim0, P, ng, L, dist, ilist0, nint0, W, cnt):
             ilist[k] = ilist0[k]
     for _ in range(SHADOW_CROSSINGS):
         cnt[C_SHADOW] += 1
-        t, prim = closest_hit(S, o, L, 0.0, remaining, int(S.settings[S_SKIP_SHADOW]), W,
+        t, prim = closest_hit(S, o, L, 0.0, remaining, int(S.settings[S_SKIP_SHADOW]), -1, W,
                               cnt)
         if prim < 0:
             return f
@@ -924,7 +935,7 @@ def reflectivity(S, mat, cos_i, obj, ilist, nint):
 
 # ============================================================================ the ray stack
 @jit
-def push_ray(fs, is_, sp, o, d, w, wscalar, level, continued, kind, ilist, nint, cnt):
+def push_ray(fs, is_, sp, o, d, w, wscalar, level, continued, kind, origin, ilist, nint, cnt):
     if sp >= fs.shape[0]:
         cnt[C_STACK_FULL] += 1
         return sp
@@ -933,15 +944,17 @@ def push_ray(fs, is_, sp, o, d, w, wscalar, level, continued, kind, ilist, nint,
     fs[sp, 6], fs[sp, 7], fs[sp, 8] = w
     fs[sp, 9] = wscalar
     is_[sp, 0], is_[sp, 1], is_[sp, 2], is_[sp, 3] = level, continued, kind, nint
+    is_[sp, 4] = origin
     for k in range(nint):
-        is_[sp, 4 + k] = ilist[k]
+        is_[sp, 5 + k] = ilist[k]
     return sp + 1
 
 
 @jit(inline='always')
-def push(W, sp, o, d, w, wscalar, level, continued, kind, ilist, nint, cnt):
+def push(W, sp, o, d, w, wscalar, level, continued, kind, origin, ilist, nint, cnt):
     return push_ray(W[0], W[1], np.int64(sp), o, d, w, np.float64(wscalar), np.int64(level),
-                    np.int64(continued), np.int64(kind), ilist, np.int64(nint), cnt)
+                    np.int64(continued), np.int64(kind), np.int64(origin), ilist, np.int64(nint),
+                    cnt)
 
 
 @jit(inline='always')
@@ -959,7 +972,7 @@ def trace(S, o, d, W, cnt, id_only):
     cur = W[7]
     nxt = W[8]
     init = S.init_interiors
-    sp = push(W, 0, o, d, (1.0, 1.0, 1.0), 1.0, 0, 0, R_CAMERA, init[1:], init[0], cnt)
+    sp = push(W, 0, o, d, (1.0, 1.0, 1.0), 1.0, 0, 0, R_CAMERA, -1, init[1:], init[0], cnt)
     C = (0.0, 0.0, 0.0)
     covered = 0.0
     obj_id = -1
@@ -970,8 +983,9 @@ def trace(S, o, d, W, cnt, id_only):
         w = (fs[sp, 6], fs[sp, 7], fs[sp, 8])
         wscalar = fs[sp, 9]
         level, continued, kind, nint = is_[sp, 0], is_[sp, 1], is_[sp, 2], is_[sp, 3]
+        origin = is_[sp, 4]
         for k in range(nint):
-            cur[k] = is_[sp, 4 + k]
+            cur[k] = is_[sp, 5 + k]
         # Refused at the depth limit (black) or cut by the weight bailout.
         if level >= max_level:
             cnt[C_DEPTH_CUT] += 1
@@ -991,7 +1005,8 @@ def trace(S, o, d, W, cnt, id_only):
             cnt[C_TIR] += 1
         elif kind == R_TRANSMITTED:
             cnt[C_TRANSMITTED] += 1
-        t, prim = closest_hit(S, o, d, 0.0, MAX_DISTANCE, int(S.settings[S_SKIP_CAMERA]), W, cnt)
+        t, prim = closest_hit(S, o, d, 0.0, MAX_DISTANCE, int(S.settings[S_SKIP_CAMERA]), origin,
+                              W, cnt)
         if prim < 0:
             if kind == R_CAMERA and st[S_ALPHA] != 0.0:
                 continue  # transparent black where the camera sees nothing (+UA)
@@ -1059,23 +1074,23 @@ def trace(S, o, d, W, cnt, id_only):
                     # A continued ray: straight on, no trace level used.
                     o2 = offset_origin(S, prim, P, ng, d)
                     sp = push(W, sp, o2, d, hadamard(hadamard(w, att), fil), tw, level, 1,
-                              R_TRANSMITTED, nxt, nn, cnt)
+                              R_TRANSMITTED, leaving(S, prim, ng, d), nxt, nn, cnt)
                 else:
                     tir, T = refract(d, N, eta)
                     if tir:
                         R = reflect(d, N)
                         o2 = offset_origin(S, prim, P, ng, R)
-                        sp = push(W, sp, o2, R, hadamard(w, att), tw, level, 0, R_TIR, cur,
-                                  nint, cnt)
+                        sp = push(W, sp, o2, R, hadamard(w, att), tw, level, 0, R_TIR,
+                                  leaving(S, prim, ng, R), cur, nint, cnt)
                     else:
                         o2 = offset_origin(S, prim, P, ng, T)
                         sp = push(W, sp, o2, T, hadamard(hadamard(w, att), fil), tw, level, 0,
-                                  R_REFRACTED, nxt, nn, cnt)
+                                  R_REFRACTED, leaving(S, prim, ng, T), nxt, nn, cnt)
         if F_REFLECTION and not tir and max3(refl) > 0.0:
             R = reflect(d, N)  # unit to a few ulps (d and N are): no normalising needed
             o2 = offset_origin(S, prim, P, ng, R)
             sp = push(W, sp, o2, R, hadamard(w, refl), wscalar * refl_w, level, 0,
-                      R_REFLECTED, cur, nint, cnt)
+                      R_REFLECTED, leaving(S, prim, ng, R), cur, nint, cnt)
     return C[0], C[1], C[2], covered, obj_id
 
 
@@ -1101,7 +1116,7 @@ def make_work(S, csg_leaves, n=1):
     interior lists, and the sub-pixel offsets (u + 0.5) / n of an n x n grid (two divisions
     a camera ray fewer; render_rows needs W made for at least its n). Plain Python (numpy):
     compiling it took a second."""
-    return (np.empty((STACK_CAP, 10)), np.empty((STACK_CAP, 4 + MAX_INTERIORS), np.int32),
+    return (np.empty((STACK_CAP, 10)), np.empty((STACK_CAP, 5 + MAX_INTERIORS), np.int32),
             np.empty(max(1, 4 * csg_leaves)), np.empty(max(1, 4 * csg_leaves), np.int32),
             np.empty(max(1, S.node_i.shape[0]), np.bool_), np.empty(BVH_STACK, np.int32),
             np.empty(MAX_INTERIORS, np.int32), np.empty(MAX_INTERIORS, np.int32),

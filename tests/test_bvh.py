@@ -83,3 +83,26 @@ def test_direct_loops_and_the_generic_dispatch_render_the_same(monkeypatch):
     # two visit the items in another order.)
     assert np.array_equal(direct.object_ids, generic.object_ids)
     assert np.abs(direct.rgb - generic.rgb).max() <= 1e-6  # filter products in another order
+
+
+@pytest.mark.parametrize("shape", ["sphere", "plane"])
+def test_rays_leaving_a_direct_sphere_or_plane_do_not_test_it_again(monkeypatch, shape):
+    """A ray leaving a plane, or a sphere outward, cannot meet it again: the direct loops
+    skip that item for it. With a lone mirror sphere (or mirror floor), its only tests are
+    then the camera rays', where the generic dispatch tests it for every ray; same image."""
+    m = material((0.6, 0.3, 0.2), phong=0.5,
+                 reflection=((0.5, 0.5, 0.5), (0.5, 0.5, 0.5), 1.0, False))
+    if shape == "sphere":
+        o, cam = obj(ir.Sphere((0.0, 0.0, 0.0), 1.0), m), camera((0.0, 0.5, -4.0))
+    else:
+        o, cam = obj(ir.Plane((0.0, 1.0, 0.0), -1.0), m), camera((0.0, 1.0, -4.0))
+    sc = scene([o], [light((-3.0, 5.0, -4.0))], cam, 32, 24, background=color(0.2, 0.3, 0.6))
+    direct = render(sc)
+    monkeypatch.setattr(P, "DIRECT_KINDS", ())
+    generic = render(sc)
+    rays = direct.stats["rays"]
+    assert rays["reflected"] > 0 and rays["shadow"] > 0 and rays == generic.stats["rays"]
+    assert direct.stats["tests"][shape] == rays["camera"]
+    assert generic.stats["tests"][shape] == sum(v for k, v in rays.items()
+                                                if k != "total_internal_reflections")
+    assert np.array_equal(direct.rgb, generic.rgb)
