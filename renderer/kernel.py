@@ -60,6 +60,8 @@ F_TRIANGLE = True
 F_SMOOTH = True
 F_CSG = True
 F_TRANSFORM = True
+F_BVH = True
+F_GENERIC = True
 F_SPOT = True
 F_PARALLEL = True
 F_AREA = True
@@ -437,14 +439,14 @@ def closest_hit(S, o, d, tmin, tmax, skip, origin, W, cnt):
     any of the flags `skip` are ignored (shadow rays skip `no_shadow` objects). Inlined (see
     `trace`)."""
     best_t, best_p = direct_closest(S, o, d, tmin, tmax, -1, skip, origin, cnt)
-    for u in range(S.unbounded.shape[0]):
+    for u in range(S.unbounded.shape[0] if F_GENERIC else 0):
         it = S.unbounded[u]
         if F_NO_SHADOW and (S.item_i[it, 2] & skip):
             continue
         t, p = item_hit(S, it, o, d, tmin, best_t, W, cnt)
         if p >= 0:
             best_t, best_p = t, p
-    if S.bvh_i.shape[0] == 0:
+    if not F_BVH or S.bvh_i.shape[0] == 0:
         return best_t, best_p
     inv = (1.0 / d[0], 1.0 / d[1], 1.0 / d[2])
     stack = W[5]
@@ -677,7 +679,7 @@ def shadow_pass(S, o, d, tmax, skip, origin, W, cnt):
     fade is involved (the product does not depend on order then). The unbounded items come
     first as a pseudo-leaf, so `item_filter` is reached from one site."""
     f = direct_filter(S, o, d, tmax, skip, origin, cnt)
-    if max3(f) <= 0.0:
+    if max3(f) <= 0.0 or not (F_GENERIC or F_BVH):
         return f
     inv = (0.0, 0.0, 0.0)  # 1/d, once the BVH is reached (three divisions)
     stack = W[5]
@@ -706,7 +708,7 @@ def shadow_pass(S, o, d, tmax, skip, origin, W, cnt):
             if max3(f) <= 0.0:
                 return (0.0, 0.0, 0.0)
         if not bvh:
-            if S.bvh_i.shape[0] == 0:
+            if not F_BVH or S.bvh_i.shape[0] == 0:
                 return f
             bvh = True
             inv = (1.0 / d[0], 1.0 / d[1], 1.0 / d[2])

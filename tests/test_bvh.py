@@ -106,3 +106,15 @@ def test_rays_leaving_a_direct_sphere_or_plane_do_not_test_it_again(monkeypatch,
     assert generic.stats["tests"][shape] == sum(v for k, v in rays.items()
                                                 if k != "total_internal_reflections")
     assert np.array_equal(direct.rgb, generic.rgb)
+
+
+def test_kernels_compile_the_bvh_and_generic_item_paths_only_where_used():
+    """Flags `bvh` and `generic`: the classic scene (direct spheres and a plane only) needs
+    neither; 40 objects need the BVH; a few boxes outside it need the generic items loop."""
+    from renderer.specialise import flags_for
+    f = flags_for(P.pack(classic(), 64, 48, False))
+    assert not f["F_BVH"] and not f["F_GENERIC"]
+    f = flags_for(P.pack(spheres_and_boxes(40), 64, 48, False))
+    assert f["F_BVH"] and not f["F_GENERIC"]
+    f = flags_for(P.pack(spheres_and_boxes(P.DIRECT_ITEMS), 64, 48, False))
+    assert not f["F_BVH"] and f["F_GENERIC"]
