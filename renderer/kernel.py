@@ -436,8 +436,9 @@ def direct_closest(S, o, d, tmin, best_t, best_p, skip, origin, cnt):
 @jit(inline='always')
 def closest_hit(S, o, d, tmin, tmax, skip, origin, W, cnt):
     """Nearest hit along the ray in (tmin, tmax): (t, prim), prim -1 on a miss. Items with
-    any of the flags `skip` are ignored (shadow rays skip `no_shadow` objects). Inlined (see
-    `trace`)."""
+    any of the flags `skip` are ignored (shadow rays skip `no_shadow` objects), and so is the
+    direct primitive `origin` the ray leaves and cannot meet again (`leaving`; -1 for none).
+    Inlined (see `trace`)."""
     best_t, best_p = direct_closest(S, o, d, tmin, tmax, -1, skip, origin, cnt)
     for u in range(S.unbounded.shape[0] if F_GENERIC else 0):
         it = S.unbounded[u]
@@ -676,8 +677,9 @@ def direct_filter(S, o, d, tmax, skip, origin, cnt):
 def shadow_pass(S, o, d, tmax, skip, origin, W, cnt):
     """Light fraction along the segment (0, tmax) in one traversal, without order: the
     product of every crossing's filter, 0 at the first opaque one. Right when no interior
-    fade is involved (the product does not depend on order then). The unbounded items come
-    first as a pseudo-leaf, so `item_filter` is reached from one site."""
+    fade is involved (the product does not depend on order then). The direct items come
+    first (`origin` as in `closest_hit`), then the unbounded ones as a pseudo-leaf, so
+    `item_filter` is reached from one site."""
     f = direct_filter(S, o, d, tmax, skip, origin, cnt)
     if max3(f) <= 0.0 or not (F_GENERIC or F_BVH):
         return f
