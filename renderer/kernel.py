@@ -406,9 +406,10 @@ def direct_plane(df, u, o, d, cnt):
 
 
 @jit(inline='always')
-def direct_closest(S, o, d, tmin, best_t, best_p, skip, origin, cnt):
+def direct_closest(S, o, d, tmin, tmax, skip, origin, cnt):
     """`closest_hit` over the direct spheres and planes (pack): one loop per kind, so the
     test is known in each (a dispatch per item cost 15 % of the classic scene's time)."""
+    best_t, best_p = tmax, -1
     df, di = S.direct_f, S.direct_i
     ns, npl = S.direct_n[0], S.direct_n[1]
     if F_SPHERE:
@@ -439,7 +440,7 @@ def closest_hit(S, o, d, tmin, tmax, skip, origin, W, cnt):
     any of the flags `skip` are ignored (shadow rays skip `no_shadow` objects), and so is the
     direct primitive `origin` the ray leaves and cannot meet again (`leaving`; -1 for none).
     Inlined (see `trace`)."""
-    best_t, best_p = direct_closest(S, o, d, tmin, tmax, -1, skip, origin, cnt)
+    best_t, best_p = direct_closest(S, o, d, tmin, tmax, skip, origin, cnt)
     for u in range(S.unbounded.shape[0] if F_GENERIC else 0):
         it = S.unbounded[u]
         if F_NO_SHADOW and (S.item_i[it, 2] & skip):

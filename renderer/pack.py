@@ -5,9 +5,9 @@ Objects become *primitives* (one row per sphere, box, ... triangle; inline meshe
 triangles with world-space vertices). Top-level *items* are primitives or CSG roots; a SAH
 BVH covers the finite items and unbounded ones (planes, ...) are listed apart, as are all
 items of a scene with at most `DIRECT_ITEMS` finite ones (plain spheres and planes among those
-in lists of their own, `direct_*`). `group` and `union` outside any
-other CSG operation are flattened (all their surfaces are kept anyway), so CSG nodes exist
-only where classification is needed.
+in lists of their own, `direct_*`). `group` and `union` outside any other CSG operation are
+flattened (all their surfaces are kept anyway), so CSG nodes exist only where classification
+is needed.
 """
 
 from __future__ import annotations
