@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 
 # OpenBLAS (numpy's, and scipy's, which Numba imports) starts a pool of threads that spin
@@ -71,6 +72,19 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP, raised in the main thread like KeyboardInterrupt for SIGINT, so
+    that every writer's clean-up runs (temporary files removed, POV-Ray stopped)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _terminate(signum, frame):
+    raise Terminated(signum)
+
+
 def main(argv=None) -> int:
     return _main(argv)[0]
 
@@ -82,6 +96,12 @@ def _main(argv):
     parser = build_parser(command)
     args = parser.parse_args(argv)
     fast = getattr(args, "fast_exit", False)
+    handlers = {}
+    try:
+        for sig in (signal.SIGTERM, signal.SIGHUP):
+            handlers[sig] = signal.signal(sig, _terminate)
+    except ValueError:  # not the main thread (main() called from a worker): leave them
+        pass
     try:
         return args.func(args), fast
     except SceneError as e:
@@ -91,7 +111,13 @@ def _main(argv):
         return 0, False
     except KeyboardInterrupt:
         print("whitted: interrupted", file=sys.stderr)
-        return 130, False
+        return 130, True
+    except Terminated as e:
+        print(f"whitted: terminated ({signal.Signals(e.signum).name})", file=sys.stderr)
+        return 128 + e.signum, True  # render threads may still run: do not wait for them
+    finally:
+        for sig, handler in handlers.items():
+            signal.signal(sig, handler)
 
 
 def entry() -> None:

@@ -52,12 +52,16 @@ def _common(parser) -> None:
 
 
 def _usage_problem(args) -> str | None:
+    from lang.outfiles import output_problem, same_file_problem
     for name in ("width", "height", "aa"):
         value = getattr(args, name, None)
         if value is not None and value < 1:
             return f"--{name} must be at least 1, got {value}"
     if getattr(args, "timeout", None) is not None and not args.timeout > 0:
         return f"--timeout must be positive, got {args.timeout:g}"
+    if args.output != "-":  # checked before the translation and the render
+        return (same_file_problem({"FILE": args.file, "-o": args.output})
+                or output_problem(args.output))
     return None
 
 
@@ -111,10 +115,11 @@ def run_pov(args: argparse.Namespace) -> int:
     if args.output == "-":
         sys.stdout.write(text)
         return EXIT_OK
+    from lang.outfiles import write_text
     try:
-        Path(args.output).write_text(text, encoding="utf-8")
+        write_text(args.output, text)
     except OSError as e:
-        print(f"whitted pov: cannot write {args.output!r}: {e}", file=sys.stderr)
+        print(f"whitted pov: {e}", file=sys.stderr)
         return EXIT_FAILED
     return EXIT_OK
 
@@ -123,9 +128,10 @@ def run_povray(args: argparse.Namespace) -> int:
     import lang
     from lang.povray import DEFAULT_TIMEOUT_S, PovrayError, render_with_povray
 
-    problem = _usage_problem(args)
-    if problem is None and Path(args.output).suffix.lower() not in (".png", ".exr"):
+    problem = None
+    if Path(args.output).suffix.lower() not in (".png", ".exr"):
         problem = f"cannot write {args.output!r}: the extension must be .png or .exr"
+    problem = problem or _usage_problem(args)
     if problem is None and args.bits is not None and args.output.lower().endswith(".exr"):
         problem = "--bits applies to .png output only"
     if problem is None and args.float32 and args.output.lower().endswith(".png"):

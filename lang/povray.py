@@ -135,17 +135,18 @@ def run_povray(pov_text: str, width: int, height: int, options=(), timeout=DEFAU
         command = [exe, f"+I{SCENE_NAME}", f"+O{out_name}", f"+W{width}", f"+H{height}",
                    *BASE_OPTIONS, *(EXR_OPTIONS if hdr else PNG16_OPTIONS),
                    "+UA" if alpha else "-UA", *options]
-        # A session of its own, so a timeout can stop POV-Ray and anything it started.
+        # A session of its own, so that every way out (a timeout, Ctrl-C, SIGTERM, an
+        # error) can stop POV-Ray and anything it started: it ignores SIGTERM, so SIGKILL.
         proc = subprocess.Popen(command, cwd=tmpdir, stdin=subprocess.DEVNULL,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                 start_new_session=True)
         try:
             stdout, stderr = proc.communicate(timeout=timeout)
         except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.communicate()
             raise PovrayTimeoutError(f"POV-Ray did not finish within {timeout:g} s "
                                      f"({width}x{height}); raise the timeout") from None
+        finally:
+            _stop(proc)
         log = stderr.decode("utf-8", "replace") + stdout.decode("utf-8", "replace")
         out = tmpdir / out_name
         if proc.returncode != 0 or not out.is_file():
@@ -156,6 +157,20 @@ def run_povray(pov_text: str, width: int, height: int, options=(), timeout=DEFAU
     if pixels.shape[2] == 4 and not info["premultiplied"]:
         pixels[:, :, :3] *= pixels[:, :, 3:4]  # PNG holds straight colour
     return pixels, log
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    """Kill POV-Ray's process group if it still runs, and reap it (so its temporary folder,
+    with a render state file that can reach gigabytes, can be removed)."""
+    if proc.poll() is None:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    for stream in (proc.stdout, proc.stderr):
+        if stream is not None:
+            stream.close()
+    proc.wait()
 
 
 def povray_errors(log: str, pov_text: str = "") -> str:

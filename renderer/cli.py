@@ -61,6 +61,17 @@ def run(args) -> int:
         return _usage("--aa must be at least 1")
     if args.ids is not None and Path(args.ids).suffix.lower() != ".exr":
         return _usage("--ids must name an .exr file")
+    # Every output is checked before the render, so a bad path costs no render, and no two
+    # options may name one file (the second write would replace the first).
+    from lang.outfiles import output_problem, same_file_problem
+    problem = same_file_problem({"FILE": args.file, "-o": args.output, "--ids": args.ids,
+                                 "--stats-json": args.stats_json})
+    for what, path in (("image", args.output), ("id buffer", args.ids),
+                       ("statistics", args.stats_json)):
+        if problem is None and path is not None:
+            problem = output_problem(path, what)
+    if problem:
+        return _usage(problem)
 
     # Start-up (Numba's imports, lark's, the parse) makes some 90,000 container objects that
     # live to the end, and almost no garbage; the cyclic collector walked them again and
@@ -99,6 +110,7 @@ def run(args) -> int:
         print(str(e), file=sys.stderr)
         return EXIT_SCENE
 
+    from lang.outfiles import write_text
     t = time.perf_counter()
     try:
         if ext == ".png":
@@ -107,13 +119,14 @@ def run(args) -> int:
             img.save(out, float32=args.float, alpha=args.alpha)
         if args.ids is not None:
             img.save_ids(args.ids)
-    except OSError as e:
-        print(f"{out}: cannot write: {e}", file=sys.stderr)
+        info = dict(img.stats)
+        info["times"] = {"parse": parse_time, **info["times"],
+                         "write": time.perf_counter() - t}
+        if args.stats_json:
+            write_text(args.stats_json, st.to_json(info) + "\n")
+    except OSError as e:  # each writer names its file; a file written before stays whole
+        print(f"whitted render: {e}", file=sys.stderr)
         return EXIT_SCENE
-    info = dict(img.stats)
-    info["times"] = {"parse": parse_time, **info["times"], "write": time.perf_counter() - t}
     if args.stats:
         print(st.format_table(info))
-    if args.stats_json:
-        Path(args.stats_json).write_text(st.to_json(info) + "\n")
     return EXIT_OK

@@ -20,12 +20,12 @@ from __future__ import annotations
 import functools
 import os
 import tempfile
-import uuid
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from lang.outfiles import OutputError, atomic_output, check_png, output_problem
 from renderer.config import jit
 
 SUPPORTED_EXTENSIONS = (".png", ".exr")
@@ -43,7 +43,7 @@ class ImageReadError(OSError):
     """An image file could not be read (missing, unreadable, or not an image)."""
 
 
-class ImageWriteError(OSError):
+class ImageWriteError(OutputError):
     """An image file could not be written; no partial file is left behind."""
 
 
@@ -276,31 +276,23 @@ def save_display_png(path: str | os.PathLike, display_rgb: np.ndarray) -> Path:
 
 
 
-def _temp_path_for(path: Path) -> Path:
-    # Same directory, so os.replace is an atomic rename; the real extension stays last
-    # because OpenImageIO picks the format from it. Hidden, so a crash leaves no
-    # plausible-looking image behind.
-    return path.with_name(f".{path.stem}.{uuid.uuid4().hex[:12]}.tmp{path.suffix}")
-
-
 def _write_atomic(path: Path, pixels: np.ndarray, pixel_type: str, colorspace: str,
                   channels: tuple[str, ...]) -> None:
-    """Write `pixels` (H, W, C) to a temporary file next to `path`, then rename it over."""
-    if path.is_dir():
-        raise ImageWriteError(f"cannot write image {str(path)!r}: it is a directory")
-    if not path.parent.is_dir():
-        raise ImageWriteError(
-            f"cannot write image {str(path)!r}: directory {str(path.parent)!r} does not exist")
-    tmp = _temp_path_for(path)
+    """Write `pixels` (H, W, C) to a temporary file next to `path`, check it, then rename it
+    over (`lang.outfiles.atomic_output`): a full disk or an interruption leaves `path` as
+    it was. libpng reports no failed write through OpenImageIO, so PNGs are checked chunk by
+    chunk; OpenEXR's writer reports its own errors."""
+    problem = output_problem(path, "image")
+    if problem:
+        raise ImageWriteError(problem)
+    check = check_png if path.suffix.lower() == ".png" else None
     try:
-        _write_file(tmp, pixels, pixel_type, colorspace, channels, path)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            tmp.unlink()
-        except FileNotFoundError:
-            pass
+        with atomic_output(path, check) as tmp:
+            _write_file(tmp, pixels, pixel_type, colorspace, channels, path)
+    except ImageWriteError:
         raise
+    except OutputError as e:
+        raise ImageWriteError(str(e)) from None
 
 
 def _write_file(path: Path, pixels: np.ndarray, pixel_type: str, colorspace: str,
@@ -332,6 +324,7 @@ def _write_file(path: Path, pixels: np.ndarray, pixel_type: str, colorspace: str
         spec.attribute("png:filter", PNG_FILTER_SUB)
     if not buf.write(str(path), formats[pixel_type]):
         message = _one_line(buf.geterror() or oiio.geterror()) or "unknown OpenImageIO error"
+        message = message.replace(str(path), str(target or path))
         raise ImageWriteError(f"cannot write image {str(target or path)!r}: {message}")
 
 
