@@ -261,8 +261,8 @@ def test_povray_stopped_on_a_signal_leaves_no_process_or_folder(scene, tmp_path,
     import tempfile
     before = {p for p in os.listdir(tempfile.gettempdir()) if p.startswith("whitted-povray-")}
     proc = subprocess.Popen([sys.executable, "-m", "lang.cli", "povray", str(scene), "-o",
-                             str(tmp_path / "a.png"), "--width", "4000", "--height", "3000",
-                             "--aa", "3"], stderr=subprocess.PIPE, text=True)
+                             str(tmp_path / "a.png"), "--width", "2000", "--height", "1500",
+                             "--aa", "2"], stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not _povray_pids():
         time.sleep(0.05)
@@ -285,8 +285,8 @@ def _povray_pids():
 def test_povray_timeout_leaves_no_process(scene, tmp_path):
     if shutil.which("povray") is None:
         pytest.skip("POV-Ray 3.7 is not installed (apt-get install -y povray)")
-    r = whitted("povray", scene, "-o", tmp_path / "a.png", "--width", "4000", "--height",
-                "3000", "--aa", "3", "--timeout", "1")
+    r = whitted("povray", scene, "-o", tmp_path / "a.png", "--width", "2000", "--height",
+                "1500", "--aa", "2", "--timeout", "1")
     assert r.returncode == 1 and "did not finish" in r.stderr
     time.sleep(0.2)
     assert _povray_pids() == []
