@@ -1,5 +1,5 @@
 """Every default of the language, in one place. POV-Ray 3.7's unless a comment says why not
-(see ../shared/pov-semantics.md sections 1-5)."""
+(see docs/pov-semantics.md sections 1-5)."""
 
 from lang.ir import Antialias, Color, Finish, Interior, Material, Reflection, Settings, Solid
 

@@ -1,4 +1,4 @@
-"""Top-level planes and discs face the camera (pov-semantics 4.6).
+"""Top-level planes and discs face the camera (docs/pov-semantics.md 4.6).
 
 POV-Ray counts the camera inside the half-space behind a plane's normal, and then computes
 `fresnel` reflection on every surface a ray leaves with a relative IOR of 1. Turning such a
@@ -31,7 +31,7 @@ def _has_inert_interior(material: Material | None) -> bool:
 
 
 def face_camera(obj: Object, eye) -> Object:
-    """A top-level plane or disc with its normal toward the eye (pov-semantics 4.6).
+    """A top-level plane or disc with its normal toward the eye (docs/pov-semantics.md 4.6).
 
     `plane {n, d}` and `plane {-n, -d}` are the same surface, but POV-Ray counts the camera
     inside the half-space behind the normal, and then computes `fresnel` on surfaces a ray

@@ -1,7 +1,7 @@
 """Scene IR -> POV-Ray 3.7 scene description (SDL): a pure, deterministic translation.
 
 `to_pov(scene)` writes every construct of the IR so that POV-Ray 3.7.0.10 renders what the IR
-means, relying on none of POV-Ray's defaults (`../shared/pov-semantics.md`, section 13 is the
+means, relying on none of POV-Ray's defaults (`docs/pov-semantics.md`, section 13 is the
 recipe). What POV-Ray cannot express exactly is reported: a SceneError listing every such
 place, or, with `approximate=True`, one warning per difference. Never a silent difference.
 

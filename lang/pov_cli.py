@@ -147,8 +147,8 @@ def run_povray(args: argparse.Namespace) -> int:
             bits=args.bits, float32=args.float32, alpha=args.alpha)
     except lang.SceneError as e:
         return _fail(e)
-    except (PovrayError, OSError, ValueError) as e:
-        print(f"whitted povray: {e}", file=sys.stderr)
+    except (PovrayError, OSError, ValueError, MemoryError) as e:
+        print(f"whitted povray: {e or 'out of memory'}", file=sys.stderr)
         return EXIT_FAILED
     _warn(result.warnings)
     return EXIT_OK

@@ -1,7 +1,7 @@
 """Render a scene with POV-Ray 3.7: translate (lang.pov), run `povray` headless in a private
 temporary folder, read its linear output back, and write it like our own renders.
 
-Anti-aliasing maps onto POV-Ray's command line (pov-semantics.md section 8):
+Anti-aliasing maps onto POV-Ray's command line (docs/pov-semantics.md section 8):
   none      -A
   grid n    -A at n times the size, box-downsampled: exactly a uniform n x n grid of
             samples at sub-pixel centres, our `grid` method
@@ -38,7 +38,7 @@ SCENE_NAME = "scene.pov"
 # Headless and deterministic: no display (-D), no pause (-P), no statistics or progress
 # streams (-GS -GR), not verbose (-V); quality 9 (all features) pinned against povray.ini.
 BASE_OPTIONS = ("-D", "-P", "-GS", "-GR", "-V", "+Q9")
-# Linear 16-bit PNG: exact to 1/65535 in [0, 1] but clipped at 1 (pov-semantics 7.2).
+# Linear 16-bit PNG: exact to 1/65535 in [0, 1] but clipped at 1 (docs/pov-semantics.md 7.2).
 PNG16_OPTIONS = ("+FN16", "File_Gamma=1.0")
 # OpenEXR half float: linear and unclipped, about 3 significant digits.
 EXR_OPTIONS = ("+FE",)
@@ -211,6 +211,8 @@ def povray_image(scene: Scene, width: int | None = None, height: int | None = No
     height = height or scene.settings.height
     antialias = antialias_of(scene.settings.antialias if aa is None else aa)
     factor, options = aa_plan(antialias)
+    from renderer.memory import check_povray
+    check_povray(width, height, factor)  # before POV-Ray starts: it would use it all
     if antialias.method == "pov" and antialias.threshold > 0.0:
         # POV-Ray compares a pixel with neighbours it may already have supersampled, and
         # only within its render block (TraceTask::NonAdaptiveSupersamplingM1).
@@ -243,7 +245,7 @@ def povray_image(scene: Scene, width: int | None = None, height: int | None = No
 
 
 def _transparent_background(scene: Scene) -> tuple[Scene, list[Diagnostic]]:
-    """The scene with a fully transmitting background, for +UA (pov-semantics 6), and the
+    """The scene with a fully transmitting background, for +UA (docs/pov-semantics.md 6), and the
     differences that makes: POV-Ray then shows the background through transparent
     surfaces as transparency, and reflections see its colour unattenuated."""
     settings = scene.settings

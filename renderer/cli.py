@@ -109,8 +109,21 @@ def run(args) -> int:
     except SceneError as e:
         print(str(e), file=sys.stderr)
         return EXIT_SCENE
+    except MemoryError as e:  # ImageTooLarge (checked first), or an allocation that failed
+        print(f"whitted render: {e or 'out of memory'}", file=sys.stderr)
+        return EXIT_SCENE
 
     from lang.outfiles import write_text
+    from renderer.image import HALF_MAX
+    if ext == ".exr" and not args.float and img.count_over(HALF_MAX):
+        print(f"warning: {img.count_over(HALF_MAX):,} values exceed half float's largest "
+              f"({HALF_MAX:g}) and are clamped to it; --float writes 32-bit floats",
+              file=sys.stderr)
+    for key, what in (("nonfinite_values", "non-finite"), ("clamped_values",
+                                                           "beyond float32's range")):
+        if img.stats.get(key):
+            print(f"warning: {img.stats[key]:,} pixel values were {what} and are clamped",
+                  file=sys.stderr)
     t = time.perf_counter()
     try:
         if ext == ".png":

@@ -1,4 +1,4 @@
-"""Compare two renders the way `/work/shared/validation.md` prescribes.
+"""Compare two renders the way `docs/validation.md` prescribes.
 
 Pipeline (both images linear RGB, same size):
 1. Sub-pixel shift of the test against the reference, by upsampled cross-correlation of
@@ -30,8 +30,8 @@ from scipy import ndimage
 
 from renderer.image import save_display_png
 
-BLUR_SIGMA_PX = 1.0  # validation.md step 3
-UPSAMPLE_FACTOR = 20  # validation.md step 2: shift resolution 1/20 px
+BLUR_SIGMA_PX = 1.0  # docs/validation.md step 3
+UPSAMPLE_FACTOR = 20  # docs/validation.md step 2: shift resolution 1/20 px
 VISIBLE_DE = 2.3  # the classic "clearly visible" CIEDE2000 level
 LARGE_DE = 5.0
 # Rec. 709 / sRGB luminance weights (linear light).
@@ -56,7 +56,7 @@ HEATMAP_MASKED = (0.5, 0.5, 0.5)
 
 @dataclass(frozen=True)
 class Limits:
-    """Pass limits (validation.md's table, tightened as the project decided).
+    """Pass limits (docs/validation.md's table, tightened as the project decided).
 
     max_mean: mean dE00 (global shading, colour, exposure bias).
     max_p99: 99th percentile dE00 (local bugs: a missing highlight, a wrong shadow).
@@ -65,9 +65,9 @@ class Limits:
     max_shift: sub-pixel shift magnitude in px (camera, pixel-centre, handedness bugs).
     max_masked: fraction of pixels masked as silhouettes (more means the test says little).
     max_share_over_5: fraction of pixels over dE00 5; None = reported only. Off by
-        default (not in validation.md); it catches features under 1 % of the image, such
+        default (not in docs/validation.md); it catches features under 1 % of the image, such
         as a small missing highlight, that p99 cannot see.
-    max_flip: mean FLIP; None = reported only (validation.md: "reported").
+    max_flip: mean FLIP; None = reported only (docs/validation.md: "reported").
     """
 
     max_mean: float = 0.5
@@ -323,7 +323,7 @@ def flip_map(ref_rgb: np.ndarray, test_rgb: np.ndarray) -> tuple[np.ndarray | No
 
     OpenImageIO's FLIP_diff takes linear Rec.709 input (untagged buffers are assumed so)
     and returns a one-channel error map; hdr=0 is the original LDR-FLIP, whose figures
-    validation.md quotes. Checked once against NVIDIA's flip-evaluator 1.7 (LDR, on the
+    docs/validation.md quotes. Checked once against NVIDIA's flip-evaluator 1.7 (LDR, on the
     sRGB-encoded images) on five POV-Ray renders: per-pixel maps agree within 6e-5.
     """
     try:

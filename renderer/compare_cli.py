@@ -1,4 +1,4 @@
-"""`whitted compare REF TEST`: the validation.md comparison from the command line.
+"""`whitted compare REF TEST`: the docs/validation.md comparison from the command line.
 
 Exit status: 0 within limits, 1 outside them, 2 when an input cannot be used (unreadable,
 sizes differ, bad id buffer) or the heat map cannot be written. `lang.cli` calls

@@ -8,7 +8,7 @@ Conventions
   transparent-black background gives, and what POV-Ray holds internally).
 * 8- and 16-bit PNG are sRGB-encoded exactly as POV-Ray 3.7 encodes them:
   ``floor(clip(srgb(x), 0, 1) * (2**bits - 1) + 0.5)``, no dithering
-  (`pov-semantics.md` section 7.2). Linear 16-bit PNG matches ``+FN16 File_Gamma=1.0``.
+  (`docs/pov-semantics.md` section 7.2). Linear 16-bit PNG matches ``+FN16 File_Gamma=1.0``.
 * OpenEXR is linear and unclipped (half float by default, like ``+FE``).
 
 OpenImageIO objects (ImageBuf, ImageSpec, ImageInput) are created inside functions only:
@@ -29,6 +29,7 @@ from lang.outfiles import OutputError, atomic_output, check_png, output_problem
 from renderer.config import jit
 
 SUPPORTED_EXTENSIONS = (".png", ".exr")
+HALF_MAX = 65504.0  # the largest finite half float: larger values would be written as inf
 PNG_FILTER_SUB = 16  # libpng's PNG_FILTER_SUB, as OpenImageIO's "png:filter" takes it
 
 # sRGB transfer function constants (IEC 61966-2-1), as POV-Ray's SRGBGammaCurve uses them.
@@ -209,6 +210,8 @@ class Image:
             if bits is not None or linear:
                 raise ValueError("bits/linear apply to .png only; EXR is always linear float")
             pixels = self.rgb
+            if not float32 and self.count_over(HALF_MAX):  # half float would store inf
+                pixels = np.clip(pixels, -HALF_MAX, HALF_MAX)
             channels = ("R", "G", "B")
             if alpha:
                 pixels = np.dstack([self.rgb, self.alpha])
@@ -220,6 +223,11 @@ class Image:
                 f"cannot write {path.name!r}: unsupported extension {ext or '(none)'!r}; "
                 f"supported: {', '.join(SUPPORTED_EXTENSIONS)}")
         return path
+
+    def count_over(self, limit: float) -> int:
+        """How many colour values exceed `limit` in magnitude (HALF_MAX: what a half-float
+        EXR cannot hold, so `save` clamps them; callers warn)."""
+        return int(np.count_nonzero(np.abs(self.rgb) > limit))
 
     def save_ids(self, path: str | os.PathLike) -> Path:
         """Write `object_ids` as a one-channel 32-bit float EXR (exact up to 2**24 ids).
@@ -338,7 +346,16 @@ def _one_line(message: str) -> str:
 # ---------------------------------------------------------------------------------------
 
 
-def load_image(path: str | os.PathLike) -> tuple[np.ndarray, dict[str, Any]]:
+# image_map pictures: larger ones are refused from the file's header, before decoding. A
+# texel costs about 45 bytes at the decoder's peak (float32 RGBA kept, float64 temporaries
+# for the sRGB curve), so 2^26 texels (8192 x 8192) peak near 3 GB; a 30000 x 30000 PNG of
+# 876 kB used to take 23 GB before it was killed.
+MAX_TEXTURE_TEXELS = 1 << 26
+TEXTURE_DECODE_BYTES_PER_TEXEL = 45
+
+
+def load_image(path: str | os.PathLike, max_pixels: int | None = None
+               ) -> tuple[np.ndarray, dict[str, Any]]:
     """Load any OpenImageIO-readable image as linear float32 (H, W, C).
 
     Colour channels are decoded from sRGB only when OpenImageIO tags the file so
@@ -367,6 +384,10 @@ def load_image(path: str | os.PathLike) -> tuple[np.ndarray, dict[str, Any]]:
     try:
         spec = inp.spec()
         width, height, nchannels = spec.width, spec.height, spec.nchannels
+        if max_pixels is not None and width * height > max_pixels:
+            raise ImageReadError(
+                f"image {name!r} is {width}x{height} ({width * height:,} pixels); the limit "
+                f"is {max_pixels:,} pixels (8192x8192)")
         pixels = inp.read_image(0, 0, 0, nchannels, oiio.FLOAT)
         if pixels is None:
             raise ImageReadError(f"cannot read image {name!r}: {_one_line(inp.geterror())}")
@@ -397,9 +418,9 @@ def load_texture(path: str | os.PathLike) -> np.ndarray:
     """Load an image_map picture as linear float32 (H, W, 4) RGBA, rows top to bottom.
 
     Grey images are replicated to RGB; alpha is 1 where the file has none. Alpha is as
-    stored (straight for PNG).
+    stored (straight for PNG). Pictures over MAX_TEXTURE_TEXELS are refused from the header.
     """
-    pixels, info = load_image(path)
+    pixels, info = load_image(path, max_pixels=MAX_TEXTURE_TEXELS)
     height, width, nchannels = pixels.shape
     alpha_index = info["alpha_channel"]
     if alpha_index < 0 and nchannels in (2, 4):

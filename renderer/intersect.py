@@ -2,7 +2,7 @@
 
 Every `*_hits` returns `(n, t0, t1, t2, t3)`: all roots of the ray with the surface, sorted,
 padded with inf (callers keep the range they want). Directions need not be unit: object
-space rays keep the world t. Methods follow /work/shared/robustness.md: Haines' sphere
+space rays keep the world t. Methods follow docs/robustness.md: Haines' sphere
 discriminant and stable roots, a watertight triangle test, slabs with zero components handled,
 the torus origin moved onto its bounding sphere and its quartic isolated by derivatives.
 """
@@ -331,7 +331,7 @@ def quartic_roots_in(c4, c3, c2, c1, c0, lo, hi):
 @jit
 def torus_hits(o, d, major, minor):
     """Torus in the x-z plane around y. The direction is normalised and the origin moved onto
-    the bounding sphere before the quartic is built (POV-Ray's and robustness.md's remedy)."""
+    the bounding sphere before the quartic is built (POV-Ray's and docs/robustness.md's remedy)."""
     dl = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
     dx, dy, dz = d[0] / dl, d[1] / dl, d[2] / dl
     rb = major + minor

@@ -149,7 +149,7 @@ def prim_inside(S, i, P):
 
 @jit(inline='always')
 def sphere_project(c, r, x):
-    """x moved radially onto the sphere (c, r) and the unit outward normal there (robustness.md
+    """x moved radially onto the sphere (c, r) and the unit outward normal there (docs/robustness.md
     1: hit points re-projected onto the surface); (x, zero) at the centre itself."""
     q = sub(x, c)
     lq = math.sqrt(dot(q, q))
@@ -208,7 +208,7 @@ def prim_normals(S, i, P):
 @jit
 def surface_frame(pf, pi, i, o, d, t):
     """(P, geometric normal, shading normal) where the world ray (o, d) hits primitive i at t,
-    normals unit and outward. On spheres P is re-projected onto the surface (robustness.md 1)
+    normals unit and outward. On spheres P is re-projected onto the surface (docs/robustness.md 1)
     by the same square root that normalises the normal."""
     P = madd(o, d, t)
     kind = pi[i, I_KIND]
@@ -240,7 +240,7 @@ def hit_point(S, i, o, d, t):
 @jit
 def offset_point(pf, pi, i, P, ng, toward):
     """P moved off the surface along the geometric normal, to the side `toward` points to,
-    by an amount relative to the coordinates of P and of the primitive (robustness.md 1):
+    by an amount relative to the coordinates of P and of the primitive (docs/robustness.md 1):
     no fixed epsilon."""
     rel = TORUS_OFFSET_REL if (F_TORUS and pi[i, I_KIND] == K_TORUS) else OFFSET_REL
     eps = rel * (1.0 + max(max_abs(P), pf[i, X_SCALE]))
@@ -825,7 +825,7 @@ def area_shadow(S, l, prim, P, ng, ilist, nint, W, cnt):
 # ================================================================================= shading
 @jit(inline='always')
 def light_ray(S, l, P):
-    """(L, dist, attenuated colour) of light l at P (pov-semantics 2.2-2.4)."""
+    """(L, dist, attenuated colour) of light l at P (docs/pov-semantics.md 2.2-2.4)."""
     lf = S.light_f
     kind = S.light_i[l, LI_KIND]
     pos = (lf[l, LF_POS], lf[l, LF_POS + 1], lf[l, LF_POS + 2])
@@ -857,7 +857,7 @@ def light_ray(S, l, P):
 
 @jit(inline='always')
 def shade_local(S, prim, P, ng, N, V, pig, ilist, nint, W, cnt):
-    """Ambient, emission and every light's diffuse and highlights at P (pov-semantics 3.3):
+    """Ambient, emission and every light's diffuse and highlights at P (docs/pov-semantics.md 3.3):
     highlights are not multiplied by the pigment (unless metallic) nor by opacity, and a
     light with N.L < 1e-10 adds nothing at all."""
     m = S.mat_f
@@ -915,7 +915,8 @@ def shade_local(S, prim, P, ng, N, V, pig, ilist, nint, W, cnt):
 
 @jit(inline='always')
 def relative_ior_fresnel(S, obj, ilist, nint):
-    """n_t / n_i for `fresnel`, with POV-Ray's ComputeRelativeIOR quirk (pov-semantics 4.6)."""
+    """n_t / n_i for `fresnel`, with POV-Ray's ComputeRelativeIOR quirk
+    (docs/pov-semantics.md 4.6)."""
     ior = S.interior_ior[obj]
     if interior_index(ilist, nint, obj) < 0:
         return ior / (S.interior_ior[ilist[nint - 1]] if nint > 0 else 1.0)
@@ -924,7 +925,7 @@ def relative_ior_fresnel(S, obj, ilist, nint):
 
 @jit(inline='always')
 def reflectivity(S, mat, cos_i, obj, ilist, nint):
-    """(reflectivity colour, reflected-ray weight factor) of pov-semantics 3.4."""
+    """(reflectivity colour, reflected-ray weight factor) of docs/pov-semantics.md 3.4."""
     m = S.mat_f
     rmin = (m[mat, M_REFL_MIN], m[mat, M_REFL_MIN + 1], m[mat, M_REFL_MIN + 2])
     rmax = (m[mat, M_REFL_MAX], m[mat, M_REFL_MAX + 1], m[mat, M_REFL_MAX + 2])
@@ -1103,7 +1104,7 @@ def trace(S, o, d, W, cnt, id_only):
 @jit(inline='always')
 def camera_ray(S, sx, sy):
     """POV-Ray's camera ray through continuous pixel position (sx, sy); the centre of pixel
-    (i, j) is (i + 0.5, j + 0.5), row 0 at the top (pov-semantics 1.4)."""
+    (i, j) is (i + 0.5, j + 0.5), row 0 at the top (docs/pov-semantics.md 1.4)."""
     c = S.cam
     x0 = sx / S.settings[S_WIDTH] - 0.5
     y0 = 0.5 - sy / S.settings[S_HEIGHT]

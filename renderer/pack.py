@@ -413,7 +413,7 @@ def _maybe_transparent(p) -> bool:
 
 # --------------------------------------------------------------------------- camera, lights
 def camera_basis(cam: ir.Camera, width: int, height: int):
-    """POV-Ray's camera modifiers, applied in its fixed order (pov-semantics 1.3):
+    """POV-Ray's camera modifiers, applied in its fixed order (docs/pov-semantics.md 1.3):
     right, direction, angle, up, sky, location, look_at. Returns (direction, right, up)."""
     right = np.array(cam.right if cam.right is not None else (width / height, 0.0, 0.0), float)
     direction = np.array(cam.direction, float)
@@ -569,7 +569,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
                                                       np.array(hi).reshape(-1, 3))
     bvh_items = np.array(bounded, np.int32)[b_items] if len(bounded) else np.zeros(0, np.int32)
 
-    # The camera's interior list: every object containing the camera (pov-semantics 1.4).
+    # The camera's interior list: every object containing the camera (docs/pov-semantics.md 1.4).
     init = np.zeros(MAX_INTERIORS + 1, np.int32)
     loc = np.array(scene.camera.location, float)
     seen = []

@@ -12,7 +12,7 @@ import numpy as np
 
 from lang import ir
 from renderer import pack as P
-from renderer import specialise, stats as st
+from renderer import memory, specialise, stats as st
 from renderer.image import Image
 
 
@@ -47,6 +47,7 @@ def _rows(pool, nthreads: int, call, row0: int, row1: int) -> None:
 
 
 CACHE_LINE = 64  # bytes
+FLOAT32_MAX = float(np.finfo(np.float32).max)  # the Image's channels are float32
 
 
 def _default_threads() -> int:
@@ -107,6 +108,8 @@ def render(scene: ir.Scene, width: int | None = None, height: int | None = None,
     aa = antialias or scene.settings.antialias
     if aa.method not in ir.AA_METHODS:
         raise ValueError(f"unknown antialias method {aa.method!r}")
+    # Before anything is packed or compiled: an image that cannot fit is refused at once.
+    memory.check_render(width, height, adaptive=aa.method == "adaptive")
     times = {}
 
     t = time.perf_counter()
@@ -188,6 +191,14 @@ def render(scene: ir.Scene, width: int | None = None, height: int | None = None,
     times["render"] = time.perf_counter() - t
 
     info = st.summarize(counters)
+    # The final buffer: samples are checked as they are traced (nan_samples), but a sum of
+    # finite samples can still overflow, and the Image's float32 holds less than float64.
+    finite = np.isfinite(rgb)
+    info["nonfinite_values"] = int(rgb.size - np.count_nonzero(finite))
+    info["clamped_values"] = int(np.count_nonzero(finite & (np.abs(rgb) > FLOAT32_MAX)))
+    if info["nonfinite_values"] or info["clamped_values"]:
+        np.nan_to_num(rgb, copy=False, nan=0.0, posinf=FLOAT32_MAX, neginf=-FLOAT32_MAX)
+        np.clip(rgb, -FLOAT32_MAX, FLOAT32_MAX, out=rgb)
     info.update(width=width, height=height, antialias=method, features=names,
                 kernel=K.__name__, threads=int(threads or nthreads), times=times)
     if not alpha:

@@ -82,6 +82,10 @@ def format_table(stats: dict) -> str:
     lines.append(f"{'Rays cut by adc_bailout:':<34}{stats['adc_bailout_cuts']:>16,}")
     lines.append(f"{'Rays refused at max_trace_level:':<34}{stats['max_trace_level_cuts']:>16,}")
     lines.append(f"{'NaN or infinite samples:':<34}{stats['nan_samples']:>16,}")
+    for key, label in (("nonfinite_values", "Non-finite values, set to 0/max:"),
+                       ("clamped_values", "Values clamped to float32:")):
+        if stats.get(key):
+            lines.append(f"{label:<34}{stats[key]:>16,}")
     if stats.get("stack_overflows"):
         lines.append(f"{'Rays dropped, stack full:':<34}{stats['stack_overflows']:>16,}")
     if "times" in stats:

@@ -1,4 +1,4 @@
-"""renderer.compare and `whitted compare`: the validation.md protocol on a synthetic scene.
+"""renderer.compare and `whitted compare`: the docs/validation.md protocol on a synthetic scene.
 
 The scene (160x120, rendered here in numpy with 4x4 box supersampling): a smooth background
 gradient and a Lambert-shaded disc with a phong highlight. Each deliberately broken variant

@@ -29,7 +29,7 @@ def make_image(height=6, width=8, seed=0):
 # --- transfer functions ------------------------------------------------------------------
 
 def test_known_srgb_values_match_pov_ray():
-    # Linear 0.5 -> 188 is pov-semantics.md's verified value; 0.35 -> 160 likewise.
+    # Linear 0.5 -> 188 is docs/pov-semantics.md's verified value; 0.35 -> 160 likewise.
     lin = np.array([0.0, 0.002, 0.2, 0.35, 0.5, 1.0, 1.5, -0.1])
     assert quantize(srgb_encode(lin), 8).tolist() == [0, 7, 124, 160, 188, 255, 255, 0]
     assert quantize(srgb_encode(np.array([0.5])), 16)[0] == 48192  # floor(0.735357*65535+.5)

@@ -413,7 +413,7 @@ def test_smooth_triangle_normals_interpolate_and_meshes_expand():
 @pytest.mark.parametrize("scale", [1e-3, 1.0, 1e3], ids=["s1e-3", "s1", "s1e3"])
 @pytest.mark.parametrize("name", ["sphere", "box", "triangle"])
 def test_spawned_rays_never_rehit_their_surface(name, scale, offset):
-    """robustness.md 7.1-7.2: rays spawned from hit points (offset along the geometric
+    """docs/robustness.md 7.1-7.2: rays spawned from hit points (offset along the geometric
     normal) leaving a convex surface never hit it again; rays into a sphere hit it once, on
     the far side. Over scales and distances from the origin."""
     shape = dict(SHAPES)[name]

@@ -177,7 +177,7 @@ def test_patterns_take_transforms():
 
 def test_top_level_planes_turn_to_face_the_camera():
     # POV-Ray counts a camera behind a plane as inside it, and then zeroes Fresnel on inner
-    # surfaces (pov-semantics 4.6); the same surface facing the camera avoids that.
+    # surfaces (docs/pov-semantics.md 4.6); the same surface facing the camera avoids that.
     s = scene("camera { location <0, 1, -5> look_at <0, 1, 0> }\n"
               "plane { normal z offset 3 }\n"                      # a backdrop, camera behind
               "plane { normal y offset 0 }\n"                      # a floor, camera above

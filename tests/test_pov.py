@@ -390,7 +390,7 @@ def test_diffuse_sphere_lit_from_the_eye():
 
 
 def _pov_pixel(cam: Camera, point, width, height):
-    """Where POV-Ray's look_at camera (pov-semantics 1.3, 1.4) images a world point."""
+    """Where POV-Ray's look_at camera (docs/pov-semantics.md 1.3, 1.4) images a world point."""
     right = np.array([width / height, 0.0, 0.0])
     dlen = np.linalg.norm(right) / math.tan(math.radians(cam.angle) / 2) / 2
     d = np.subtract(cam.look_at, cam.location)

@@ -1,4 +1,4 @@
-"""Recursion and transparency against POV-Ray's rules (pov-semantics 4-5): trace-level
+"""Recursion and transparency against POV-Ray's rules (docs/pov-semantics.md 4-5): trace-level
 counting, continued rays, adc_bailout, shadows through transparent objects, interior fade,
 total internal reflection, reflection forms."""
 

@@ -1,4 +1,4 @@
-"""Image-level robustness (robustness.md 17) and the orthographic camera: a scene moved far
+"""Image-level robustness (docs/robustness.md 7.17) and the orthographic camera: a scene moved far
 from the origin or scaled up gives the same picture, with no NaN and no acne."""
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Small renders checked against closed-form values: every pixel of a lit sphere against a
-plain-Python evaluation of POV-Ray's shading formula (pov-semantics 3.3), for each finish term
-and each light kind."""
+plain-Python evaluation of POV-Ray's shading formula (docs/pov-semantics.md 3.3), for each finish
+term and each light kind."""
 
 from __future__ import annotations
 

@@ -161,7 +161,7 @@ def test_negative_control_fails_the_comparison(control, name, change, gamma, pov
 def test_a_plane_renders_the_same_whichever_way_it_faces():
     # The backdrop written both ways is one surface. Before the builder turned planes to
     # face the camera, the camera counted as inside one of them, and POV-Ray's relative-IOR
-    # rule zeroed the glass sphere's inner Fresnel reflection (pov-semantics 4.6).
+    # rule zeroed the glass sphere's inner Fresnel reflection (docs/pov-semantics.md 4.6).
     from renderer import render
     text = (GOLDENS / "fresnel_backdrop.scene").read_text()
     flipped = text.replace("plane { normal z offset 3", "plane { normal -z offset -3")
