@@ -16,8 +16,11 @@ from lang.errors import SceneError
 # Subcommands that other modules add: command -> module with a `register(subparsers)`.
 # Only the module of the command being run is imported, so `whitted render` does not pay
 # for scipy (compare) or POV-Ray's translator.
-PLUGINS = {"render": "renderer.cli", "pov": "lang.pov_cli", "povray": "lang.pov_cli",
-           "compare": "renderer.compare_cli", "golden": "lang.golden"}
+PLUGINS = {"render": "renderer.cli", "pov": "lang.pov_cli", "povray": "renderer.povray_cli",
+           "compare": "renderer.compare_cli", "golden": "renderer.golden"}
+
+
+LANG_COMMANDS = ("check", "ir", "fmt")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -66,7 +69,14 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         p.add_argument("file", metavar="FILE", help="a .scene file")
         p.set_defaults(func=func)
     import importlib
-    modules = [PLUGINS[command]] if command in PLUGINS else list(dict.fromkeys(PLUGINS.values()))
+    # The language's own commands (check, ir, fmt) load no plugin: `lang` stands alone, and
+    # they run where Numba is missing. Without a command (--help) every plugin is listed.
+    if command in PLUGINS:
+        modules = [PLUGINS[command]]
+    elif command in LANG_COMMANDS:
+        modules = []
+    else:
+        modules = list(dict.fromkeys(PLUGINS.values()))
     for module in modules:
         importlib.import_module(module).register(sub)
     return parser
@@ -92,7 +102,8 @@ def main(argv=None) -> int:
 def _main(argv):
     """(exit code, whether the process may end without the interpreter's teardown)."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    command = argv[0] if argv and argv[0] in PLUGINS and "-h" not in argv[:1] else None
+    command = (argv[0] if argv and (argv[0] in PLUGINS or argv[0] in LANG_COMMANDS)
+               else None)
     parser = build_parser(command)
     args = parser.parse_args(argv)
     fast = getattr(args, "fast_exit", False)

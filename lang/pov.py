@@ -73,7 +73,7 @@ def translate(scene: Scene, width: int | None = None, height: int | None = None,
               approximate: bool = False, image_path: Callable[[str], str] | None = None,
               orient_planes: bool = False) -> tuple[str, list[Diagnostic]]:
     """`to_pov` with a hook: `image_path` maps an image_map's file to the name written
-    (lang.povray copies images next to the scene, because POV-Ray reads files only there)."""
+    (renderer.povray copies images next to the scene, because POV-Ray reads files only there)."""
     w = _Writer(scene, width or scene.settings.width, height or scene.settings.height,
                 image_path or (lambda path: path), orient_planes)
     text = w.scene()

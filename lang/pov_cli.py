@@ -1,8 +1,8 @@
-"""`whitted pov` (write POV-Ray SDL) and `whitted povray` (render with POV-Ray).
+"""`whitted pov` (write POV-Ray SDL), and the option handling it shares with `whitted povray`
+(renderer/povray_cli.py, which renders with POV-Ray and so lives beside the renderer).
 
-`register(subparsers)` adds both to the main CLI. Each `run_*` returns the exit status:
-0 ok; 1 a scene error or a POV-Ray failure, with the message on stderr and no traceback;
-2 a usage error.
+`register(subparsers)` adds `pov` to the main CLI. `run_pov` returns the exit status: 0 ok;
+1 a scene error, with the message on stderr and no traceback; 2 a usage error.
 """
 
 from __future__ import annotations
@@ -24,24 +24,6 @@ def register(subparsers) -> None:
                      help="the .pov file to write (default: standard output)")
     _common(pov)
     pov.set_defaults(func=run_pov)
-
-    povray = subparsers.add_parser(
-        "povray", help="render a scene with POV-Ray 3.7",
-        description="Translate the scene, render it with POV-Ray (headless, deterministic) "
-                    "and write the image like `whitted render` does.")
-    povray.add_argument("file", help="the .scene file")
-    povray.add_argument("-o", "--output", required=True, help="the image to write (.png, .exr)")
-    _common(povray)
-    povray.add_argument("--aa", type=int, metavar="N",
-                        help="an N x N grid of samples per pixel (overrides the scene's "
-                             "antialias; 1: none)")
-    povray.add_argument("--bits", type=int, choices=(8, 16), help="PNG bits per channel")
-    povray.add_argument("--float", action="store_true", dest="float32",
-                        help="32-bit float EXR (default: half)")
-    povray.add_argument("--alpha", action="store_true", help="write an alpha channel")
-    povray.add_argument("--timeout", type=float, default=None, metavar="S",
-                        help="give up after S seconds")
-    povray.set_defaults(func=run_povray)
 
 
 def _common(parser) -> None:
@@ -121,34 +103,4 @@ def run_pov(args: argparse.Namespace) -> int:
     except OSError as e:
         print(f"whitted pov: {e}", file=sys.stderr)
         return EXIT_FAILED
-    return EXIT_OK
-
-
-def run_povray(args: argparse.Namespace) -> int:
-    import lang
-    from lang.povray import DEFAULT_TIMEOUT_S, PovrayError, render_with_povray
-
-    problem = None
-    if Path(args.output).suffix.lower() not in (".png", ".exr"):
-        problem = f"cannot write {args.output!r}: the extension must be .png or .exr"
-    problem = problem or _usage_problem(args)
-    if problem is None and args.bits is not None and args.output.lower().endswith(".exr"):
-        problem = "--bits applies to .png output only"
-    if problem is None and args.float32 and args.output.lower().endswith(".png"):
-        problem = "--float applies to .exr output only"
-    if problem:
-        print(f"whitted povray: {problem}", file=sys.stderr)
-        return EXIT_USAGE
-    try:
-        scene = lang.parse_file(args.file)
-        result = render_with_povray(
-            scene, args.output, width=args.width, height=args.height, aa=args.aa,
-            timeout=args.timeout or DEFAULT_TIMEOUT_S, approximate=args.approximate,
-            bits=args.bits, float32=args.float32, alpha=args.alpha)
-    except lang.SceneError as e:
-        return _fail(e)
-    except (PovrayError, OSError, ValueError, MemoryError) as e:
-        print(f"whitted povray: {e or 'out of memory'}", file=sys.stderr)
-        return EXIT_FAILED
-    _warn(result.warnings)
     return EXIT_OK

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from conftest import needs_povray
-from lang import golden
+from renderer import golden
 
 SCENE = """// a tiny scene for the golden machinery
 settings { image 80 60 }

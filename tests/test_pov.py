@@ -1,4 +1,4 @@
-"""The POV-Ray translation (lang.pov), the POV-Ray runner (lang.povray) and their CLI.
+"""The POV-Ray translation (lang.pov), the POV-Ray runner (renderer.povray) and their CLI.
 
 Scenes are built as IR directly, so these tests pin the translation, not the parser; a few
 go through `.scene` text and the CLI. Renders through POV-Ray are tiny (at most 80x60).
@@ -21,7 +21,7 @@ from lang.ir import (Antialias, Box, Camera, Checker, Color, Cone, Csg, Cylinder
                      Pos, Reflection, Rotate, Scale, Scene, SmoothTriangle, Solid, Sphere, Torus,
                      Translate, Triangle)
 from lang.pov import num, orient_top_level, to_pov
-from lang.povray import (PovrayError, PovrayNotFoundError, PovrayTimeoutError, aa_plan,
+from renderer.povray import (PovrayError, PovrayNotFoundError, PovrayTimeoutError, aa_plan,
                          box_downsample, povray_image, render_with_povray, run_povray)
 
 needs_povray = pytest.mark.skipif(shutil.which("povray") is None, reason="povray not installed")

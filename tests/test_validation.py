@@ -12,7 +12,7 @@ import pytest
 
 import lang
 from conftest import needs_povray
-from lang import golden
+from renderer import golden
 
 ROOT = Path(__file__).parent.parent
 GOLDENS = ROOT / "goldens"
@@ -39,7 +39,7 @@ def size_of(case):
 @pytest.fixture(scope="session")
 def povray_renders():
     """POV-Ray runs once per scene per test session."""
-    from lang.povray import povray_image
+    from renderer.povray import povray_image
     cache = {}
 
     def get(case, scene=None, key=None):

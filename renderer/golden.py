@@ -154,7 +154,7 @@ def check_case(case: Case, width=None, height=None, povray=True, update=False,
     if not povray:
         return result
     if povray_image is None:
-        from lang.povray import PovrayError, povray_image as render_pov
+        from renderer.povray import PovrayError, povray_image as render_pov
         try:
             povray_image = render_pov(scene, width, height, hdr=True).image
         except (PovrayError, SceneError) as e:
