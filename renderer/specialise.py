@@ -32,9 +32,30 @@ FLAGS = tuple(re.findall(r"^(F_[A-Z_]+) = True$", _BLOCK.search(_TEMPLATE.read_t
 _loaded: dict[str, object] = {}
 
 
-# The modules the kernel's machine code depends on (their text goes into the module hash).
-KERNEL_SOURCES = ("kernel.py", "config.py", "intersect.py", "optics.py", "vec.py", "bvh.py",
-                  "pack.py", "stats.py")
+def kernel_sources(start: str = "kernel.py") -> tuple[str, ...]:
+    """The renderer modules the kernel's machine code depends on, found by following its
+    imports (`from renderer.X import ...`, `from renderer import X`) to a fixed point, never
+    by a hand-kept list: a new module the kernel reaches goes into the hash by itself."""
+    import ast
+    found, todo = set(), [start]
+    while todo:
+        name = todo.pop()
+        if name in found or not (_HERE / name).is_file():
+            continue
+        found.add(name)
+        for node in ast.walk(ast.parse((_HERE / name).read_text(), name)):
+            if isinstance(node, ast.ImportFrom) and node.module:
+                if node.module.startswith("renderer."):
+                    todo.append(node.module.split(".", 1)[1].replace(".", "/") + ".py")
+                elif node.module == "renderer":
+                    todo.extend(f"{a.name}.py" for a in node.names)
+            elif isinstance(node, ast.Import):
+                todo.extend(a.name.split(".", 1)[1].replace(".", "/") + ".py"
+                            for a in node.names if a.name.startswith("renderer."))
+    return tuple(sorted(found))
+
+
+KERNEL_SOURCES = kernel_sources()  # the module hash covers their text
 
 
 def cache_dir() -> Path:
