@@ -70,6 +70,41 @@ def _counter_rows(n: int) -> np.ndarray:
     return raw[skip:skip + n * width].reshape(n, width)
 
 
+class _CompileNote:
+    """On a terminal, `compiling kernel: sphere, plane, ... (first use) 4.2s` while a kernel
+    compiles: shown only once the warm-up has taken COMPILE_NOTE_AFTER_S (a kernel loaded
+    from the cache takes less), updated from a thread while Numba compiles."""
+
+    def __init__(self, features, enabled: bool):
+        self.features, self.enabled = ", ".join(features) or "(none)", enabled
+        self.done = threading.Event()
+        self.shown = False
+        self.t0 = time.perf_counter()
+        if enabled:
+            self.thread = threading.Thread(target=self._run, daemon=True)
+            self.thread.start()
+
+    def _run(self):
+        if self.done.wait(COMPILE_NOTE_AFTER_S):
+            return
+        while not self.done.wait(0.25):
+            self.shown = True
+            sys.stderr.write(f"\rcompiling kernel: {self.features} (first use) "
+                             f"{time.perf_counter() - self.t0:5.1f}s")
+            sys.stderr.flush()
+
+    def close(self):
+        self.done.set()
+        if self.enabled:
+            self.thread.join()
+            if self.shown:
+                sys.stderr.write("\n")
+                sys.stderr.flush()
+
+
+COMPILE_NOTE_AFTER_S = 0.75  # a cached kernel loads in about 0.15 s
+
+
 class _Progress:
     def __init__(self, total: int, enabled: bool):
         self.total, self.enabled, self.done = total, enabled, 0
@@ -128,15 +163,24 @@ def render(scene: ir.Scene, width: int | None = None, height: int | None = None,
     counters = _counter_rows(height + 1)
     method, n = aa.method, max(1, int(aa.samples))
     corners = np.zeros((height + 1, width + 1, 4)) if method == "adaptive" else None
-    # Calls over zero rows compile the kernels without rendering (timed as "compile").
-    if method == "adaptive":
-        K.corner_rows(S, 0, 0, K.make_work(S, csg_leaves), corners, counters)
-        K.adaptive_rows(S, 0, 0, max(1, aa.depth), aa.threshold, K.make_work(S, csg_leaves),
-                        corners, rgb, alpha_, ids, counters)
-    else:
-        K.render_rows(S, 0, 0, n if method != "none" else 1, method == "pov", False, 0.0,
-                      K.make_work(S, csg_leaves, n), rgb, rgb, alpha_, ids, counters)
+    # Calls over zero rows compile the kernels without rendering (timed as "compile"); on a
+    # terminal, a compile that takes a while says so while it runs.
+    note = _CompileNote(names, progress)
+    try:
+        if method == "adaptive":
+            entries = (K.corner_rows, K.adaptive_rows)
+            K.corner_rows(S, 0, 0, K.make_work(S, csg_leaves), corners, counters)
+            K.adaptive_rows(S, 0, 0, max(1, aa.depth), aa.threshold,
+                            K.make_work(S, csg_leaves), corners, rgb, alpha_, ids, counters)
+        else:
+            entries = (K.render_rows,)
+            K.render_rows(S, 0, 0, n if method != "none" else 1, method == "pov", False, 0.0,
+                          K.make_work(S, csg_leaves, n), rgb, rgb, alpha_, ids, counters)
+    finally:
+        note.close()
     times["compile"] = time.perf_counter() - t
+    # Numba's own record: a signature it did not find in its disk cache was compiled now.
+    compiled_now = any(f.stats.cache_misses for f in entries)
 
     nthreads = _default_threads()
     if threads:
@@ -200,7 +244,7 @@ def render(scene: ir.Scene, width: int | None = None, height: int | None = None,
         np.nan_to_num(rgb, copy=False, nan=0.0, posinf=FLOAT32_MAX, neginf=-FLOAT32_MAX)
         np.clip(rgb, -FLOAT32_MAX, FLOAT32_MAX, out=rgb)
     info.update(width=width, height=height, antialias=method, features=names,
-                kernel=K.__name__, threads=int(threads or nthreads), times=times)
+                kernel=K.__name__, kernel_compiled=bool(compiled_now), threads=int(threads or nthreads), times=times)
     if not alpha:
         np.clip(alpha_, 0.0, 1.0, out=alpha_)
     return Image(rgb.astype(np.float32), alpha_.astype(np.float32), ids, stats=info)

@@ -64,6 +64,9 @@ def format_table(stats: dict) -> str:
     lines.append(f"{'Pixels:':<28}{w * h:>14,}   Samples: {stats['samples']:>12,}")
     if "features" in stats:
         lines.append(f"Features compiled in: {', '.join(stats['features']) or '(none)'}")
+    if "kernel" in stats:
+        how = "compiled now" if stats.get("kernel_compiled") else "from the kernel cache"
+        lines.append(f"Kernel: {stats['kernel']} ({how})")
     lines.append(rule)
     lines.append(f"{'Primitive':<20}{'Tests':>16}{'Hits':>16}{'Hit %':>9}")
     for k, t in stats["tests"].items():
