@@ -20,6 +20,7 @@ import numpy as np
 
 from lang.defaults import MATERIAL
 from lang.errors import Diagnostic, SceneError
+from lang.imagesize import image_size
 from lang.ir import (Box, Camera, Checker, Color, Cone, Csg, Cylinder, Disc, Finish, Gradient,
                      ImageMap, Interior, Light, Material, Matrix, Mesh, Object, Pigment, Plane,
                      Pos, Rotate, Scale, Scene, SmoothTriangle, Solid, Sphere, Torus,
@@ -74,7 +75,8 @@ def translate(scene: Scene, width: int | None = None, height: int | None = None,
               orient_planes: bool = False) -> tuple[str, list[Diagnostic]]:
     """`to_pov` with a hook: `image_path` maps an image_map's file to the name written
     (renderer.povray copies images next to the scene, because POV-Ray reads files only there)."""
-    w = _Writer(scene, width or scene.settings.width, height or scene.settings.height,
+    width, height = image_size(scene.settings, width, height)
+    w = _Writer(scene, width, height,
                 image_path or (lambda path: path), orient_planes)
     text = w.scene()
     if w.differences and not approximate:

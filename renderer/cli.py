@@ -14,11 +14,12 @@ EXIT_OK, EXIT_SCENE, EXIT_USAGE = 0, 1, 2
 def register(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "render", help="render a scene to an image",
-        description="Render a scene file. The extension of OUT picks the format: .png "
-                    "(8-bit sRGB; --bits 16 for 16-bit) or .exr (linear half float; --float "
-                    "for 32-bit).")
+        description="Render a scene file. The extension of OUT picks the format: .png, "
+                    ".tif (8-bit sRGB; --bits 16 for 16-bit), .ppm (8 or 16), .jpg (8-bit), "
+                    ".exr (linear half float; --float for 32-bit) or .hdr (Radiance RGBE).")
     p.add_argument("file", help="the .scene file")
-    p.add_argument("-o", "--output", required=True, metavar="OUT", help="output .png or .exr")
+    p.add_argument("-o", "--output", required=True, metavar="OUT",
+                   help="output image (.png .tif .ppm .jpg .exr .hdr)")
     p.add_argument("--width", type=int, help="image width (default: the scene's)")
     p.add_argument("--height", type=int, help="image height (default: the scene's)")
     p.add_argument("--aa", type=int, metavar="N",
@@ -47,12 +48,16 @@ def _usage(msg: str) -> int:
 def run(args) -> int:
     out = Path(args.output)
     ext = out.suffix.lower()
-    if ext not in (".png", ".exr"):
-        return _usage(f"cannot write {out.name!r}: the output must end in .png or .exr")
+    from renderer.image import INTEGER_FORMATS, SUPPORTED_EXTENSIONS
+    if ext not in SUPPORTED_EXTENSIONS:
+        return _usage(f"cannot write {out.name!r}: the output must end in "
+                      f"{', '.join(SUPPORTED_EXTENSIONS)}")
     if args.float and ext != ".exr":
         return _usage("--float applies to .exr output only")
-    if args.bits is not None and ext != ".png":
-        return _usage("--bits applies to .png output only")
+    if args.bits is not None and args.bits not in INTEGER_FORMATS.get(ext, ("", ()))[1]:
+        return _usage(f"--bits {args.bits} does not apply to {ext} output")
+    if args.alpha and not INTEGER_FORMATS.get(ext, ("", (), ext == ".exr"))[2]:
+        return _usage(f"{ext} output has no alpha channel; write .png, .tif or .exr")
     for name in ("width", "height", "threads"):
         v = getattr(args, name)
         if v is not None and v < 1:
@@ -98,6 +103,10 @@ def run(args) -> int:
     finally:
         gc.freeze()
         gc.enable()
+    if not scene.objects:  # an include library, or a scene still being written
+        print(f"{args.file}: the file places no objects, so there is nothing to render "
+              "(a file of definitions is meant to be included)", file=sys.stderr)
+        return EXIT_SCENE
 
     aa = scene.settings.antialias
     if args.aa is not None:  # as `whitted povray --aa N`: an N x N grid, 1 for none
@@ -126,7 +135,7 @@ def run(args) -> int:
                   file=sys.stderr)
     t = time.perf_counter()
     try:
-        if ext == ".png":
+        if ext in INTEGER_FORMATS:
             img.save(out, bits=args.bits or 8, alpha=args.alpha)
         else:
             img.save(out, float32=args.float, alpha=args.alpha)

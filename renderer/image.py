@@ -28,7 +28,12 @@ import numpy as np
 from lang.outfiles import OutputError, atomic_output, check_png, output_problem
 from renderer.config import jit
 
-SUPPORTED_EXTENSIONS = (".png", ".exr")
+# Integer formats: extension -> (name, bit depths, alpha channel). All sRGB-encoded as PNG.
+INTEGER_FORMATS = {".png": ("PNG", (8, 16), True), ".tif": ("TIFF", (8, 16), True),
+                   ".tiff": ("TIFF", (8, 16), True), ".ppm": ("PPM", (8, 16), False),
+                   ".jpg": ("JPEG", (8,), False), ".jpeg": ("JPEG", (8,), False)}
+SUPPORTED_EXTENSIONS = (*INTEGER_FORMATS, ".exr", ".hdr")
+JPEG_QUALITY = 95
 HALF_MAX = 65504.0  # the largest finite half float: larger values would be written as inf
 PNG_FILTER_SUB = 16  # libpng's PNG_FILTER_SUB, as OpenImageIO's "png:filter" takes it
 
@@ -184,40 +189,51 @@ class Image:
         ``.png``: sRGB-encoded, 8-bit (default) or ``bits=16``; ``linear=True`` writes linear
             16-bit PNG instead (what ``+FN16 File_Gamma=1.0`` writes). With ``alpha=True``
             the PNG holds **straight** (un-premultiplied) colour plus alpha, as PNG requires.
+        ``.tif``/``.tiff``: as PNG (8- or 16-bit sRGB, straight alpha). ``.ppm``: binary
+            PPM, 8- or 16-bit sRGB, no alpha. ``.jpg``/``.jpeg``: 8-bit sRGB, quality 95,
+            no alpha.
         ``.exr``: linear, unclipped, half float (``float32=True`` for 32-bit float). With
             ``alpha=True`` the EXR holds **premultiplied** RGBA, as OpenEXR requires.
+        ``.hdr``: Radiance RGBE, linear, unclipped, no alpha.
 
         Without ``alpha`` the colour is written as is, i.e. composited over black.
         Writing is atomic: a complete file replaces `path`, or nothing changes.
         """
         path = Path(path)
         ext = path.suffix.lower()
-        if ext == ".png":
+        if ext in INTEGER_FORMATS:
+            name, depths, with_alpha = INTEGER_FORMATS[ext]
             if float32:
-                raise ValueError("float32=True applies to .exr only; PNG is 8- or 16-bit")
+                raise ValueError(f"float32=True applies to .exr only; {name} is integer")
             if bits is None:
                 bits = 16 if linear else 8
-            if bits not in (8, 16):
-                raise ValueError(f"PNG bits must be 8 or 16, got {bits}")
-            if linear and bits != 16:
+            if bits not in depths:
+                raise ValueError(f"{name} bits must be {' or '.join(map(str, depths))}, "
+                                 f"got {bits}")
+            if linear and (bits != 16 or ext != ".png"):
                 # 8-bit linear bands visibly in the darks; POV-Ray comparisons use 16.
-                raise ValueError("linear PNG is 16-bit only (pass bits=16 or omit bits)")
+                raise ValueError("linear output is 16-bit PNG only (pass bits=16 or omit bits)")
+            if alpha and not with_alpha:
+                raise ValueError(f"{name} has no alpha channel; write .png, .tif or .exr")
             pixels, channels = self._png_pixels(bits, alpha, linear)
             colorspace = "lin_rec709" if linear else "sRGB"
             _write_atomic(path, pixels, "uint8" if bits == 8 else "uint16", colorspace,
                           channels)
-        elif ext == ".exr":
+        elif ext in (".exr", ".hdr"):
             if bits is not None or linear:
-                raise ValueError("bits/linear apply to .png only; EXR is always linear float")
+                raise ValueError(f"bits/linear apply to integer formats only; {ext} is "
+                                 "always linear float")
+            if ext == ".hdr" and (alpha or float32):
+                raise ValueError("Radiance .hdr is RGBE: no alpha, no float32 option")
             pixels = self.rgb
-            if not float32 and self.count_over(HALF_MAX):  # half float would store inf
-                pixels = np.clip(pixels, -HALF_MAX, HALF_MAX)
+            if ext == ".exr" and not float32 and self.count_over(HALF_MAX):
+                pixels = np.clip(pixels, -HALF_MAX, HALF_MAX)  # half float would store inf
             channels = ("R", "G", "B")
             if alpha:
-                pixels = np.dstack([self.rgb, self.alpha])
+                pixels = np.dstack([pixels, self.alpha])
                 channels = ("R", "G", "B", "A")
-            _write_atomic(path, pixels, "float" if float32 else "half", "lin_rec709",
-                          channels)
+            _write_atomic(path, pixels, "float" if float32 or ext == ".hdr" else "half",
+                          "lin_rec709", channels)
         else:
             raise ValueError(
                 f"cannot write {path.name!r}: unsupported extension {ext or '(none)'!r}; "
@@ -293,7 +309,9 @@ def _write_atomic(path: Path, pixels: np.ndarray, pixel_type: str, colorspace: s
     problem = output_problem(path, "image")
     if problem:
         raise ImageWriteError(problem)
-    check = check_png if path.suffix.lower() == ".png" else None
+    if path.suffix.lower() in (".jpg", ".jpeg"):
+        _check_room_for_jpeg(path, pixels)
+    check = check_png if path.suffix.lower() == ".png" else _check_readable
     try:
         with atomic_output(path, check) as tmp:
             _write_file(tmp, pixels, pixel_type, colorspace, channels, path)
@@ -301,6 +319,34 @@ def _write_atomic(path: Path, pixels: np.ndarray, pixel_type: str, colorspace: s
         raise
     except OutputError as e:
         raise ImageWriteError(str(e)) from None
+
+
+# libjpeg ends the whole process on a failed write ("Output file write error --- out of disk
+# space?"), before any clean-up can run, so a JPEG is written only where its worst case
+# fits: the raw pixels plus headers (quality 95 never comes near that).
+JPEG_WORST_CASE_OVERHEAD = 1 << 16
+
+
+def _check_room_for_jpeg(path: Path, pixels: np.ndarray) -> None:
+    import resource
+    need = pixels.shape[0] * pixels.shape[1] * 3 + JPEG_WORST_CASE_OVERHEAD
+    st = os.statvfs(path.parent)
+    room = st.f_bavail * st.f_frsize
+    limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+    if limit != resource.RLIM_INFINITY:
+        room = min(room, limit)
+    if room < need:
+        raise ImageWriteError(f"cannot write image {str(path)!r}: a JPEG of this size needs "
+                              f"up to {need:,} bytes and only {room:,} can be written there")
+
+
+def _check_readable(path: Path) -> None:
+    """Read the file just written back whole: not every OpenImageIO writer reports a failed
+    write (libpng does not; PNG has its own, cheaper check)."""
+    try:
+        load_image(path)
+    except ImageReadError as e:
+        raise OutputError(f"the file written is incomplete or unreadable ({e})") from None
 
 
 def _write_file(path: Path, pixels: np.ndarray, pixel_type: str, colorspace: str,
@@ -325,6 +371,9 @@ def _write_file(path: Path, pixels: np.ndarray, pixel_type: str, colorspace: str
     if colorspace == "lin_rec709":
         # PNG's gAMA chunk: 1.0 marks linear data, as POV-Ray's File_Gamma=1.0 writes.
         spec.attribute("oiio:Gamma", 1.0)
+    if path.suffix.lower() in (".jpg", ".jpeg"):
+        spec.attribute("Compression", f"jpeg:{JPEG_QUALITY}")
+        spec.attribute("jpeg:subsampling", "4:4:4")  # renders have sharp colour edges
     if path.suffix.lower() == ".png":
         # libpng's default tries all five row filters on every row and keeps the best; the
         # Sub filter alone writes a 1080p render 25-45 % faster, and the file comes out 6 %
@@ -405,7 +454,10 @@ def load_image(path: str | os.PathLike, max_pixels: int | None = None
     finally:
         inp.close()
     pixels = np.asarray(pixels, dtype=np.float32).reshape(height, width, nchannels)
-    decode = colorspace.lower().startswith("srgb")
+    # Netpbm files carry no colour tag (OpenImageIO calls them Rec709); ours, like
+    # POV-Ray's, hold sRGB-encoded values.
+    decode = (colorspace.lower().startswith("srgb")
+              or Path(name).suffix.lower() in (".ppm", ".pgm", ".pnm"))
     if decode:
         colour = [c for c in range(nchannels) if c != info["alpha_channel"]]
         pixels = pixels.copy()

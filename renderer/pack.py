@@ -21,6 +21,7 @@ from lang import ir
 from lang.defaults import MATERIAL
 from lang.errors import error_at
 from lang.transform import compose
+from lang.imagesize import image_size
 from renderer import bvh
 from renderer.config import MAX_INTERIORS
 from renderer.intersect import (K_BOX, K_CONE, K_CYLINDER, K_DISC, K_PLANE, K_SMOOTH,
@@ -525,8 +526,7 @@ def _inside_node(pk: _Packer, n, p) -> bool:
 # ------------------------------------------------------------------------------- pack()
 def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
          alpha: bool = False) -> Packed:
-    width = width or scene.settings.width
-    height = height or scene.settings.height
+    width, height = image_size(scene.settings, width, height)
     pk = _Packer()
     for top, obj in enumerate(scene.objects):
         pk.walk(obj, np.eye(4), None, None, top, 0)

@@ -26,6 +26,7 @@ import numpy as np
 from lang.errors import Diagnostic, SceneError
 from lang.ir import Antialias, Scene
 from lang.pov import image_files, translate
+from lang.imagesize import image_size
 
 POVRAY = "povray"
 INSTALL_HINT = "apt-get install -y povray"
@@ -113,12 +114,15 @@ def find_povray(executable: str = POVRAY) -> str:
 
 def run_povray(pov_text: str, width: int, height: int, options=(), timeout=DEFAULT_TIMEOUT_S,
                files: dict[str, str] | None = None, hdr: bool = False, alpha: bool = False,
-               executable: str = POVRAY) -> tuple[np.ndarray, str]:
+               executable: str = POVRAY, size_asked: str | None = None
+               ) -> tuple[np.ndarray, str]:
     """Render SDL text; return linear pixels (H, W, 3, or 4 with alpha: premultiplied
     colour, as renderer.image.Image holds it) and POV-Ray's log.
 
     files: name -> source path, copied next to the scene (POV-Ray's I/O restrictions let it
     read the current folder and the temporary folder only).
+    size_asked: the image size as the user asked for it, for messages (a supersampled grid
+    renders width x height samples for a smaller image).
     """
     from renderer.image import load_image
 
@@ -144,7 +148,8 @@ def run_povray(pov_text: str, width: int, height: int, options=(), timeout=DEFAU
             stdout, stderr = proc.communicate(timeout=timeout)
         except subprocess.TimeoutExpired:
             raise PovrayTimeoutError(f"POV-Ray did not finish within {timeout:g} s "
-                                     f"({width}x{height}); raise the timeout") from None
+                                     f"({size_asked or f'{width}x{height}'}); raise the "
+                                     "timeout (--timeout S)") from None
         finally:
             _stop(proc)
         log = stderr.decode("utf-8", "replace") + stdout.decode("utf-8", "replace")
@@ -207,8 +212,7 @@ def povray_image(scene: Scene, width: int | None = None, height: int | None = No
     notes = []
     if alpha:
         scene, notes = _transparent_background(scene)
-    width = width or scene.settings.width
-    height = height or scene.settings.height
+    width, height = image_size(scene.settings, width, height)
     antialias = antialias_of(scene.settings.antialias if aa is None else aa)
     factor, options = aa_plan(antialias)
     from renderer.memory import check_povray
@@ -232,11 +236,13 @@ def povray_image(scene: Scene, width: int | None = None, height: int | None = No
         options = (*options, "+WT1")  # area-light jitter is reproducible on one thread only
     pixels, log = run_povray(text, width * factor, height * factor, options, timeout,
                              files={name: path for path, name in names.items()}, hdr=hdr,
-                             alpha=alpha, executable=executable)
+                             alpha=alpha, executable=executable,
+                             size_asked=f"{width}x{height}" + (
+                                 f", {factor}x{factor} samples a pixel" if factor > 1 else ""))
     if factor > 1 and not hdr and np.any(pixels[:, :, :3] >= 1.0):
         warnings.append(Diagnostic(scene.settings.antialias.pos, (
             "grid anti-aliasing: some POV-Ray samples reached 1 and were clipped before "
-            "averaging (16-bit PNG); render with hdr=True (.exr) to average unclipped")))
+            "averaging (16-bit PNG); write an .exr to average unclipped samples")))
     a = pixels[:, :, 3:4] if alpha else np.ones(pixels.shape[:2] + (1,))
     rgba = box_downsample(np.dstack([pixels[:, :, :3], a]), factor)
     image = Image(rgba[:, :, :3], rgba[:, :, 3], np.full(rgba.shape[:2], -1, np.int32),
@@ -269,9 +275,10 @@ def render_with_povray(scene: Scene, out_path=None, width: int | None = None,
     """Render `scene` with POV-Ray and write the image to `out_path` (if given) exactly as
     `whitted render` writes ours (renderer.image.Image.save: bits, float32, alpha, linear).
 
-    HDR output (.exr) reads POV-Ray's OpenEXR, so values above 1 survive.
+    HDR output (.exr, .hdr) reads POV-Ray's OpenEXR, so values above 1 survive.
     """
-    if hdr is False and out_path is not None and Path(out_path).suffix.lower() == ".exr":
+    if hdr is False and out_path is not None and Path(out_path).suffix.lower() in (".exr",
+                                                                                   ".hdr"):
         hdr = True
     result = povray_image(scene, width, height, aa, timeout, approximate, alpha, hdr,
                           executable)

@@ -21,7 +21,7 @@ def register(subparsers) -> None:
         description="Translate the scene, render it with POV-Ray (headless, deterministic) "
                     "and write the image like `whitted render` does.")
     povray.add_argument("file", help="the .scene file")
-    povray.add_argument("-o", "--output", required=True, help="the image to write (.png, .exr)")
+    povray.add_argument("-o", "--output", required=True, help="the image to write (.png .tif .ppm .jpg .exr .hdr)")
     _common(povray)
     povray.add_argument("--aa", type=int, metavar="N",
                         help="an N x N grid of samples per pixel (overrides the scene's "
@@ -39,14 +39,20 @@ def run_povray(args: argparse.Namespace) -> int:
     import lang
     from renderer.povray import DEFAULT_TIMEOUT_S, PovrayError, render_with_povray
 
+    from renderer.image import INTEGER_FORMATS, SUPPORTED_EXTENSIONS
     problem = None
-    if Path(args.output).suffix.lower() not in (".png", ".exr"):
-        problem = f"cannot write {args.output!r}: the extension must be .png or .exr"
+    ext = Path(args.output).suffix.lower()
+    if ext not in SUPPORTED_EXTENSIONS:
+        problem = (f"cannot write {args.output!r}: the extension must be one of "
+                   f"{', '.join(SUPPORTED_EXTENSIONS)}")
     problem = problem or _usage_problem(args)
-    if problem is None and args.bits is not None and args.output.lower().endswith(".exr"):
-        problem = "--bits applies to .png output only"
-    if problem is None and args.float32 and args.output.lower().endswith(".png"):
+    if problem is None and args.bits is not None and args.bits not in INTEGER_FORMATS.get(
+            ext, ("", ()))[1]:
+        problem = f"--bits {args.bits} does not apply to {ext} output"
+    if problem is None and args.float32 and ext != ".exr":
         problem = "--float applies to .exr output only"
+    if problem is None and args.alpha and not INTEGER_FORMATS.get(ext, ("", (), ext == ".exr"))[2]:
+        problem = f"{ext} output has no alpha channel; write .png, .tif or .exr"
     if problem:
         print(f"whitted povray: {problem}", file=sys.stderr)
         return EXIT_USAGE

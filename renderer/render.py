@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 import threading
 import time
@@ -11,6 +12,7 @@ import numba
 import numpy as np
 
 from lang import ir
+from lang.imagesize import image_size
 from renderer import pack as P
 from renderer import memory, specialise, stats as st
 from renderer.image import Image
@@ -125,19 +127,26 @@ class _Progress:
             sys.stderr.flush()
 
 
-def render(scene: ir.Scene, width: int | None = None, height: int | None = None,
+def render(scene: ir.Scene | str | os.PathLike, width: int | None = None, height: int | None = None,
            antialias: ir.Antialias | None = None, threads: int | None = None,
            alpha: bool = False, kernel: str = "auto", progress: bool = False) -> Image:
-    """Render a scene to an `Image` (linear float32 RGB, alpha, object ids, and `.stats`).
+    """Render a scene (a parsed `lang.ir.Scene`, or the path of a .scene file) to an `Image`
+    (linear float32 RGB, alpha, object ids, and `.stats`).
 
     width/height/antialias override the scene's settings. `kernel='auto'` compiles only
     the features the scene uses; `'all'` uses the all-features kernel. `alpha=True` makes
     pixels where the camera sees nothing transparent black (POV-Ray's +UA).
     """
+    if isinstance(scene, (str, os.PathLike)):  # a path: parse it (SceneError on problems)
+        import lang
+        scene = lang.parse_file(scene)
+    if not isinstance(scene, ir.Scene):
+        raise TypeError(f"render() takes a lang.ir.Scene (from lang.parse_file or "
+                        f"lang.parse_text) or a path to a .scene file, not "
+                        f"{type(scene).__name__}")
     if kernel not in ("auto", "all"):
         raise ValueError(f"kernel must be 'auto' or 'all', got {kernel!r}")
-    width = int(width or scene.settings.width)
-    height = int(height or scene.settings.height)
+    width, height = image_size(scene.settings, width, height)
     if width < 1 or height < 1:
         raise ValueError(f"image size must be positive, got {width}x{height}")
     aa = antialias or scene.settings.antialias
