@@ -56,7 +56,10 @@ class CaseResult:
         self.notes.append(message)
 
 
-def discover(scene_dir, golden_dir=None) -> list[Case]:
+def discover(scene_dir, golden_dir=None, prefix: str = "") -> list[Case]:
+    """The cases of a folder: each `NAME.scene` that places objects, with its goldens
+    `PREFIX + NAME.ours.exr` and `PREFIX + NAME.povray.exr` in `golden_dir` (default: beside
+    the scenes). The examples' goldens are `goldens/example-NAME.*`."""
     scene_dir = Path(scene_dir)
     golden_dir = Path(golden_dir) if golden_dir else scene_dir
     cases = []
@@ -68,8 +71,9 @@ def discover(scene_dir, golden_dir=None) -> list[Case]:
                 continue  # a file of shared definitions for others to include
         except SceneError:
             pass  # kept, so that the check reports the error
-        cases.append(Case(path.stem, path, golden_dir / f"{path.stem}.ours.exr",
-                          golden_dir / f"{path.stem}.povray.exr"))
+        name = prefix + path.stem
+        cases.append(Case(name, path, golden_dir / f"{name}.ours.exr",
+                          golden_dir / f"{name}.povray.exr"))
     return cases
 
 
@@ -174,9 +178,12 @@ def check_case(case: Case, width=None, height=None, povray=True, update=False,
 
 def _against_golden(result: CaseResult, which: str, rgb: np.ndarray, path: Path,
                     update: bool) -> dict:
-    if not path.exists():
-        _write_golden(path, rgb)
-        result.fail(f"{which}: no golden; wrote {path.name}: review it and commit it")
+    if not path.exists():  # check writes nothing into the source tree; update writes it
+        if update:
+            _write_golden(path, rgb)
+            result.fail(f"{which}: no golden; wrote {path.name}: review it and commit it")
+        else:
+            result.fail(f"{which}: no golden {path.name} (`whitted golden update` writes it)")
         return {"passed": False, "reason": "missing"}
     golden = _load_rgb(path)
     result._images[which + "_golden"] = golden
@@ -296,6 +303,9 @@ def register(subparsers) -> None:
         q = sub.add_parser(name, help=text, description=text)
         q.add_argument("dir", metavar="DIR", help="folder of .scene files")
         q.add_argument("--goldens", metavar="GDIR", help="folder of the goldens (default DIR)")
+        q.add_argument("--prefix", default="", metavar="P",
+                       help="golden names are P + NAME (the examples': --goldens goldens "
+                            "--prefix example- --width 160 --height 120)")
         q.add_argument("--width", type=int, help="render width (default: each scene's)")
         q.add_argument("--height", type=int, help="render height (default: each scene's)")
         q.add_argument("--no-povray", action="store_true",
@@ -311,7 +321,7 @@ def _run(args) -> int:
     if not folder.is_dir():
         print(f"whitted golden: {folder} is not a folder", file=sys.stderr)
         return 2
-    cases = discover(folder, args.goldens)
+    cases = discover(folder, args.goldens, args.prefix)
     if not cases:
         print(f"whitted golden: no .scene files in {folder}", file=sys.stderr)
         return 2

@@ -3,6 +3,7 @@ a missing golden is written and fails; a changed render fails with artefacts and
 update rewrites only what fails."""
 
 import subprocess
+from pathlib import Path
 import sys
 
 import numpy as np
@@ -52,8 +53,11 @@ def test_check_and_update_cycle_without_povray(tmp_path):
     (tmp_path / "lib.scene").write_text("material red { pigment rgb <1, 0, 0> }\n")  # skipped
     art = tmp_path / "art"
     first = whitted("golden", "check", tmp_path, "--no-povray", "--artefacts", art)
-    assert first.returncode == 1 and "no golden; wrote ball.ours.exr" in first.stdout
+    assert first.returncode == 1 and "no golden ball.ours.exr" in first.stdout
     assert "lib" not in first.stdout
+    assert not (tmp_path / "ball.ours.exr").exists()  # check writes nothing there
+    written = whitted("golden", "update", tmp_path, "--no-povray", "--artefacts", art)
+    assert written.returncode == 1 and "no golden; wrote ball.ours.exr" in written.stdout
     assert (tmp_path / "ball.ours.exr").exists()
     second = whitted("golden", "check", tmp_path, "--no-povray", "--artefacts", art)
     assert second.returncode == 0, second.stdout + second.stderr
@@ -79,6 +83,24 @@ def test_check_with_povray(tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     assert (tmp_path / "ball.povray.exr").exists()
     assert "mean " in r.stdout and "shift " in r.stdout
+
+
+def test_the_examples_goldens_are_checkable_from_the_command_line(tmp_path):
+    """The documented command (README, Validation) on one example, copied with its goldens
+    into a folder of its own (every example would compile a kernel each: minutes in CI)."""
+    import shutil
+    root = Path(__file__).resolve().parents[1]
+    (tmp_path / "examples").mkdir()
+    (tmp_path / "goldens").mkdir()
+    shutil.copy(root / "examples" / "classic.scene", tmp_path / "examples")
+    for which in ("ours", "povray"):
+        shutil.copy(root / "goldens" / f"example-classic.{which}.exr", tmp_path / "goldens")
+    r = whitted("golden", "check", tmp_path / "examples", "--goldens", tmp_path / "goldens",
+                "--prefix", "example-", "--width", 160, "--height", 120, "--no-povray",
+                "--artefacts", tmp_path / "art")
+    assert r.returncode == 0 and "PASS  example-classic" in r.stdout, r.stdout + r.stderr
+    assert sorted(p.name for p in (tmp_path / "goldens").iterdir()) == [
+        "example-classic.ours.exr", "example-classic.povray.exr"]  # nothing written
 
 
 def test_usage_errors(tmp_path):

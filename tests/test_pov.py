@@ -535,7 +535,7 @@ def test_povray_command_renders(tmp_path, capsys):
                  "--aa", "2", "--bits", "16"]) == 0
     pixels, info = load_image(out)
     assert pixels.shape == (12, 16, 3) and info["format"] == "uint16"
-    assert main(["povray", str(src), "-o", str(tmp_path / "a.jpg")]) == 2
+    assert main(["povray", str(src), "-o", str(tmp_path / "a.bmp")]) == 2
 
 
 def test_povray_command_without_povray(tmp_path, monkeypatch, capsys):
