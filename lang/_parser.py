@@ -8,50 +8,75 @@ from functools import lru_cache
 from pathlib import Path
 
 import lark
-import numpy as np
 from lark import Token, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
-from lang.errors import Diagnostic, SceneError
+from lang.errors import Diagnostic, SceneError, clip, quote, source_line
 from lang.ir import Pos
 from lang.syntax import Block, Expr, Param, Stmt
 
 GRAMMAR = Path(__file__).with_name("scene.lark")
 
-# Brackets, braces and parentheses may nest this deep. Far beyond any real scene, and low
-# enough that building the IR never nears Python's recursion limit.
+# Blocks `{ }` may nest this deep, and so may brackets `( < [` within one value: a sphere
+# inside 99 nested unions is at level 100. Far beyond any real scene, and low enough that
+# building the IR never nears Python's recursion limit.
 MAX_NESTING = 100
 
-_OPENERS = {"LBRACE", "LPAR", "LESSTHAN", "LSQB"}
-_CLOSERS = {"RBRACE", "RPAR", "MORETHAN", "RSQB"}
+_BRACES = ({"LBRACE"}, {"RBRACE"})
+_BRACKETS = ({"LPAR", "LESSTHAN", "LSQB"}, {"RPAR", "MORETHAN", "RSQB"})
 
 
-_BRACKET_STEP = np.zeros(256, dtype=np.int8)
-_BRACKET_STEP[[ord(c) for c in "{(<["]] = 1
-_BRACKET_STEP[[ord(c) for c in "})>]"]] = -1
+class _TooDeep(Exception):
+    """Raised by the lexer at the first opening brace or bracket past MAX_NESTING."""
+
+    def __init__(self, token: Token):
+        super().__init__(token)
+        self.token = token
 
 
-def _too_deep(text: str):
-    """The first token nested deeper than MAX_NESTING, or None.
+class _Depth:
+    """The nesting depth of the parse under way, counted token by token as the lexer makes
+    them (brackets inside comments and strings are not tokens, so they do not count)."""
 
-    Counting bracket characters anywhere (comments and strings too) can only overstate the
-    depth, so the exact token-by-token count runs only when that quick count is over.
-    """
-    data = np.frombuffer(text.encode("utf-8", "replace"), dtype=np.uint8)
-    if data.size == 0 or np.cumsum(_BRACKET_STEP[data], dtype=np.int64).max() <= MAX_NESTING:
-        return None
-    depth = 0
-    try:
-        for token in _lark().lex(text):
-            if token.type in _OPENERS:
-                depth += 1
-                if depth > MAX_NESTING:
-                    return token
-            elif token.type in _CLOSERS:
-                depth -= 1
-    except UnexpectedInput:
-        return None  # a lexical error comes first; the parser reports it
-    return None
+    braces = 0
+    brackets = 0
+    active = False  # only parse_syntax counts; other uses of the lexer do not
+
+    @classmethod
+    def reset(cls) -> None:
+        cls.braces = cls.brackets = 0
+
+    @classmethod
+    def open_brace(cls, token: Token) -> Token:
+        cls.braces += 1
+        if cls.braces > MAX_NESTING and cls.active:
+            raise _TooDeep(token)
+        return token
+
+    @classmethod
+    def close_brace(cls, token: Token) -> Token:
+        cls.braces -= 1
+        return token
+
+    @classmethod
+    def open_bracket(cls, token: Token) -> Token:
+        cls.brackets += 1
+        if cls.brackets > MAX_NESTING and cls.active:
+            raise _TooDeep(token)
+        return token
+
+    @classmethod
+    def close_bracket(cls, token: Token) -> Token:
+        cls.brackets -= 1
+        return token
+
+
+_LEXER_CALLBACKS = {
+    **{name: _Depth.open_brace for name in _BRACES[0]},
+    **{name: _Depth.close_brace for name in _BRACES[1]},
+    **{name: _Depth.open_bracket for name in _BRACKETS[0]},
+    **{name: _Depth.close_bracket for name in _BRACKETS[1]},
+}
 
 
 @lru_cache(maxsize=1)
@@ -60,8 +85,10 @@ def _lark() -> lark.Lark:
     # nothing recurses. Positions come from the tokens, which are all kept for that.
     # cache=True keeps the LALR tables in a temporary file named by a hash of the grammar
     # and these options: a start-up of 20 ms instead of 250.
+    # The lexer callbacks count nesting as tokens are made (see _Depth).
     return lark.Lark(GRAMMAR.read_text(), parser="lalr", keep_all_tokens=True,
-                     maybe_placeholders=True, transformer=_TO_SYNTAX, cache=True)
+                     maybe_placeholders=True, transformer=_TO_SYNTAX, cache=True,
+                     lexer_callbacks=_LEXER_CALLBACKS)
 
 
 # After this many syntax errors in one file, stop looking for more.
@@ -81,18 +108,21 @@ def parse_syntax(text: str, filename: str) -> list[Stmt]:
     _PUNCT = _punctuation()
     _TO_SYNTAX.filename = filename
     while True:
-        deep = _too_deep(current)
-        if deep is not None:
+        _Depth.reset()
+        _Depth.active = True
+        try:
+            statements = parser.parse(current)
+            break
+        except _TooDeep as e:
+            deep = e.token
             diagnostics += _error(text, filename, deep.line, deep.column,
                                   f"nesting deeper than {MAX_NESTING} levels").diagnostics
             offset = deep.start_pos
-        else:
-            try:
-                statements = parser.parse(current)
-                break
-            except UnexpectedInput as e:
-                diagnostics += _syntax_error(e, text, filename).diagnostics
-                offset = _offset_of(e, current)
+        except UnexpectedInput as e:
+            diagnostics += _syntax_error(e, text, filename).diagnostics
+            offset = _offset_of(e, current)
+        finally:
+            _Depth.active = False
         skipped = _blank_statement(current, offset)
         if skipped is None or len(diagnostics) >= MAX_SYNTAX_ERRORS:
             raise SceneError(diagnostics)
@@ -167,9 +197,7 @@ def tokens_of(text: str) -> list[str]:
 
 # --------------------------------------------------------------------------------- errors
 def _error(text: str, filename: str, line: int, col: int, message: str) -> SceneError:
-    lines = text.splitlines()
-    source = lines[line - 1] if 1 <= line <= len(lines) else None
-    return SceneError([Diagnostic(Pos(filename, line, col), message, source)])
+    return SceneError([Diagnostic(Pos(filename, line, col), message, source_line(text, line))])
 
 
 def _describe_terminal(name: str) -> str:
@@ -223,7 +251,7 @@ def _context(state) -> str | None:
                     "LBRACE", "RBRACE", "EQUAL") and len(words) < 3:
                 words.insert(0, stack[j].value)
                 j -= 1
-            return " ".join(words) if words else None
+            return clip(" ".join(words)) if words else None
     return None
 
 
@@ -266,13 +294,13 @@ def _syntax_error(e: UnexpectedInput, text: str, filename: str) -> SceneError:
                       f"write the colour directly, without '{last.value}': "
                       f"for example 'pigment {token.value} ...'")
     if token.type == "NAME" and keywords and not expected & {"NAME"}:
-        what = f"unknown parameter '{token.value}' in {context}" if context else \
-            f"unknown statement '{token.value}'"
+        what = f"unknown parameter {quote(token.value)} in {context}" if context else \
+            f"unknown statement {quote(token.value)}"
         return _error(text, filename, token.line, token.column,
                       what + _did_you_mean(token.value, keywords, context))
     if token.type == "RBRACE" and context is None:
         return _error(text, filename, token.line, token.column, "unmatched '}'")
-    got = f"'{token.value}'"
+    got = quote(token.value)
     if keywords and context and token.type in ("LESSTHAN", "NUMBER", "MINUS"):
         return _error(text, filename, token.line, token.column,
                       f"unexpected value {got} in {context}: parameters are named; expected "

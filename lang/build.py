@@ -7,12 +7,14 @@ import dataclasses
 import difflib
 import gc
 import math
+import os
+import stat
 import sys
 from pathlib import Path
 
 from lang import defaults
-from lang._parser import parse_syntax
-from lang.errors import Diagnostic, SceneError
+from lang._parser import MAX_NESTING, parse_syntax
+from lang.errors import Diagnostic, SceneError, clip, quote
 from lang.evaluate import BUILTINS, EvalError, Poisoned, Vector, evaluate, type_name
 from lang.ir import (Antialias, Box, Camera, Checker, Color, Cone, Csg, Cylinder, Disc,
                      Finish, Gradient, ImageMap, Interior, Light, Material, Matrix, Mesh,
@@ -20,6 +22,7 @@ from lang.ir import (Antialias, Box, Camera, Checker, Color, Cone, Csg, Cylinder
                      SmoothTriangle, Solid, Sphere, Torus, Translate, Triangle)
 from lang.orient import face_camera
 from lang.syntax import Block, Expr, Param, Stmt
+from lang.transform import LOG_MAX_SCALE, LOG_MIN_SCALE, describe_factor, log_add, log_bounds
 
 # Geometry is degenerate when a length falls below this fraction of the sizes involved:
 # a relative test, so a scene in millimetres and one in kilometres are judged alike.
@@ -50,9 +53,136 @@ MAX_IMAGE_SIDE = 1 << 15  # larger images are a typo, not a render
 MAX_AA_SAMPLES = 16
 MAX_AREA_SAMPLES = 64
 
+# Include statements carried out in one scene, counting a file included again each time:
+# a scene of hand-written files includes tens; a file included over and over (each file
+# including the next twice) would otherwise take exponential time.
+MAX_INCLUDES = 1000
+
+# After this many errors the builder stops: the rest are very likely consequences of the
+# first ones, and each costs time (only MAX_ERRORS_SHOWN of them are printed).
+MAX_ERRORS = 1000
+
+# A scene file larger than this is refused before it is read: it bounds the memory one
+# file can take (scene text of this size would take hours to check anyway).
+MAX_SOURCE_BYTES = 256 * 2**20
+
+# Primitives in the scene once every `use` is expanded (a mesh counts its triangles). The
+# IR shares a named object between its uses, but the renderer expands them, at about 1 KB
+# each: this keeps it near 1 GB, and is far above any hand-written scene. Counted without
+# expanding, so a `use` that doubles each level is refused at once.
+MAX_EXPANDED_PRIMITIVES = 1_000_000
+
+
+_MIN_SCALE, _MAX_SCALE = describe_factor(LOG_MIN_SCALE), describe_factor(LOG_MAX_SCALE)
+
 
 class _Failed(Exception):
     """A node could not be built; its diagnostics are already recorded."""
+
+
+class _Stop(Exception):
+    """Checking cannot usefully go on (too many errors, a runaway scene): report now."""
+
+
+class _SourceProblem(Exception):
+    """A scene file that cannot be used: `what` completes "file ..."; `line` and `col`
+    (from 1) are set when the problem is at a place in the file, such as bad UTF-8."""
+
+    def __init__(self, what: str, line: int = 0, col: int = 0, text: str | None = None):
+        super().__init__(what)
+        self.what, self.line, self.col, self.text = what, line, col, text
+
+
+def _file_problem(path: Path, allow_pipe: bool = False) -> str | None:
+    """None if `path` is a regular file (or a link to one; or, with `allow_pipe`, a pipe),
+    else what it is instead."""
+    try:
+        st = os.stat(path)
+    except (FileNotFoundError, NotADirectoryError):
+        return "not found"
+    except ValueError:  # os.stat refuses a NUL character
+        return "not found: its name contains a NUL character"
+    except OSError as e:
+        return f"cannot be opened: {(e.strerror or str(e)).lower()}"
+    if stat.S_ISDIR(st.st_mode):
+        return "is a folder"
+    if not stat.S_ISREG(st.st_mode) and not (allow_pipe and stat.S_ISFIFO(st.st_mode)):
+        return "is not a regular file (a device, pipe or socket)"
+    return None
+
+
+def read_source(path: Path, allow_pipe: bool = False) -> str:
+    """The text of a scene file, or _SourceProblem: checked to be a regular file first (so
+    `/dev/zero` or a pipe is never read; `allow_pipe` admits a pipe, for the file named on
+    the command line, such as `<(generate)`), at most MAX_SOURCE_BYTES, UTF-8, a leading
+    byte order mark dropped."""
+    problem = _file_problem(path, allow_pipe)
+    if problem is not None:
+        raise _SourceProblem(problem)
+    try:  # not blocking: a file swapped for a pipe since the check cannot hang the open
+        fd = os.open(path, os.O_RDONLY | (0 if allow_pipe else getattr(os, "O_NONBLOCK", 0)))
+    except OSError as e:
+        raise _SourceProblem(f"cannot be opened: {(e.strerror or str(e)).lower()}") from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode) and not (allow_pipe and stat.S_ISFIFO(st.st_mode)):
+            raise _SourceProblem("is not a regular file (a device, pipe or socket)")
+        if st.st_size > MAX_SOURCE_BYTES:
+            raise _SourceProblem(f"is too large: {st.st_size:,} bytes, more than the limit "
+                                 f"of {MAX_SOURCE_BYTES:,}")
+        with os.fdopen(fd, "rb", closefd=True) as f:
+            fd = -1
+            data = f.read(MAX_SOURCE_BYTES + 1)
+    except OSError as e:
+        raise _SourceProblem(f"cannot be read: {(e.strerror or str(e)).lower()}") from None
+    finally:
+        if fd >= 0:
+            os.close(fd)
+    if len(data) > MAX_SOURCE_BYTES:
+        raise _SourceProblem(f"is too large: more than the limit of {MAX_SOURCE_BYTES:,} bytes")
+    return decode_source(data)
+
+
+def decode_source(data: bytes) -> str:
+    """Scene bytes as text: UTF-8 with an optional byte order mark, which is dropped (so
+    columns on line 1 count from the first real character). Invalid UTF-8 is a
+    _SourceProblem at the line and column of the first bad byte."""
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        bad = e.start
+        line_start = data.rfind(b"\n", 0, bad) + 1
+        line_end = data.find(b"\n", bad)
+        line = data.count(b"\n", 0, bad) + 1
+        col = len(data[line_start:bad].decode("utf-8")) + 1
+        text = data[line_start:len(data) if line_end < 0 else line_end].decode(
+            "utf-8", "replace").rstrip("\r")
+        raise _SourceProblem(f"is not valid UTF-8: byte 0x{data[bad]:02x} here ({e.reason}); "
+                             "scene files are UTF-8 text", line, col, text) from None
+
+
+@dataclasses.dataclass
+class _Extent:
+    """What a shape or object expands to, counted without expanding it: primitives, levels
+    of objects, and bounds (natural logs) on how far the transforms inside it, combined,
+    shrink (lo) or stretch (hi) a direction and how far they move (move) a point."""
+
+    prims: int
+    depth: int
+    lo: float = 0.0
+    hi: float = 0.0
+    move: float = -math.inf
+
+
+@dataclasses.dataclass
+class _Frame:
+    """A file being run: its statements still to do, its name in positions, its path."""
+
+    statements: object
+    filename: str
+    path: Path | None
 
 
 @dataclasses.dataclass
@@ -65,15 +195,16 @@ class _Binding:
 def build_file(path) -> Scene:
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise SceneError([Diagnostic(Pos(str(path), 0, 0), "file not found")]) from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise SceneError([Diagnostic(Pos(str(path), 0, 0), f"cannot read file: {e}")]) from None
+        text = read_source(path, allow_pipe=True)
+    except _SourceProblem as p:
+        message = "file not found" if p.what == "not found" else f"file {p.what}"
+        raise SceneError([Diagnostic(Pos(str(path), p.line, p.col), message, p.text)]) from None
     return build_scene(text, str(path))
 
 
 def build_scene(text: str, filename: str = "<string>") -> Scene:
+    if text.startswith("\ufeff"):  # a byte order mark: not part of the scene
+        text = text[1:]
     # Parsing allocates millions of small objects that all stay alive: the cyclic garbage
     # collector would scan them over and over for nothing (measured: 40 % of the time).
     enabled = gc.isenabled()
@@ -92,7 +223,12 @@ class _Builder:
         self.diagnostics: list[Diagnostic] = []
         self.env: dict[str, _Binding] = {}
         self.poisoned: set[str] = set()
-        self.include_stack: list[Path] = []
+        self.reported: set[tuple[Pos, str]] = set()
+        self.lines: dict[str, list[str]] = {}
+        self.parsed: dict[Path, tuple[str, object]] = {}  # resolved path -> (name, statements)
+        self.includes = 0
+        self.extents: dict[int, tuple[object, _Extent]] = {}  # id(shape) -> (shape, extent)
+        self.primitives = 0  # in the placed objects, every use expanded
         self.settings: Settings | None = None
         self.settings_pos: Pos | None = None
         self.camera: Camera | None = None
@@ -103,13 +239,25 @@ class _Builder:
 
     # ------------------------------------------------------------------ reporting
     def error(self, pos: Pos, message: str) -> None:
-        text = self.sources.get(pos.file)
         line = None
-        if text is not None and pos.line >= 1:
-            lines = text.splitlines()
+        if pos.file in self.sources and pos.line >= 1:
+            lines = self.lines.get(pos.file)
+            if lines is None:
+                lines = self.lines[pos.file] = self.sources[pos.file].split("\n")
             if pos.line <= len(lines):
-                line = lines[pos.line - 1]
-        self.diagnostics.append(Diagnostic(pos, message, line))
+                line = lines[pos.line - 1].removesuffix("\r")
+        self.add(Diagnostic(pos, message, line))
+
+    def add(self, d: Diagnostic) -> None:
+        """Record a diagnostic once (a file included twice repeats its errors), and stop
+        after MAX_ERRORS."""
+        key = (d.pos, d.message)
+        if key in self.reported:
+            return
+        self.reported.add(key)
+        self.diagnostics.append(d)
+        if len(self.diagnostics) >= MAX_ERRORS:
+            raise _Stop
 
     def fail(self, pos: Pos, message: str):
         self.error(pos, message)
@@ -120,7 +268,10 @@ class _Builder:
 
     # ------------------------------------------------------------------ top level
     def build(self, text: str) -> Scene:
-        self._run_file(text, self.filename)
+        try:
+            self.run(text)
+        except _Stop:
+            raise SceneError(self.diagnostics, stopped=True) from None
         if self.diagnostics:
             raise SceneError(self.diagnostics)
         camera = self.camera or Camera(**defaults.CAMERA)
@@ -131,23 +282,43 @@ class _Builder:
                       pos=Pos(self.filename, 1, 1))
         return scene
 
-    def _run_file(self, text: str, filename: str) -> None:
-        self.sources[filename] = text
-        try:
-            statements = parse_syntax(text, filename)
-        except SceneError as e:
-            self.diagnostics.extend(e.diagnostics)
+    def run(self, text: str) -> None:
+        """Run the main file and everything it includes. Included files are a stack of
+        frames, not recursion, so a chain of includes of any length is no deeper here."""
+        filename = self.filename
+        here = None if filename.startswith("<") else Path(filename).resolve()
+        statements = self.parse(text, filename)
+        if statements is None:
             return
-        for stmt in statements:
+        frames = [_Frame(iter(statements), filename, here)]
+        while frames:
+            frame = frames[-1]
+            stmt = next(frame.statements, None)
+            if stmt is None:
+                frames.pop()
+                continue
             try:
-                self.statement(stmt, filename)
+                if isinstance(stmt, Stmt) and stmt.kind == "include":
+                    new = self.include(stmt, frame, frames)
+                    if new is not None:
+                        frames.append(new)
+                else:
+                    self.statement(stmt, frame.filename)
             except _Failed:
                 pass
 
+    def parse(self, text: str, filename: str):
+        """The file's statements, or None when it has syntax errors (recorded)."""
+        self.sources[filename] = text
+        try:
+            return parse_syntax(text, filename)
+        except SceneError as e:
+            for d in e.diagnostics:
+                self.add(d)
+            return None
+
     def statement(self, stmt, filename: str) -> None:
         if isinstance(stmt, Stmt):
-            if stmt.kind == "include":
-                return self.include(stmt, filename)
             if stmt.kind == "let":
                 name, expr = stmt.value
                 self.check_new_name(name, stmt.name_pos)
@@ -196,38 +367,66 @@ class _Builder:
         elif stmt.kind == "light":
             self.lights.append(self.build_light(stmt))
         else:
-            self.objects.append(self.object(stmt))
+            obj = self.object(stmt)
+            total = self.primitives + self.extent(obj.shape).prims
+            if total > MAX_EXPANDED_PRIMITIVES:
+                self.error(stmt.pos, f"too many primitives: this brings the scene to {total:,} "
+                           "once every 'use' is expanded, more than the limit of "
+                           f"{MAX_EXPANDED_PRIMITIVES:,}")
+                raise _Stop
+            self.primitives = total
+            self.objects.append(obj)
 
-    def include(self, stmt: Stmt, filename: str) -> None:
+    def include(self, stmt: Stmt, frame: _Frame, frames: list[_Frame]) -> _Frame | None:
+        """The frame that runs the included file, or None when it has syntax errors. Each
+        file is read and parsed once; including it again runs the same statements again."""
+        name, filename = stmt.value[0], frame.filename
+        if "\0" in name:
+            self.fail(stmt.pos, "include path contains a NUL character")
         base = Path(filename).parent if not filename.startswith("<") else Path.cwd()
-        path = (base / stmt.value[0]).resolve()
-        here = Path(filename).resolve() if not filename.startswith("<") else None
-        chain = self.include_stack or ([here] if here else [])
-        if path in chain or path == here:
-            names = [p.name for p in chain[chain.index(path):]] if path in chain else [path.name]
-            self.fail(stmt.pos, "include cycle: " + " -> ".join(names + [path.name]))
-        if not path.is_file():
-            self.fail(stmt.pos, f"include file not found: '{stmt.value[0]}'")
         try:
-            text = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as e:
-            self.fail(stmt.pos, f"cannot read include file '{stmt.value[0]}': {e}")
-        display = str(Path(filename).parent / stmt.value[0]) if not filename.startswith("<") \
-            else stmt.value[0]
-        if not self.include_stack and here:
-            self.include_stack.append(here)
-        self.include_stack.append(path)
-        try:
-            self._run_file(text, display)
-        finally:
-            self.include_stack.pop()
+            path = (base / name).resolve()
+        except (OSError, ValueError, RuntimeError) as e:
+            self.fail(stmt.pos, f"include file {quote(name)} cannot be opened: "
+                      f"{(getattr(e, 'strerror', None) or str(e)).lower()}")
+        chain = [f.path for f in frames if f.path is not None]
+        if path in chain:
+            names = [clip(p.name) for p in chain[chain.index(path):]]
+            self.fail(stmt.pos, "include cycle: " + " -> ".join(names + [clip(path.name)]))
+        self.includes += 1
+        if self.includes > MAX_INCLUDES:
+            self.error(stmt.pos, f"more than {MAX_INCLUDES} includes (counting a file "
+                       "included again each time): is a file included over and over?")
+            raise _Stop
+        if path not in self.parsed:
+            display = str(Path(filename).parent / name) if not filename.startswith("<") \
+                else name
+            try:
+                text = read_source(path)
+            except _SourceProblem as p:
+                if p.line:  # a problem inside the file: show it there, once
+                    self.parsed[path] = (display, None)
+                    self.add(Diagnostic(Pos(display, p.line, p.col), f"file {p.what}", p.text))
+                    raise _Failed from None
+                if p.what == "not found":
+                    self.fail(stmt.pos, f"include file not found: {quote(name)}")
+                self.fail(stmt.pos, f"include file {quote(name)} {p.what}")
+            self.parsed[path] = (display, self.parse(text, display))
+        display, statements = self.parsed[path]
+        if statements is None:
+            return None
+        return _Frame(iter(statements), display, path)
 
     # ------------------------------------------------------------------ names
     def check_new_name(self, name: str, pos: Pos) -> None:
         if name in BUILTINS:
-            self.fail(pos, f"'{name}' is built in and cannot be redefined")
+            self.fail(pos, f"{quote(name)} is built in and cannot be redefined")
         if name in self.env:
-            self.fail(pos, f"'{name}' is already defined (at {self.at(self.env[name].pos)})")
+            first = self.env[name].pos
+            if first == pos:  # the very same statement, run again
+                self.fail(pos, f"{quote(name)} is defined twice by this same line: "
+                          f"{quote(Path(pos.file).name)} is included more than once")
+            self.fail(pos, f"{quote(name)} is already defined (at {self.at(first)})")
         if name in self.poisoned:
             raise _Failed
 
@@ -239,9 +438,9 @@ class _Builder:
             values = [n for n, v in self.env.items() if v.kind == "value"] + list(BUILTINS)
             close = difflib.get_close_matches(name, values, n=1)
             hint = f"; did you mean '{close[0]}'?" if close else ""
-            raise EvalError(pos, f"undefined name '{name}'{hint}")
+            raise EvalError(pos, f"undefined name {quote(name)}{hint}")
         if b.kind != "value":
-            raise EvalError(pos, f"'{name}' is {'a material' if b.kind == 'material' else 'an object'}, not a value")
+            raise EvalError(pos, f"{quote(name)} is {'a material' if b.kind == 'material' else 'an object'}, not a value")
         return b.value
 
     def _lookup(self, kind: str, name: str, pos: Pos):
@@ -251,7 +450,7 @@ class _Builder:
         if b is None and name in self.poisoned:
             raise _Failed
         if b is not None:
-            self.fail(pos, f"'{name}' is {'a value' if b.kind == 'value' else 'a ' + b.kind}, not {'an' if kind == 'object' else 'a'} {kind}")
+            self.fail(pos, f"{quote(name)} is {'a value' if b.kind == 'value' else 'a ' + b.kind}, not {'an' if kind == 'object' else 'a'} {kind}")
         known = [n for n, v in self.env.items() if v.kind == kind]
         close = difflib.get_close_matches(name, known, n=1)
         if close:
@@ -260,7 +459,7 @@ class _Builder:
             hint = f"; defined {kind}s: " + ", ".join(known)
         else:
             hint = f"; no {kind}s are defined"
-        self.fail(pos, f"{kind} '{name}' is not defined{hint}")
+        self.fail(pos, f"{kind} {quote(name)} is not defined{hint}")
 
     def lookup_material(self, name: str, pos: Pos) -> Material:
         return self._lookup("material", name, pos)
@@ -377,6 +576,15 @@ class _Builder:
 
     def string(self, p: Param) -> str:
         return self.value(p)
+
+    def check_file(self, pos: Pos, what: str, name: str, path: Path) -> None:
+        """A file the scene names (an image, a mesh) must be a regular file."""
+        problem = "not found: its name contains a NUL character" if "\0" in name else \
+            _file_problem(path)
+        if problem == "not found":
+            self.fail(pos, f"{what} file not found: {quote(name)}")
+        if problem is not None:
+            self.fail(pos, f"{what} file {quote(name)} {problem}")
 
     # ------------------------------------------------------------------ settings, camera
     def build_settings(self, block: Block) -> Settings:
@@ -528,6 +736,7 @@ class _Builder:
             return Solid(self.color(p), pos=body.pos)
         transforms = tuple(self.transform(t) for t in body.items
                            if isinstance(t, Param) and t.name in TRANSFORMS)
+        self.scan_transforms(transforms, _Extent(0, 0), check=True)  # the renderer inverts them
         if body.kind == "checker":
             if body.args:
                 even, odd = (self.build_pigment(a) for a in body.args)
@@ -547,8 +756,7 @@ class _Builder:
         self.require(body, ps, ("file",), "image_map")
         name = self.string(ps["file"])
         path = (Path(body.pos.file).parent / name) if not body.pos.file.startswith("<") else Path(name)
-        if not path.is_file():
-            self.fail(ps["file"].args[0].pos, f"image file not found: '{name}'")
+        self.check_file(ps["file"].args[0].pos, "image", name, path)
         interp = str(self.value(ps["interpolate"])) if "interpolate" in ps else "nearest"
         once = self.flag(ps["once"]) if "once" in ps else False
         return ImageMap(str(path.resolve()), interp, once, transforms, pos=body.pos)
@@ -659,7 +867,91 @@ class _Builder:
             material = self.material_block(mats[0])
         if overrides:
             material = self.material_items(overrides, material or defaults.MATERIAL, kind)
-        return Object(shape, material, tuple(transforms), inverse, no_shadow, name, pos=block.pos)
+        obj = Object(shape, material, tuple(transforms), inverse, no_shadow, name, pos=block.pos)
+        if isinstance(shape, Csg) and kind != "use":
+            self.check_children(block, shape)
+        self.object_extent(obj, check=True)
+        return obj
+
+    # ------------------------------------------------------------------ expanded size
+    def extent(self, shape) -> _Extent:
+        """What `shape` expands to; computed once per shape, which every use shares."""
+        hit = self.extents.get(id(shape))
+        if hit is not None:
+            return hit[1]
+        if isinstance(shape, Csg):
+            kids = [self.object_extent(c) for c in shape.children]
+            e = _Extent(sum(k.prims for k in kids), max(k.depth for k in kids),
+                        min(0.0, *(k.lo for k in kids)), max(0.0, *(k.hi for k in kids)),
+                        max(k.move for k in kids))
+        else:
+            lo = hi = 0.0  # the frame the renderer places the primitive in
+            if isinstance(shape, (Cylinder, Cone)):
+                axis = _log(_length(_sub(shape.cap, shape.base)))
+                r = _log(shape.radius) if isinstance(shape, Cylinder) else 0.0
+                lo, hi = min(0.0, axis, r), max(0.0, axis, r)
+            prims = len(shape.faces) if isinstance(shape, Mesh) and shape.faces else 1
+            e = _Extent(prims, 0, lo, hi)
+        self.extents[id(shape)] = (shape, e)
+        return e
+
+    def check_children(self, block: Block, shape: Csg) -> None:
+        """A CSG object may hold at most MAX_EXPANDED_PRIMITIVES primitives, and objects
+        MAX_NESTING deep, every use expanded: the error is at the child that crosses."""
+        total = 0
+        for child in shape.children:
+            e = self.extent(child.shape)
+            total += e.prims
+            if total > MAX_EXPANDED_PRIMITIVES:
+                self.fail(child.pos, f"too many primitives: this brings {block.kind} to "
+                          f"{total:,} once every 'use' is expanded, more than the limit of "
+                          f"{MAX_EXPANDED_PRIMITIVES:,}")
+            if e.depth + 2 > MAX_NESTING:
+                self.fail(child.pos, f"nesting deeper than {MAX_NESTING} levels once every "
+                          f"'use' is expanded: objects {e.depth + 2} levels deep here")
+
+    def object_extent(self, obj: Object, check: bool = False) -> _Extent:
+        """The extent of an object: its shape's, under its transforms. With `check`, a
+        combined transform beyond MIN_TRANSFORM_SCALE or MAX_TRANSFORM_SCALE is an error
+        at the transform that crosses the limit (or at the object, for its frame)."""
+        inner = self.extent(obj.shape)
+        if check and (inner.lo < LOG_MIN_SCALE or inner.hi > LOG_MAX_SCALE):
+            thin = inner.lo < LOG_MIN_SCALE
+            self.fail(obj.pos, f"{_kind(obj.shape)} is too {'thin' if thin else 'large'} to "
+                      "render: its radius or length is about "
+                      f"{describe_factor(inner.lo if thin else inner.hi)}, beyond the limits "
+                      f"{_MIN_SCALE} to {_MAX_SCALE} of the renderer's transforms")
+        lo, hi, move = self.scan_transforms(obj.transforms, inner, check)
+        return _Extent(inner.prims, inner.depth + 1, lo, hi, move)
+
+    def scan_transforms(self, transforms, inner: _Extent, check: bool):
+        """Bounds (lo, hi, move) on `transforms` applied, in the order written, to what
+        `inner` bounds; with `check`, every prefix must stay within the limits, and the
+        first transform that crosses one is the error."""
+        lo = hi = 0.0
+        move = -math.inf
+        out_lo, out_hi, out_move = inner.lo, inner.hi, inner.move
+        for t in transforms:
+            t_lo, t_hi, t_move = log_bounds(t)
+            move = log_add(t_hi + move, t_move)  # |T p + t| <= |T| |p| + |t|
+            lo, hi = lo + t_lo, hi + t_hi
+            out_lo, out_hi = lo + inner.lo, hi + inner.hi
+            out_move = log_add(hi + inner.move, move)
+            if not check:
+                continue
+            name = type(t).__name__.lower()
+            if out_lo < LOG_MIN_SCALE:
+                self.fail(t.pos, f"'{name}' makes the combined transform singular: it shrinks "
+                          f"some direction by a factor of about {describe_factor(out_lo)}, "
+                          f"below the limit {_MIN_SCALE}, so the renderer cannot invert it")
+            if out_hi > LOG_MAX_SCALE:
+                self.fail(t.pos, f"'{name}' makes the combined transform too large: it "
+                          "stretches some direction by a factor of about "
+                          f"{describe_factor(out_hi)}, beyond the limit {_MAX_SCALE}")
+            if out_move > LOG_MAX_SCALE:
+                self.fail(t.pos, f"'{name}' makes the combined transform move points by about "
+                          f"{describe_factor(out_move)}, beyond the limit {_MAX_SCALE}")
+        return out_lo, out_hi, out_move
 
     def material_block(self, block: Block) -> Material:
         if block.kind == "material_ref":
@@ -772,8 +1064,7 @@ class _Builder:
                     self.fail(ps[other].pos, f"a mesh takes either 'file' or '{other}', not both")
             name = self.string(ps["file"])
             path = Path(b.pos.file).parent / name if not b.pos.file.startswith("<") else Path(name)
-            if not path.is_file():
-                self.fail(ps["file"].args[0].pos, f"mesh file not found: '{name}'")
+            self.check_file(ps["file"].args[0].pos, "mesh", name, path)
             return Mesh(file=str(path.resolve()), pos=b.pos)
         self.require(b, ps, ("vertices", "faces"), "mesh")
         verts = tuple(self.vec3(ps["vertices"], i) for i in range(len(ps["vertices"].args)))
@@ -816,10 +1107,11 @@ class _Builder:
         if not isinstance(v, Vector) or len(v.v) != 12:
             self.fail(p.args[0].pos, f"'matrix' expects 12 numbers <m00, m01, ..., m32>, got {type_name(v)}")
         m = v.v
-        det = (m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6])
-               + m[2] * (m[3] * m[7] - m[4] * m[6]))
-        scale = max(abs(c) for c in m[:9]) ** 3
-        if abs(det) <= DEGENERATE_REL * scale:
+        size = max(abs(c) for c in m[:9])  # judged at unit size: no overflow, and relative
+        n = [c / size for c in m[:9]] if size > 0.0 else m[:9]
+        det = (n[0] * (n[4] * n[8] - n[5] * n[7]) - n[1] * (n[3] * n[8] - n[5] * n[6])
+               + n[2] * (n[3] * n[7] - n[4] * n[6]))
+        if abs(det) <= DEGENERATE_REL:
             self.fail(p.args[0].pos, "'matrix' is singular: it cannot be inverted")
         return Matrix(m, pos=p.pos)
 
@@ -852,6 +1144,10 @@ def _cross(a, b):
 
 def _length(a) -> float:
     return math.hypot(a[0], a[1], a[2])
+
+
+def _log(x: float) -> float:
+    return math.log(x) if x > 0.0 else -math.inf
 
 
 # A vector this close to unit length is kept as it is, so that normalising is idempotent and

@@ -55,3 +55,66 @@ def compose(transforms) -> Mat4:
     for t in transforms:
         m = matmul(matrix_of(t), m)
     return m
+
+
+# ------------------------------------------------------------------ limits on transforms
+# The renderer inverts every primitive's combined transform (its transforms and those of
+# every object around it, and the frame it places a cylinder or cone in) in float64, and
+# refuses one whose determinant is 0 (renderer/pack.py). The builder refuses, at the
+# transform that crosses them, combinations that could come near that:
+#
+# No direction may shrink by more than this: the determinant then stays above
+# MIN_TRANSFORM_SCALE ** 3 = 1e-300, inside float64's range (about 1e-308), so the inverse
+# exists; no real scene shrinks by more than 1e-20.
+MIN_TRANSFORM_SCALE = 1e-100
+# No direction may stretch by more than this, and no translation reach further: the matrix,
+# its inverse and the points it moves stay finite (float64 ends near 1.8e308).
+MAX_TRANSFORM_SCALE = 1e100
+
+LOG_MIN_SCALE = math.log(MIN_TRANSFORM_SCALE)
+LOG_MAX_SCALE = math.log(MAX_TRANSFORM_SCALE)
+
+
+def _log(x: float) -> float:
+    return math.log(x) if x > 0.0 else -math.inf
+
+
+def log_add(a: float, b: float) -> float:
+    """log(e^a + e^b), without overflow."""
+    if a < b:
+        a, b = b, a
+    if b == -math.inf:
+        return a
+    return a + math.log1p(math.exp(b - a))
+
+
+def log_bounds(t: Transform) -> tuple[float, float, float]:
+    """(log of the least factor by which `t` shrinks a direction, log of the greatest by
+    which it stretches one, log of the length of its translation), computed without
+    overflow: bounds that compose by adding, whatever the values."""
+    if isinstance(t, Translate):
+        return 0.0, 0.0, _log(math.hypot(*t.v))
+    if isinstance(t, Rotate):
+        return 0.0, 0.0, -math.inf
+    if isinstance(t, Scale):
+        a = [abs(c) for c in t.v]
+        return _log(min(a)), _log(max(a)), -math.inf
+    if isinstance(t, Matrix):
+        import numpy as np
+        m = t.m
+        linear = np.array(m[:9], dtype=np.float64).reshape(3, 3)
+        size = float(np.abs(linear).max())
+        move = max(abs(c) for c in m[9:])
+        log_move = _log(move) + _log(math.hypot(*(c / move for c in m[9:]))) if move else -math.inf
+        if size == 0.0:
+            return -math.inf, -math.inf, log_move
+        s = np.linalg.svd(linear / size, compute_uv=False)  # singular values, largest first
+        return _log(size) + _log(float(s[-1])), _log(size) + _log(float(s[0])), log_move
+    raise TypeError(t)
+
+
+def describe_factor(log_x: float) -> str:
+    """A factor given by its natural log, for a message: '1e-110'."""
+    if log_x == -math.inf:
+        return "0"
+    return f"1e{log_x / math.log(10.0):.0f}"
