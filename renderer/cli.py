@@ -34,8 +34,10 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--ids", metavar="IDS.exr",
                    help="also write the object-id buffer (for `whitted compare --ids`)")
-    p.add_argument("--kernel", choices=("auto", "all"), default="auto",
-                   help="'auto': compile only the features the scene uses (default)")
+    p.add_argument("--kernel", choices=("auto", "exact", "all"), default="auto",
+                   help="'auto' (default): the scene's own kernel, or a compiled one with "
+                        "more features when compiling would not repay itself; 'exact': "
+                        "always the scene's own; 'all': the all-features kernel")
     p.set_defaults(func=run, fast_exit=True)  # every output is closed when run returns
     return p
 

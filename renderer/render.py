@@ -127,14 +127,93 @@ class _Progress:
             sys.stderr.flush()
 
 
+SUPERSET_SLOWDOWN = 2.0  # the all-features kernel renders 1.1-2.9x slower than an exact one
+PROBE_ROWS = 8  # rows a superset kernel renders to estimate the whole render's time
+
+
+def _warm(K, S, csg_leaves, aa, buffers):
+    """Call the entry points `aa` needs over zero rows: compiles or loads them. Returns them."""
+    rgb, alpha_, ids, counters, corners = buffers
+    method, n = aa.method, max(1, int(aa.samples))
+    if method == "adaptive":
+        K.corner_rows(S, 0, 0, K.make_work(S, csg_leaves), corners, counters)
+        K.adaptive_rows(S, 0, 0, max(1, aa.depth), aa.threshold, K.make_work(S, csg_leaves),
+                        corners, rgb, alpha_, ids, counters)
+        return K.corner_rows, K.adaptive_rows
+    K.render_rows(S, 0, 0, n if method != "none" else 1, method == "pov", False, 0.0,
+                  K.make_work(S, csg_leaves, n), rgb, rgb, alpha_, ids, counters)
+    return (K.render_rows,)
+
+
+def _probe(K, S, csg_leaves, aa, buffers, nthreads) -> float:
+    """Estimated seconds for K to render the whole image: PROBE_ROWS evenly spaced rows
+    rendered on one thread, scaled. The buffers are cleared afterwards."""
+    rgb, alpha_, ids, counters, corners = buffers
+    height = rgb.shape[0]
+    method, n = aa.method, max(1, int(aa.samples))
+    rows = sorted(set(np.linspace(0, height - 1, min(PROBE_ROWS, height)).astype(int)))
+    t = time.perf_counter()
+    for j in rows:
+        if method == "adaptive":
+            r1 = min(j + 2, height + 1)
+            K.corner_rows(S, j, r1, K.make_work(S, csg_leaves), corners, counters[j:r1])
+            K.adaptive_rows(S, j, j + 1, max(1, aa.depth), aa.threshold,
+                            K.make_work(S, csg_leaves), corners, rgb, alpha_, ids,
+                            counters[j:j + 1])
+        else:
+            first_n = 1 if method == "none" or (method == "pov" and aa.threshold > 0) else n
+            K.render_rows(S, j, j + 1, first_n, method == "pov", False, 0.0,
+                          K.make_work(S, csg_leaves, n), rgb, rgb, alpha_, ids,
+                          counters[j:j + 1])
+    elapsed = time.perf_counter() - t
+    for b in buffers:
+        if b is not None:
+            b.fill(0)
+    ids.fill(-1)
+    return elapsed * height / len(rows) / max(1, min(nthreads, height))
+
+
+def _choose_kernel(S, csg_leaves, flags, group, kernel, aa, buffers, nthreads, times):
+    """(flags of the kernel to render with, None for all; how it was chosen; why).
+
+    'all' and 'exact' are what they say. 'auto': the scene's exact kernel when it is
+    compiled; else a compiled kernel with more features, when the render is short enough
+    that compiling the exact one would not repay itself: the superset renders a few rows
+    (the probe) to estimate its render time E, and the exact kernel is compiled now only
+    when E * (1 - 1/SUPERSET_SLOWDOWN) exceeds what a compile costs here (measured,
+    specialise.compile_estimate). Either kernel gives the same image bit for bit."""
+    if kernel == "all":
+        return None, "all", "asked for the all-features kernel"
+    if kernel == "exact" or specialise.is_ready(flags, group):
+        return flags, "exact", "the scene's own kernel"
+    superset = specialise.ready_superset(flags, group)
+    if superset is None:
+        return flags, "exact", "no compiled kernel has the scene's features: compiling its own"
+    t = time.perf_counter()
+    K = specialise.kernel_module(superset)
+    _warm(K, S, csg_leaves, aa, buffers)
+    estimate = _probe(K, S, csg_leaves, aa, buffers, nthreads)
+    times["probe"] = time.perf_counter() - t
+    compile_s = specialise.compile_estimate(group)
+    gain = estimate * (1.0 - 1.0 / SUPERSET_SLOWDOWN)
+    why = (f"a compiled kernel with more features renders in about {estimate:.2f} s; its own "
+           f"kernel would save about {gain:.2f} s for a compile of about {compile_s:.1f} s")
+    if gain > compile_s:
+        return flags, "exact", why + ": compiling it now"
+    return superset, "superset", (why + ": served by the compiled one; its own compiles "
+                                  "in the background for the next run")
+
+
 def render(scene: ir.Scene | str | os.PathLike, width: int | None = None, height: int | None = None,
            antialias: ir.Antialias | None = None, threads: int | None = None,
            alpha: bool = False, kernel: str = "auto", progress: bool = False) -> Image:
     """Render a scene (a parsed `lang.ir.Scene`, or the path of a .scene file) to an `Image`
     (linear float32 RGB, alpha, object ids, and `.stats`).
 
-    width/height/antialias override the scene's settings. `kernel='auto'` compiles only
-    the features the scene uses; `'all'` uses the all-features kernel. `alpha=True` makes
+    width/height/antialias override the scene's settings. `kernel='auto'` renders with the
+    scene's own kernel, or a compiled one with more features when compiling would not repay
+    itself (`_choose_kernel`); `'exact'` always the scene's own (compiling it if need be);
+    `'all'` the all-features kernel. `alpha=True` makes
     pixels where the camera sees nothing transparent black (POV-Ray's +UA).
     """
     if isinstance(scene, (str, os.PathLike)):  # a path: parse it (SceneError on problems)
@@ -144,8 +223,8 @@ def render(scene: ir.Scene | str | os.PathLike, width: int | None = None, height
         raise TypeError(f"render() takes a lang.ir.Scene (from lang.parse_file or "
                         f"lang.parse_text) or a path to a .scene file, not "
                         f"{type(scene).__name__}")
-    if kernel not in ("auto", "all"):
-        raise ValueError(f"kernel must be 'auto' or 'all', got {kernel!r}")
+    if kernel not in ("auto", "exact", "all"):
+        raise ValueError(f"kernel must be 'auto', 'exact' or 'all', got {kernel!r}")
     width, height = image_size(scene.settings, width, height)
     if width < 1 or height < 1:
         raise ValueError(f"image size must be positive, got {width}x{height}")
@@ -161,39 +240,43 @@ def render(scene: ir.Scene | str | os.PathLike, width: int | None = None, height
     csg_leaves = P.max_csg_leaves(S)
     times["pack"] = time.perf_counter() - t
 
-    t = time.perf_counter()
-    flags = specialise.flags_for(S)
-    K = specialise.kernel_module(None if kernel == "all" else flags)  # None: every feature
-    names = specialise.feature_names(flags if kernel == "auto" else
-                                     {k: True for k in specialise.FLAGS})
     rgb = np.zeros((height, width, 3), np.float64)
     alpha_ = np.zeros((height, width), np.float64)
     ids = np.full((height, width), -1, np.int32)
     counters = _counter_rows(height + 1)
     method, n = aa.method, max(1, int(aa.samples))
     corners = np.zeros((height + 1, width + 1, 4)) if method == "adaptive" else None
+    buffers = (rgb, alpha_, ids, counters, corners)
+    nthreads = _default_threads()
+    if threads:
+        nthreads = max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS))
+
+    flags = specialise.flags_for(S)
+    group = specialise.group_of(method)
+    chosen, served, decision = _choose_kernel(S, csg_leaves, flags, group, kernel, aa,
+                                              buffers, nthreads, times)
+    K = specialise.kernel_module(chosen)
+    names = specialise.feature_names(chosen or specialise.ALL_FLAGS)
+    t = time.perf_counter()
     # Calls over zero rows compile the kernels without rendering (timed as "compile"); on a
     # terminal, a compile that takes a while says so while it runs.
     note = _CompileNote(names, progress)
     try:
-        if method == "adaptive":
-            entries = (K.corner_rows, K.adaptive_rows)
-            K.corner_rows(S, 0, 0, K.make_work(S, csg_leaves), corners, counters)
-            K.adaptive_rows(S, 0, 0, max(1, aa.depth), aa.threshold,
-                            K.make_work(S, csg_leaves), corners, rgb, alpha_, ids, counters)
-        else:
-            entries = (K.render_rows,)
-            K.render_rows(S, 0, 0, n if method != "none" else 1, method == "pov", False, 0.0,
-                          K.make_work(S, csg_leaves, n), rgb, rgb, alpha_, ids, counters)
+        entries = _warm(K, S, csg_leaves, aa, buffers)
     finally:
         note.close()
     times["compile"] = time.perf_counter() - t
     # Numba's own record: a signature it did not find in its disk cache was compiled now.
     compiled_now = any(f.stats.cache_misses for f in entries)
+    specialise.mark_ready(chosen, group, times["compile"] if compiled_now else None)
+    if served == "superset":
+        specialise.compile_in_background(flags, group)  # the exact kernel, for next time
+    elif compiled_now and kernel == "auto" and not specialise.is_ready(
+            specialise.ALL_FLAGS, group):
+        # After a compile, the all-features kernel is compiled for later scenes, so that a
+        # new feature set is served at once instead of waiting for its own compile.
+        specialise.compile_in_background(None, group)
 
-    nthreads = _default_threads()
-    if threads:
-        nthreads = max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS))
     # One pass over the whole image, or bands of rows to keep a progress bar live.
     band = max(8, height // 40) if progress else height + 1
     pool = ThreadPoolExecutor(nthreads) if nthreads > 1 else None
@@ -253,7 +336,8 @@ def render(scene: ir.Scene | str | os.PathLike, width: int | None = None, height
         np.nan_to_num(rgb, copy=False, nan=0.0, posinf=FLOAT32_MAX, neginf=-FLOAT32_MAX)
         np.clip(rgb, -FLOAT32_MAX, FLOAT32_MAX, out=rgb)
     info.update(width=width, height=height, antialias=method, features=names,
-                kernel=K.__name__, kernel_compiled=bool(compiled_now), threads=int(threads or nthreads), times=times)
+                kernel=K.__name__, kernel_compiled=bool(compiled_now), kernel_served=served,
+                kernel_decision=decision, threads=int(threads or nthreads), times=times)
     if not alpha:
         np.clip(alpha_, 0.0, 1.0, out=alpha_)
     return Image(rgb.astype(np.float32), alpha_.astype(np.float32), ids, stats=info)

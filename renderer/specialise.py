@@ -134,11 +134,26 @@ def _prune(d: Path) -> None:
     """Drop the least recently used generated kernels (and Numba's files for them)."""
     mods = sorted(d.glob("whitted_kernel_*.py"), key=lambda p: p.stat().st_mtime, reverse=True)
     for old in mods[KEEP_KERNELS:]:
-        for f in [old, *(d / "__pycache__").glob(old.stem + ".*")]:
+        for f in [old, *(d / "__pycache__").glob(old.stem + ".*"), *d.glob(old.stem + ".*")]:
             try:
                 f.unlink()
             except OSError:
                 pass  # another process got there first
+
+
+ALL_FLAGS = {k: True for k in FLAGS}
+
+
+def _block(flags: dict[str, bool]) -> str:
+    return "# --- FEATURE FLAGS BEGIN (generated) ---\n" + "".join(
+        f"{k} = {bool(flags[k])}\n" for k in FLAGS) + "# --- FEATURE FLAGS END ---"
+
+
+def kernel_name(flags: dict[str, bool] | None = None) -> str:
+    """The module name of the kernel for `flags`: a hash of the sources and the flags."""
+    block = _block(ALL_FLAGS if flags is None else flags)
+    return "whitted_kernel_" + hashlib.sha256((_sources_digest() + block).encode()
+                                              ).hexdigest()[:20]
 
 
 def kernel_module(flags: dict[str, bool] | None = None):
@@ -146,15 +161,13 @@ def kernel_module(flags: dict[str, bool] | None = None):
     always the generated copy, never `renderer.kernel` itself: Numba's cache of a static
     module would not notice a change in the constants it imports."""
     if flags is None:
-        flags = {k: True for k in FLAGS}
-    text = _TEMPLATE.read_text()
-    block = "# --- FEATURE FLAGS BEGIN (generated) ---\n" + "".join(
-        f"{k} = {bool(flags[k])}\n" for k in FLAGS) + "# --- FEATURE FLAGS END ---"
-    text = _BLOCK.sub(block, text, count=1)
-    key = hashlib.sha256((_sources_digest() + block).encode()).hexdigest()[:20]
+        flags = ALL_FLAGS
+    block = _block(flags)
+    text = _BLOCK.sub(block, _TEMPLATE.read_text(), count=1)
+    name = kernel_name(flags)
+    key = name.rsplit("_", 1)[1]
     if key in _loaded:
         return _loaded[key]
-    name = f"whitted_kernel_{key}"
     path = cache_dir() / f"{name}.py"
     if not path.exists() or path.read_text() != text:
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
@@ -169,3 +182,136 @@ def kernel_module(flags: dict[str, bool] | None = None):
     spec.loader.exec_module(mod)
     _loaded[key] = mod
     return mod
+
+
+# ---------------------------------------------------------------------- serving a kernel
+# A kernel compiled once is recorded as ready (`NAME.GROUP.ready`, beside its module) for
+# its entry points: "rows" (render_rows: no anti-aliasing, grid, pov) or "adaptive"
+# (corner_rows and adaptive_rows). A ready kernel whose flags include all of a scene's
+# renders it with the same image bit for bit (every flag only adds code that the scene's
+# data never reaches; tests/test_kernel_serving.py checks it), so a scene whose exact kernel
+# is not compiled yet need not wait for it.
+GROUPS = ("rows", "adaptive")
+DEFAULT_COMPILE_S = 15.0  # a compile's cost before any has been measured on this machine
+
+
+def group_of(method: str) -> str:
+    return "adaptive" if method == "adaptive" else "rows"
+
+
+def _ready_path(name: str, group: str) -> Path:
+    return cache_dir() / f"{name}.{group}.ready"
+
+
+def mark_ready(flags: dict[str, bool] | None, group: str, compile_s: float | None) -> None:
+    """Record that the kernel for `flags` is compiled (in Numba's disk cache) for `group`;
+    `compile_s`: how long its compile took, when it was compiled now."""
+    import json
+    flags = ALL_FLAGS if flags is None else flags
+    path = _ready_path(kernel_name(flags), group)
+    old = {}
+    if path.exists():
+        try:
+            old = json.loads(path.read_text())
+        except (OSError, ValueError):
+            pass
+    info = {"flags": [k for k in FLAGS if flags[k]],
+            "numba_cache_dir": os.environ.get("NUMBA_CACHE_DIR", ""),
+            "compile_s": compile_s if compile_s is not None else old.get("compile_s")}
+    tmp = path.with_suffix(f".{os.getpid()}.tmp")
+    try:
+        tmp.write_text(json.dumps(info))
+        os.replace(tmp, path)
+    except OSError:  # a read-only cache: the kernel is served, only not recorded
+        tmp.unlink(missing_ok=True)
+
+
+def _ready_kernels(group: str):
+    """(name, flags, info) of every kernel recorded ready for `group` with today's sources
+    and Numba cache folder; stale records (other sources) are dropped."""
+    import json
+    here = os.environ.get("NUMBA_CACHE_DIR", "")
+    for path in cache_dir().glob(f"whitted_kernel_*.{group}.ready"):
+        try:
+            info = json.loads(path.read_text())
+            flags = {k: k in info["flags"] for k in FLAGS}
+        except (OSError, ValueError, KeyError, TypeError):
+            continue
+        name = path.name.split(".", 1)[0]
+        if kernel_name(flags) != name or not (cache_dir() / f"{name}.py").exists():
+            path.unlink(missing_ok=True)  # compiled from other sources
+            continue
+        if info.get("numba_cache_dir", "") == here:
+            yield name, flags, info
+
+
+def is_ready(flags: dict[str, bool], group: str) -> bool:
+    name = kernel_name(flags)
+    return any(n == name for n, _, _ in _ready_kernels(group))
+
+
+def ready_superset(flags: dict[str, bool], group: str) -> dict[str, bool] | None:
+    """The flags of the smallest ready kernel that has every flag of `flags`, or None."""
+    best = None
+    for _, have, _ in _ready_kernels(group):
+        if all(have[k] or not flags[k] for k in FLAGS):
+            extra = sum(have.values())
+            if best is None or extra < best[0]:
+                best = (extra, have)
+    return None if best is None else best[1]
+
+
+def compile_estimate(group: str) -> float:
+    """What compiling a new kernel will cost: the median of the compiles measured here (the
+    all-features kernel's excluded), else DEFAULT_COMPILE_S."""
+    times = sorted(info["compile_s"] for _, flags, info in _ready_kernels(group)
+                   if info.get("compile_s") and not all(flags.values()))
+    return times[len(times) // 2] if times else DEFAULT_COMPILE_S
+
+
+def background_enabled() -> bool:
+    return os.environ.get("WHITTED_BACKGROUND_COMPILE", "1") not in ("0", "", "no", "off")
+
+
+LOCK_STALE_S = 900  # a compile lock older than this was left by a process that died
+
+
+def compile_in_background(flags: dict[str, bool] | None, group: str) -> bool:
+    """Compile the kernel for `flags` in a detached, low-priority process (for the next run),
+    unless a background compile is running already: one at a time, so that they never take
+    both cores from the renders (a kernel left out is asked for again by its next run).
+    Returns whether one was started."""
+    import json
+    import time
+    if not background_enabled():
+        return False
+    flags = ALL_FLAGS if flags is None else flags
+    lock = cache_dir() / "background-compile.lock"
+    try:
+        if lock.exists() and time.time() - lock.stat().st_mtime > LOCK_STALE_S:
+            lock.unlink(missing_ok=True)
+        fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+    except OSError:
+        return False  # being compiled, or an unwritable cache
+    os.close(fd)
+    _spawn_detached([sys.executable, "-m", "renderer.precompile", group,
+                     json.dumps([k for k in FLAGS if flags[k]]), str(lock)])
+    return True
+
+
+def _spawn_detached(argv: list[str]) -> None:
+    """Start argv as a daemon: forked twice, so it belongs to init (no zombie, nothing for
+    this process to wait for), in a session of its own, at low priority, stdio on null."""
+    pid = os.fork()
+    if pid == 0:  # child: never returns into the caller's code
+        try:
+            os.setsid()
+            if os.fork() == 0:
+                os.nice(10)
+                null = os.open(os.devnull, os.O_RDWR)
+                for fd in (0, 1, 2):
+                    os.dup2(null, fd)
+                os.execv(argv[0], argv)
+        finally:
+            os._exit(0)
+    os.waitpid(pid, 0)

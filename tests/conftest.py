@@ -1,8 +1,13 @@
 """Shared test options: `--update-goldens` rewrites the goldens that fail or are missing."""
 
+import os
 import shutil
 
 import pytest
+
+# No detached kernel compiles while tests run (they would take the cores the tests time and
+# outlive the session); tests/test_kernel_serving.py turns them on where it tests them.
+os.environ["WHITTED_BACKGROUND_COMPILE"] = "0"
 
 
 def pytest_addoption(parser):

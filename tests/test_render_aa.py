@@ -119,7 +119,7 @@ def test_deterministic_across_runs_and_thread_counts(aa):
 
 def test_specialised_kernel_renders_the_same_image_as_the_all_features_kernel():
     sc = base_scene()
-    spec = render(sc, kernel="auto")
+    spec = render(sc, kernel="exact")
     full = render(sc, kernel="all")
     assert spec.stats["kernel"] != full.stats["kernel"]
     assert set(spec.stats["features"]) < set(full.stats["features"])

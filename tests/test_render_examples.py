@@ -56,8 +56,8 @@ def test_cli_exit_codes(tmp_path):
     r = _cli(bad, "-o", tmp_path / "x.png", cwd=tmp_path)
     assert r.returncode == 1 and "Traceback" not in r.stderr and "bad.scene:1" in r.stderr
     good = next(p for p in EXAMPLES if p.stem == "classic")
-    r = _cli(good, "-o", tmp_path / "x.jpg", cwd=tmp_path)
-    assert r.returncode == 2 and ".png or .exr" in r.stderr
+    r = _cli(good, "-o", tmp_path / "x.bmp", cwd=tmp_path)
+    assert r.returncode == 2 and ".png, .tif" in r.stderr
     r = _cli(good, "-o", tmp_path / "x.png", "--float", cwd=tmp_path)
     assert r.returncode == 2
     mesh = tmp_path / "m.scene"
