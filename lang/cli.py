@@ -17,7 +17,8 @@ from lang.errors import SceneError
 # Only the module of the command being run is imported, so `whitted render` does not pay
 # for scipy (compare) or POV-Ray's translator.
 PLUGINS = {"render": "renderer.cli", "pov": "lang.pov_cli", "povray": "renderer.povray_cli",
-           "compare": "renderer.compare_cli", "golden": "renderer.golden"}
+           "compare": "renderer.compare_cli", "golden": "renderer.golden",
+           "watch": "renderer.watch"}
 
 
 LANG_COMMANDS = ("check", "ir", "fmt")

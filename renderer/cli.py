@@ -17,6 +17,13 @@ def register(subparsers) -> argparse.ArgumentParser:
         description="Render a scene file. The extension of OUT picks the format: .png, "
                     ".tif (8-bit sRGB; --bits 16 for 16-bit), .ppm (8 or 16), .jpg (8-bit), "
                     ".exr (linear half float; --float for 32-bit) or .hdr (Radiance RGBE).")
+    add_render_options(p)
+    p.set_defaults(func=run, fast_exit=True)  # every output is closed when run returns
+    return p
+
+
+def add_render_options(p) -> None:
+    """The options of `render`, shared with `watch`."""
     p.add_argument("file", help="the .scene file")
     p.add_argument("-o", "--output", required=True, metavar="OUT",
                    help="output image (.png .tif .ppm .jpg .exr .hdr)")
@@ -38,8 +45,6 @@ def register(subparsers) -> argparse.ArgumentParser:
                    help="'auto' (default): the scene's own kernel, or a compiled one with "
                         "more features when compiling would not repay itself; 'exact': "
                         "always the scene's own; 'all': the all-features kernel")
-    p.set_defaults(func=run, fast_exit=True)  # every output is closed when run returns
-    return p
 
 
 def _usage(msg: str) -> int:
@@ -47,27 +52,28 @@ def _usage(msg: str) -> int:
     return EXIT_USAGE
 
 
-def run(args) -> int:
+def validate_render_args(args) -> str | None:
+    """The usage problem of a render's options, or None; checked before anything runs."""
     out = Path(args.output)
     ext = out.suffix.lower()
     from renderer.image import INTEGER_FORMATS, SUPPORTED_EXTENSIONS
     if ext not in SUPPORTED_EXTENSIONS:
-        return _usage(f"cannot write {out.name!r}: the output must end in "
-                      f"{', '.join(SUPPORTED_EXTENSIONS)}")
+        return (f"cannot write {out.name!r}: the output must end in "
+                f"{', '.join(SUPPORTED_EXTENSIONS)}")
     if args.float and ext != ".exr":
-        return _usage("--float applies to .exr output only")
+        return "--float applies to .exr output only"
     if args.bits is not None and args.bits not in INTEGER_FORMATS.get(ext, ("", ()))[1]:
-        return _usage(f"--bits {args.bits} does not apply to {ext} output")
+        return f"--bits {args.bits} does not apply to {ext} output"
     if args.alpha and not INTEGER_FORMATS.get(ext, ("", (), ext == ".exr"))[2]:
-        return _usage(f"{ext} output has no alpha channel; write .png, .tif or .exr")
+        return f"{ext} output has no alpha channel; write .png, .tif or .exr"
     for name in ("width", "height", "threads"):
         v = getattr(args, name)
         if v is not None and v < 1:
-            return _usage(f"--{name} must be at least 1")
+            return f"--{name} must be at least 1"
     if args.aa is not None and args.aa < 1:
-        return _usage("--aa must be at least 1")
+        return "--aa must be at least 1"
     if args.ids is not None and Path(args.ids).suffix.lower() != ".exr":
-        return _usage("--ids must name an .exr file")
+        return "--ids must name an .exr file"
     # Every output is checked before the render, so a bad path costs no render, and no two
     # options may name one file (the second write would replace the first).
     from lang.outfiles import output_problem, same_file_problem
@@ -77,14 +83,31 @@ def run(args) -> int:
                        ("statistics", args.stats_json)):
         if problem is None and path is not None:
             problem = output_problem(path, what)
+    return problem
+
+
+def run(args) -> int:
+    problem = validate_render_args(args)
     if problem:
         return _usage(problem)
+    return render_once(args, quiet=args.quiet)[0]
+
+
+def render_once(args, quiet: bool, freeze: bool = True):
+    """Parse, render and write as the options say: (exit status, the scene or None, the
+    statistics or None). Every problem is printed (one message, no traceback). `freeze`:
+    the one-shot command's collector trick below (a long-running watch must not freeze the
+    objects of every parse)."""
+    out = Path(args.output)
+    ext = out.suffix.lower()
+    from renderer.image import INTEGER_FORMATS
 
     # Start-up (Numba's imports, lark's, the parse) makes some 90,000 container objects that
     # live to the end, and almost no garbage; the cyclic collector walked them again and
     # again (0.15-0.25 s of a run, measured). It is off until the scene is parsed, and what
     # exists then is frozen out of later collections (gc.freeze), which go on as usual.
-    gc.disable()
+    if freeze:
+        gc.disable()
     try:
         import lang
         from lang.errors import SceneError
@@ -97,18 +120,19 @@ def run(args) -> int:
             scene = lang.parse_file(args.file)
         except SceneError as e:
             print(str(e), file=sys.stderr)
-            return EXIT_SCENE
+            return EXIT_SCENE, None, None
         except OSError as e:
             print(f"{args.file}: {e.strerror or e}", file=sys.stderr)
-            return EXIT_SCENE
+            return EXIT_SCENE, None, None
         parse_time = time.perf_counter() - t
     finally:
-        gc.freeze()
-        gc.enable()
+        if freeze:
+            gc.freeze()
+            gc.enable()
     if not scene.objects:  # an include library, or a scene still being written
         print(f"{args.file}: the file places no objects, so there is nothing to render "
               "(a file of definitions is meant to be included)", file=sys.stderr)
-        return EXIT_SCENE
+        return EXIT_SCENE, None, None
 
     aa = scene.settings.antialias
     if args.aa is not None:  # as `whitted povray --aa N`: an N x N grid, 1 for none
@@ -116,13 +140,13 @@ def run(args) -> int:
     try:
         img = render(scene, width=args.width, height=args.height, antialias=aa,
                      threads=args.threads, alpha=args.alpha, kernel=args.kernel,
-                     progress=(not args.quiet) and sys.stderr.isatty())
+                     progress=(not quiet) and sys.stderr.isatty())
     except SceneError as e:
         print(str(e), file=sys.stderr)
-        return EXIT_SCENE
+        return EXIT_SCENE, None, None
     except MemoryError as e:  # ImageTooLarge (checked first), or an allocation that failed
         print(f"whitted render: {e or 'out of memory'}", file=sys.stderr)
-        return EXIT_SCENE
+        return EXIT_SCENE, None, None
 
     from lang.outfiles import write_text
     from renderer.image import HALF_MAX
@@ -150,7 +174,7 @@ def run(args) -> int:
             write_text(args.stats_json, st.to_json(info) + "\n")
     except OSError as e:  # each writer names its file; a file written before stays whole
         print(f"whitted render: {e}", file=sys.stderr)
-        return EXIT_SCENE
+        return EXIT_SCENE, None, None
     if args.stats:
         print(st.format_table(info))
-    return EXIT_OK
+    return EXIT_OK, scene, info
