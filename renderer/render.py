@@ -145,6 +145,11 @@ def _warm(K, S, csg_leaves, aa, buffers):
     return (K.render_rows,)
 
 
+def _cache_misses(K, group: str) -> int:
+    entries = (K.corner_rows, K.adaptive_rows) if group == "adaptive" else (K.render_rows,)
+    return sum(sum(f.stats.cache_misses.values()) for f in entries)
+
+
 def _probe(K, S, csg_leaves, aa, buffers, nthreads) -> float:
     """Estimated seconds for K to render the whole image: PROBE_ROWS evenly spaced rows
     rendered on one thread, scaled. The buffers are cleared afterwards."""
@@ -261,13 +266,15 @@ def render(scene: ir.Scene | str | os.PathLike, width: int | None = None, height
     # Calls over zero rows compile the kernels without rendering (timed as "compile"); on a
     # terminal, a compile that takes a while says so while it runs.
     note = _CompileNote(names, progress)
+    misses = _cache_misses(K, group)
     try:
-        entries = _warm(K, S, csg_leaves, aa, buffers)
+        _warm(K, S, csg_leaves, aa, buffers)
     finally:
         note.close()
     times["compile"] = time.perf_counter() - t
-    # Numba's own record: a signature it did not find in its disk cache was compiled now.
-    compiled_now = any(f.stats.cache_misses for f in entries)
+    # Numba's own record: a signature it did not find in its disk cache was compiled by this
+    # warm-up (not earlier in this process, which would record a compile of 0 s).
+    compiled_now = _cache_misses(K, group) > misses
     specialise.mark_ready(chosen, group, times["compile"] if compiled_now else None)
     if served == "superset":
         specialise.compile_in_background(flags, group)  # the exact kernel, for next time

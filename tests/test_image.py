@@ -142,8 +142,8 @@ def test_repr_png_decodes_to_pixels(tmp_path):
 # --- errors and atomicity ----------------------------------------------------------------
 
 def test_unknown_extension(tmp_path):
-    with pytest.raises(ValueError, match=r"\.png, \.exr"):
-        make_image().save(tmp_path / "a.tif")
+    with pytest.raises(ValueError, match=r"\.png, \.tif, .*\.exr, \.hdr"):
+        make_image().save(tmp_path / "a.bmp")
     assert list(tmp_path.iterdir()) == []
 
 
@@ -151,7 +151,7 @@ def test_bad_options():
     img = make_image()
     with pytest.raises(ValueError, match="8 or 16"):
         img.save("x.png", bits=12)
-    with pytest.raises(ValueError, match="16-bit only"):
+    with pytest.raises(ValueError, match="16-bit PNG only"):
         img.save("x.png", bits=8, linear=True)
 
 

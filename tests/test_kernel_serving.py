@@ -32,7 +32,8 @@ def _forget(scene, group="rows"):
 
 
 @pytest.mark.parametrize("source", ["tiny", "classic", "csg"])
-def test_a_superset_kernel_renders_the_same_image_bit_for_bit(source):
+def test_a_superset_kernel_renders_the_same_image_bit_for_bit(source, monkeypatch):
+    monkeypatch.setattr(specialise, "compile_estimate", lambda group: 1e9)  # always serve
     scene = (lang.parse_text(SCENE) if source == "tiny" else
              lang.parse_file(os.path.join(ROOT, "examples", f"{source}.scene")))
     render(scene, width=16, height=12, kernel="all")  # compiled, and recorded ready
@@ -94,6 +95,13 @@ def test_one_background_compile_at_a_time(monkeypatch):
         time.sleep(0.2)
     assert not lock.exists(), "the background compile did not finish"
     assert specialise.is_ready(flags, "rows")
+
+
+def test_a_kernel_compiled_earlier_in_the_process_records_no_compile_time():
+    scene = lang.parse_text(SCENE)
+    render(scene, width=16, height=12, kernel="exact")
+    again = render(scene, width=16, height=12, kernel="exact")
+    assert again.stats["kernel_compiled"] is False
 
 
 def test_background_compiles_are_off_in_tests_and_can_be_turned_off():
