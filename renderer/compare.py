@@ -8,7 +8,8 @@ Pipeline (both images linear RGB, same size):
 2. Both blurred by a Gaussian of sigma 1 px in linear light, so anti-aliasing patterns are
    a small residual.
 3. Silhouette mask: from the object-id buffer where given (a pixel whose 3x3 neighbourhood
-   holds more than one id), else from luminance edges (see `luminance_edge_mask`).
+   holds more than one id), else the pixels whose difference a displacement within the
+   shift limit explains (see `shift_explained_mask`).
 4. Per-pixel CIEDE2000 on clipped [0,1] linear sRGB -> XYZ (D65) -> Lab (D65).
 5. Statistics on the unmasked pixels, checked against `Limits`.
 
@@ -36,11 +37,18 @@ VISIBLE_DE = 2.3  # the classic "clearly visible" CIEDE2000 level
 LARGE_DE = 5.0
 # Rec. 709 / sRGB luminance weights (linear light).
 LUMINANCE_WEIGHTS = np.array([0.2126, 0.7152, 0.0722])
-# Luminance-edge mask (used without ids): a 3x3 neighbourhood whose L* range exceeds this
-# is taken for a silhouette. Measured on the test scene: a phong-40 highlight spans up to
-# 22.7 L* in 3x3 (6 per pixel), so 25 leaves it tested; silhouettes of high contrast
-# exceed it, low-contrast ones may not (prefer the id buffer).
-EDGE_LSTAR_RANGE = 25.0
+# Shift-explained mask (used without ids): a pixel needs excusing only when its dE00 is over
+# this (one just-noticeable difference); it is excused, and masked, when displacing one
+# blurred image by at most the shift limit brings it to this or under. Pixels at or under it
+# stay tested, so renders that agree mask next to nothing (at most 0.27 % over the shipped
+# goldens), whatever the scene's number of edges.
+EXPLAIN_DE = 1.0
+# The normal equations of the displacement fit are regularised by this fraction of their
+# trace, so that a straight edge (a rank-1 gradient) gets the least-norm displacement.
+_FIT_RIDGE = 1e-9
+# Displacements tried on the circle of the shift limit when the best one lies outside it.
+_CIRCLE_STEPS = 32
+_CHUNK = 1 << 16  # pixels per block of that search
 # Cross-power below this everywhere means featureless images (float64 FFT round-off).
 FLAT_POWER = 1e-20
 # Heat-map colour ramp: (dE00, display sRGB colour). Masked pixels are mid grey.
@@ -97,7 +105,7 @@ class CompareResult:
     shift_dy: float  # +y = down (rows)
     shift: float
     masked_fraction: float
-    mask_source: str  # "ids" or "luminance"
+    mask_source: str  # "ids" or "shift" (shift_explained_mask)
     flip_mean: float | None  # over unmasked pixels; None when unavailable
     flip_note: str
     nonfinite_ref: int
@@ -236,25 +244,71 @@ def silhouette_mask(object_ids: np.ndarray) -> np.ndarray:
         ids, size=3, mode="nearest")
 
 
-def _lstar(y: np.ndarray) -> np.ndarray:
-    # CIE L* of relative luminance in [0, 1] (CIE 15: linear segment below (6/29)^3).
-    t = np.clip(y, 0.0, 1.0)
-    f = np.where(t > (6 / 29) ** 3, np.cbrt(t), t / (3 * (6 / 29) ** 2) + 4 / 29)
-    return 116.0 * f - 16.0
+def _best_displacement(lab_from: np.ndarray, lab_to: np.ndarray, where: np.ndarray,
+                       radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per pixel of `where`, the displacement (dy, dx), |d| <= radius, that brings
+    lab_from(p + d) closest (Euclidean Lab) to lab_to(p) in the linear model
+    lab_from(p + d) = lab_from(p) + J(p) d, J by central differences: the least-squares
+    step where it lies in the disc, else the best of `_CIRCLE_STEPS` points on its rim
+    (a convex quadratic's minimum over a disc lies on the rim when not inside)."""
+    gy = np.gradient(lab_from, axis=0)[where]
+    gx = np.gradient(lab_from, axis=1)[where]
+    r = (lab_to - lab_from)[where]
+    a, b, c = (gy * gy).sum(-1), (gy * gx).sum(-1), (gx * gx).sum(-1)
+    u, v = (gy * r).sum(-1), (gx * r).sum(-1)
+    # Where (next to) nothing varies no displacement helps: keep d = 0 there (a gradient
+    # under 1e-6 Lab units per px cannot explain a difference worth excusing).
+    flat = ~(a + c > 1e-12)
+    a_, c_ = a + _FIT_RIDGE * (a + c), c + _FIT_RIDGE * (a + c)
+    det = np.where(flat, 1.0, a_ * c_ - b * b)  # > 0 elsewhere: a c >= b^2
+    dy = np.where(flat, 0.0, (c_ * u - b * v) / det)
+    dx = np.where(flat, 0.0, (a_ * v - b * u) / det)
+    outside = np.flatnonzero(dy * dy + dx * dx > radius * radius)
+    angle = np.linspace(0.0, 2.0 * np.pi, _CIRCLE_STEPS, endpoint=False)
+    ey, ex = radius * np.sin(angle), radius * np.cos(angle)
+    for start in range(0, outside.size, _CHUNK):  # bounded temporaries on large images
+        i = outside[start:start + _CHUNK]
+        q = (a[i, None] * ey**2 + 2.0 * b[i, None] * ey * ex + c[i, None] * ex**2
+             - 2.0 * (u[i, None] * ey + v[i, None] * ex))
+        best = np.argmin(q, axis=1)
+        dy[i], dx[i] = ey[best], ex[best]
+    return dy, dx
 
 
-def luminance_edge_mask(ref_rgb: np.ndarray, test_rgb: np.ndarray) -> np.ndarray:
-    """Silhouette mask without ids: a pixel whose 3x3 neighbourhood spans more than
-    `EDGE_LSTAR_RANGE` in L*, in either unblurred image.
+def _displaced_delta_e(lab_from: np.ndarray, lab_to: np.ndarray, where: np.ndarray,
+                       radius: float) -> np.ndarray:
+    """dE00 between lab_to(p) and lab_from(p + d) (bilinear, edges clamped) at the best
+    displacement d of `_best_displacement`, for the pixels of `where`."""
+    dy, dx = _best_displacement(lab_from, lab_to, where, radius)
+    rows, cols = np.nonzero(where)
+    moved = np.stack([ndimage.map_coordinates(lab_from[..., k], [rows + dy, cols + dx],
+                                              order=1, mode="nearest")
+                      for k in range(3)], axis=-1)
+    return np.asarray(_colour().delta_E(moved, lab_to[where], method="CIE 2000"), np.float64)
 
-    Sharp shading edges (hard shadows) are masked too; prefer the id buffer.
+
+def shift_explained_mask(lab_ref: np.ndarray, lab_test: np.ndarray, delta_e: np.ndarray,
+                         radius: float, floor: float = EXPLAIN_DE) -> np.ndarray:
+    """Mask without ids: True where a pixel's dE00 is over `floor` but a displacement of
+    at most `radius` px explains it, in either direction: the reference displaced onto the
+    test, or the test onto the reference, is within `floor` dE00 of the other there.
+
+    lab_ref, lab_test: Lab (H, W, 3) of the *blurred* images; delta_e: their dE00 map.
+    An edge drawn a fraction of a pixel apart (a silhouette, a hard shadow, aliasing) is
+    explained; a missing or extra feature (a highlight, a shadow), a brightness or colour
+    error on flat shading, is not, and stays tested. Pixels at or under `floor` need no
+    excuse and stay tested too, so the masked share counts only the excused pixels.
     """
-    mask = np.zeros(np.shape(ref_rgb)[:2], bool)
-    for rgb in (ref_rgb, test_rgb):
-        lstar = _lstar(luminance(rgb))
-        spread = (ndimage.maximum_filter(lstar, size=3, mode="nearest")
-                  - ndimage.minimum_filter(lstar, size=3, mode="nearest"))
-        mask |= spread > EDGE_LSTAR_RANGE
+    delta_e = np.asarray(delta_e, np.float64)
+    need = delta_e > floor
+    mask = np.zeros(delta_e.shape, bool)
+    if radius <= 0 or not need.any():
+        return mask
+    lab_ref = np.asarray(lab_ref, np.float64)
+    lab_test = np.asarray(lab_test, np.float64)
+    onto_test = _displaced_delta_e(lab_ref, lab_test, need, radius)
+    onto_ref = _displaced_delta_e(lab_test, lab_ref, need, radius)
+    mask[need] = np.minimum(onto_test, onto_ref) <= floor
     return mask
 
 
@@ -285,11 +339,12 @@ def _to_lab(rgb: np.ndarray) -> np.ndarray:
 
 
 def _delta_e_lab(ref_rgb: np.ndarray, test_rgb: np.ndarray, blur_sigma: float):
+    """dE00 map, the blurred images' Lab (ref, test)."""
     colour = _colour()
     lab_ref = _to_lab(_blur(ref_rgb, blur_sigma))
     lab_test = _to_lab(_blur(test_rgb, blur_sigma))
     de = np.asarray(colour.delta_E(lab_ref, lab_test, method="CIE 2000"), dtype=np.float64)
-    return de, lab_test[..., 0] - lab_ref[..., 0]
+    return de, lab_ref, lab_test
 
 
 def delta_e_map(ref_rgb: np.ndarray, test_rgb: np.ndarray,
@@ -372,7 +427,8 @@ def compare(ref_rgb: np.ndarray, test_rgb: np.ndarray, ids: np.ndarray | None = 
     """Compare a test render against a reference (both linear RGB, same size).
 
     ids: the test render's object-id buffer (H, W), for the silhouette mask; without it
-        the mask comes from luminance edges.
+        the mask holds the pixels whose difference a displacement within
+        `limits.max_shift` explains (`shift_explained_mask`).
     flip: compute the FLIP mean (about as costly as the rest together).
     """
     ref, test = _checked_pair(ref_rgb, test_rgb)
@@ -384,7 +440,8 @@ def compare(ref_rgb: np.ndarray, test_rgb: np.ndarray, ids: np.ndarray | None = 
     test = np.nan_to_num(test, nan=0.0, posinf=1.0, neginf=0.0)
 
     dx, dy = estimate_shift(luminance(np.clip(ref, 0, 1)), luminance(np.clip(test, 0, 1)))
-    de, dl = _delta_e_lab(ref, test, BLUR_SIGMA_PX)
+    de, lab_ref, lab_test = _delta_e_lab(ref, test, BLUR_SIGMA_PX)
+    dl = lab_test[..., 0] - lab_ref[..., 0]
 
     if ids is not None:
         ids = np.asarray(ids)
@@ -392,7 +449,8 @@ def compare(ref_rgb: np.ndarray, test_rgb: np.ndarray, ids: np.ndarray | None = 
             raise ValueError(f"object ids must have shape {(height, width)}, got {ids.shape}")
         mask, mask_source = silhouette_mask(ids), "ids"
     else:
-        mask, mask_source = luminance_edge_mask(ref, test), "luminance"
+        mask = shift_explained_mask(lab_ref, lab_test, de, limits.max_shift)
+        mask_source = "shift"
     keep = ~mask
     values = de[keep]
     if values.size:
@@ -462,7 +520,9 @@ def summary_table(r: CompareResult) -> str:
 
     finite = math.isfinite(r.mean)
     lines = [
-        f"compare {r.width}x{r.height}, mask from {r.mask_source}",
+        f"compare {r.width}x{r.height}, " + (
+            "mask from ids" if r.mask_source == "ids" else
+            f"mask: differences a shift of up to {lim.max_shift:g} px explains"),
         f"  {'statistic':<22} {'value':>12} {'limit':>12}",
         row("mean dE00", num(r.mean, ".3f"), f"<= {lim.max_mean}",
             finite and r.mean > lim.max_mean),

@@ -1,8 +1,11 @@
 """`whitted compare REF TEST`: the docs/validation.md comparison from the command line.
 
 Exit status: 0 within limits, 1 outside them, 2 when an input cannot be used (unreadable,
-sizes differ, bad id buffer) or the heat map cannot be written. `lang.cli` calls
-`register(subparsers)` and then `args.func(args)`.
+sizes differ, bad id buffer, a scene that does not parse or render) or the heat map cannot
+be written. `lang.cli` calls `register(subparsers)` and then `args.func(args)`.
+
+`--scene FILE` renders FILE's object-id buffer at the images' size (pixel-centre rays, one
+per pixel: the ids every antialias mode writes) and masks with it, as `--ids` would.
 """
 
 from __future__ import annotations
@@ -31,10 +34,16 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("test", metavar="TEST", help="image under test (our render)")
     p.add_argument("--json", action="store_true", help="print the statistics as JSON")
     p.add_argument("--heatmap", metavar="OUT.png", help="write a dE00 heat map PNG")
-    p.add_argument("--ids", metavar="IDS.exr",
-                   help="TEST's object-id buffer (first channel, integer ids, -1 background;"
-                        " Image.save_ids writes it) for the silhouette mask; without it the"
-                        " mask comes from luminance edges")
+    source = p.add_mutually_exclusive_group()
+    source.add_argument("--ids", metavar="IDS.exr",
+                        help="TEST's object-id buffer (first channel, integer ids, -1 "
+                             "background; `whitted render --ids` writes it) for the "
+                             "silhouette mask; without ids (or --scene) the mask holds the "
+                             "pixels whose difference a shift within --max-shift explains")
+    source.add_argument("--scene", metavar="FILE",
+                        help="the .scene both images were rendered from, at their size: "
+                             "its object-id buffer is rendered at that size (one ray per "
+                             "pixel) and used as --ids would be")
     p.add_argument("--no-flip", action="store_true", help="skip the FLIP statistic")
     g = p.add_argument_group("limits")
     g.add_argument("--max-mean", type=float, default=_DEFAULTS.max_mean, metavar="DE",
@@ -77,6 +86,40 @@ def _load_ids(path: str) -> np.ndarray:
     return ids.astype(np.int64)
 
 
+def scene_ids(path: str, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
+    """The object-id buffer of the scene file at `path` rendered at width x height, and
+    the rendered image (linear RGB) it came with.
+
+    One ray per pixel through its centre: the renderer takes every antialias mode's ids
+    from that ray, so the buffer equals the one a full render at this size writes. Raises
+    ValueError when the file does not parse or cannot be rendered.
+    """
+    import lang
+    from lang import ir
+    from renderer import render
+    try:
+        scene = lang.parse_file(path)
+        image = render(scene, width, height, antialias=ir.Antialias("none"), kernel="auto")
+    except (lang.SceneError, OSError, MemoryError) as exc:
+        raise ValueError(f"--scene: {exc}") from exc
+    return image.object_ids, image.rgb
+
+
+def _scene_warning(path: str, rendered: np.ndarray, test: np.ndarray,
+                   limits: Limits) -> str | None:
+    """A warning when the scene's render is displaced from TEST by more than the shift
+    limit: its ids would then mask the wrong pixels (another scene, size or camera)."""
+    from renderer.compare import estimate_shift, luminance
+    dx, dy = estimate_shift(luminance(np.clip(np.nan_to_num(rendered), 0, 1)),
+                            luminance(np.clip(np.nan_to_num(test), 0, 1)))
+    shift = float(np.hypot(dx, dy))
+    if shift <= limits.max_shift:
+        return None
+    return (f"warning: TEST is displaced {shift:.2f} px from {path} rendered at "
+            f"{test.shape[1]}x{test.shape[0]}; its ids may not fit the images (another "
+            f"scene, size or camera?)")
+
+
 def run(args: argparse.Namespace) -> int:
     """Run one comparison; returns the exit status."""
     limits = Limits(max_mean=args.max_mean, max_p99=args.max_p99,
@@ -88,17 +131,30 @@ def run(args: argparse.Namespace) -> int:
     try:
         ref = _load_rgb(args.ref)
         test = _load_rgb(args.test)
-        ids = _load_ids(args.ids) if args.ids else None
+        ids, warning = (_load_ids(args.ids) if args.ids else None), None
+        if getattr(args, "scene", None):
+            if ref.shape[:2] != test.shape[:2]:  # refused before anything is rendered
+                raise ValueError(f"image sizes differ: reference {ref.shape[1]}x"
+                                 f"{ref.shape[0]}, test {test.shape[1]}x{test.shape[0]}")
+            ids, rendered = scene_ids(args.scene, test.shape[1], test.shape[0])
+            warning = _scene_warning(args.scene, rendered, test, limits)
         result = compare(ref, test, ids, limits, flip=not args.no_flip)
         if args.heatmap:
             heatmap(result.delta_e, args.heatmap, result.mask)
     except (ImageReadError, ImageWriteError, ValueError) as exc:
         print(f"whitted compare: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    if warning:
+        print(f"whitted compare: {warning}", file=sys.stderr)
+    scene = getattr(args, "scene", None)
     if args.json:
-        print(json.dumps({"ref": args.ref, "test": args.test, **result.to_dict()}, indent=2))
+        print(json.dumps({"ref": args.ref, "test": args.test, "ids": args.ids,
+                          "scene": scene, **result.to_dict()}, indent=2))
     else:
         print(f"ref:  {args.ref}\ntest: {args.test}")
+        if args.ids or scene:
+            print(f"ids:  {args.ids}" if args.ids else
+                  f"ids:  rendered from {scene} at {result.width}x{result.height}")
         print(summary_table(result))
         if args.heatmap:
             print(f"heat map: {args.heatmap} (black 0, blue 1, green {VISIBLE_DE}, "

@@ -1,23 +1,33 @@
-"""renderer.compare and `whitted compare`: the docs/validation.md protocol on a synthetic scene.
+"""renderer.compare and `whitted compare`: the docs/validation.md protocol on a synthetic scene,
+and on the shipped goldens.
 
 The scene (160x120, rendered here in numpy with 4x4 box supersampling): a smooth background
 gradient and a Lambert-shaded disc with a phong highlight. Each deliberately broken variant
-must fail; an AA-noise-sized perturbation must pass.
+must fail; an AA-noise-sized perturbation must pass. The shipped POV-Ray/whitted golden pairs
+must pass without ids, and perturbed copies of them (the negative controls) must fail.
 """
 
 import json
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy import ndimage
 
-from renderer.compare import (Limits, compare, delta_e_map, estimate_shift, heatmap,
-                              heatmap_rgb, luminance, silhouette_mask, summary_table)
+from renderer.compare import (EXPLAIN_DE, Limits, compare, delta_e_map, estimate_shift,
+                              heatmap, heatmap_rgb, luminance, shift_explained_mask,
+                              silhouette_mask, summary_table)
+from renderer.compare_cli import _load_rgb
 from renderer.compare_cli import main as cli_main
 from renderer.image import Image, load_image
+
+GOLDENS = Path(__file__).resolve().parents[1] / "goldens"
+SHIPPED_PAIRS = sorted(p.name[:-len(".povray.exr")] for p in GOLDENS.glob("*.povray.exr")
+                       if (GOLDENS / p.name.replace(".povray.", ".ours.")).exists())
 
 WIDTH, HEIGHT = 160, 120
 SUPERSAMPLE = 4  # samples per pixel along each axis
@@ -82,7 +92,7 @@ def _broken_variants():
 
 
 @pytest.mark.parametrize("name", list(_broken_variants()))
-@pytest.mark.parametrize("use_ids", [True, False], ids=["ids-mask", "luminance-mask"])
+@pytest.mark.parametrize("use_ids", [True, False], ids=["ids-mask", "no-ids"])
 def test_broken_variant_fails(scene, name, use_ids):
     rgb, _ = scene
     test_rgb, test_ids = _broken_variants()[name]
@@ -249,3 +259,141 @@ def test_cli_output_is_clean(tmp_path, scene):
                          cwd=Path(__file__).resolve().parents[1])
     assert run.returncode == 0 and run.stderr == ""
     assert json.loads(run.stdout)["passed"] is True
+
+
+# --- the mask without ids: differences a sub-pixel shift explains ------------------------
+
+def _lab_and_de(ref_rgb, test_rgb):
+    from renderer.compare import BLUR_SIGMA_PX, _delta_e_lab
+    de, lab_ref, lab_test = _delta_e_lab(np.float64(ref_rgb), np.float64(test_rgb), BLUR_SIGMA_PX)
+    return lab_ref, lab_test, de
+
+
+def test_shift_mask_excuses_a_displaced_edge_and_nothing_else(scene):
+    rgb, ids = scene
+    lab_ref, lab_test, de = _lab_and_de(rgb, render(dx=0.3)[0])
+    mask = shift_explained_mask(lab_ref, lab_test, de, radius=0.35)
+    assert mask.any() and not mask[de <= EXPLAIN_DE].any()  # only what needs an excuse
+    # Excused pixels lie on the picture's two edges, moved with it: the disc's rim and the
+    # flanks of the highlight; none on the smooth shading or the background.
+    highlight = delta_e_map(rgb, render(highlight=False)[0]) > EXPLAIN_DE
+    edges = ndimage.binary_dilation(silhouette_mask(ids) | highlight, iterations=2)
+    assert mask[~edges].sum() == 0 and mask[~highlight].any()
+    # The same displacement with no tolerance excuses nothing.
+    assert not shift_explained_mask(lab_ref, lab_test, de, radius=0.0).any()
+
+
+def test_shift_mask_keeps_a_missing_highlight_tested(scene):
+    rgb, _ = scene
+    lab_ref, lab_test, de = _lab_and_de(rgb, render(highlight=False)[0])
+    mask = shift_explained_mask(lab_ref, lab_test, de, radius=0.35)
+    assert de.max() > 10 and mask[de > 5].sum() == 0
+
+
+@pytest.mark.parametrize("dx", [0.1, 0.3])
+def test_small_shift_passes_without_ids(scene, dx):
+    rgb, _ = scene
+    r = compare(rgb, render(dx=dx)[0], flip=False)
+    assert r.passed, r.failures
+    assert r.mask_source == "shift" and r.masked_fraction < 0.05
+
+
+# --- the shipped goldens: POV-Ray's render against ours, without ids ----------------------
+
+def _pair(name):
+    return (_load_rgb(str(GOLDENS / f"{name}.povray.exr")),
+            _load_rgb(str(GOLDENS / f"{name}.ours.exr")))
+
+
+def test_the_shipped_pairs_include_the_busy_ones():
+    # These four failed on the mask's share alone (15.0-21.9 % masked) with the old
+    # luminance-edge mask; the issue's case is example-classic.
+    assert {"example-classic", "example-lenses-prisms", "example-mirror-room",
+            "checker"} <= set(SHIPPED_PAIRS)
+
+
+@pytest.mark.parametrize("name", SHIPPED_PAIRS)
+def test_shipped_pair_passes_without_ids(name):
+    r = compare(*_pair(name), flip=False)
+    assert r.passed, f"{name}: {r.failures}"
+    assert r.mask_source == "shift" and r.masked_fraction < 0.01
+
+
+CONTROLS = {
+    "image x1.1": lambda rgb: rgb * 1.1,
+    "gamma 1.1": lambda rgb: np.clip(rgb, 0, None) ** 1.1,
+    "+0.5 px": lambda rgb: ndimage.shift(rgb, (0, 0.5, 0), order=3, mode="nearest"),
+    "mirrored": lambda rgb: rgb[:, ::-1],
+}
+
+
+@pytest.mark.parametrize("control", list(CONTROLS))
+@pytest.mark.parametrize("name", ["example-classic", "example-asymmetric", "phong", "checker"])
+def test_perturbed_shipped_pair_fails_without_ids(name, control):
+    ref, ours = _pair(name)
+    r = compare(ref, CONTROLS[control](ours), flip=False)
+    assert not r.passed, f"{control} on {name} passed: {r.to_json()}"
+
+
+# --- a removed highlight, and --scene, on renders of goldens/phong.scene ---------------------
+
+def _phong_scene_text(highlights=True):
+    text = (GOLDENS / "phong.scene").read_text()
+    if not highlights:
+        text, n = re.subn(r"phong \S+ phong_size \S+", "", text)
+        assert n == 2
+    return text
+
+
+@pytest.fixture(scope="module")
+def phong_renders():
+    """Ours at 160x120: the scene without its phong highlights (a negative control), and
+    the scene as shipped with a 3x3 grid per pixel, for its id buffer. Two kernels."""
+    import lang
+    from lang import ir
+    from renderer import render as render_scene
+    dull = render_scene(lang.parse_text(_phong_scene_text(False), "phong-dull.scene"),
+                        160, 120, kernel="auto")
+    full = render_scene(lang.parse_text(_phong_scene_text(), "phong.scene"), 160, 120,
+                        antialias=ir.Antialias("grid", 3), kernel="auto")
+    return dull, full
+
+
+def test_removed_highlight_fails_with_and_without_ids(phong_renders):
+    dull, _ = phong_renders
+    ref, _ = _pair("phong")
+    for ids in (None, dull.object_ids):
+        r = compare(ref, dull.rgb, ids, flip=False)
+        assert not r.passed and any("p99" in f for f in r.failures), r.failures
+        assert r.masked_fraction < 0.01 or ids is not None  # the highlight stays tested
+
+
+def test_cli_scene_gives_the_same_result_as_ids(tmp_path, phong_renders, capsys):
+    dull, full = phong_renders
+    ids_exr = tmp_path / "ids.exr"
+    full.save_ids(ids_exr)
+    dull_exr = tmp_path / "dull.exr"
+    dull.save(dull_exr, float32=True)
+    ref, ours = str(GOLDENS / "phong.povray.exr"), str(GOLDENS / "phong.ours.exr")
+    scene = str(GOLDENS / "phong.scene")
+    for test, status in ((ours, 0), (str(dull_exr), 1)):
+        reports = []
+        for option in (["--ids", str(ids_exr)], ["--scene", scene]):
+            assert cli_main(["compare", ref, test, "--json", "--no-flip", *option]) == status
+            captured = capsys.readouterr()
+            assert captured.err == ""  # no warning: the scene's render fits TEST
+            reports.append(json.loads(captured.out))
+        by_ids, by_scene = reports
+        assert by_ids.pop("ids") == str(ids_exr) and by_scene.pop("scene") == scene
+        assert by_ids.pop("scene") is None and by_scene.pop("ids") is None
+        assert by_scene == by_ids and by_scene["mask_source"] == "ids"
+
+
+def test_cli_scene_errors_are_exit_2(tmp_path, capsys):
+    ref, ours = str(GOLDENS / "phong.povray.exr"), str(GOLDENS / "phong.ours.exr")
+    assert cli_main(["compare", ref, ours, "--scene", str(tmp_path / "none.scene")]) == 2
+    err = capsys.readouterr().err
+    assert "none.scene" in err and "Traceback" not in err
+    with pytest.raises(SystemExit):  # --ids and --scene exclude each other
+        cli_main(["compare", ref, ours, "--scene", "a.scene", "--ids", "a.exr"])
+    capsys.readouterr()
