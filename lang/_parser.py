@@ -4,12 +4,14 @@ SceneError with the position and a message a person can act on."""
 from __future__ import annotations
 
 import difflib
+import re
 from functools import lru_cache
 from pathlib import Path
 
 import lark
 from lark import Token, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+from lark.parsers.lalr_analysis import Shift
 
 from lang.errors import Diagnostic, SceneError, clip, quote, source_line
 from lang.ir import Pos
@@ -79,6 +81,20 @@ _LEXER_CALLBACKS = {
 }
 
 
+class _WholeWords:
+    """A postlexer that only passes tokens through; its `always_accept` puts NAME in the
+    lexer of every parser state. Without it a state that expects keywords only would lex a
+    longer word that starts with one as that keyword and a remainder ('phong_sise' as
+    'phong' '_sise', 'light_source' as 'light' '_source'); with it the whole word is a NAME
+    (a keyword that is the whole word is still the keyword, by lark's `unless` rule), so
+    the error names the word the person wrote."""
+
+    always_accept = ("NAME",)
+
+    def process(self, stream):
+        return stream
+
+
 @lru_cache(maxsize=1)
 def _lark() -> lark.Lark:
     # The transformer runs inside the LALR parser as rules reduce: no tree is built and
@@ -88,7 +104,7 @@ def _lark() -> lark.Lark:
     # The lexer callbacks count nesting as tokens are made (see _Depth).
     return lark.Lark(GRAMMAR.read_text(), parser="lalr", keep_all_tokens=True,
                      maybe_placeholders=True, transformer=_TO_SYNTAX, cache=True,
-                     lexer_callbacks=_LEXER_CALLBACKS)
+                     lexer_callbacks=_LEXER_CALLBACKS, postlex=_WholeWords())
 
 
 # After this many syntax errors in one file, stop looking for more.
@@ -220,7 +236,8 @@ def _pattern_words(term) -> str:
     return term.name.lower()
 
 
-_EXPR_START = {"NUMBER", "NAME", "LESSTHAN", "LPAR", "MINUS", "PLUS", "COLOR_KW", "BOOL"}
+_EXPR_START = {"NUMBER", "NAME", "LESSTHAN", "LPAR", "MINUS", "PLUS", "COLOR_KW", "BOOL",
+               "COLOR", "COLOUR"}  # the last two: the optional word before a colour
 
 
 def _keywords(expected) -> list[str]:
@@ -229,6 +246,8 @@ def _keywords(expected) -> list[str]:
         term = next((t for t in _lark().terminals if t.name == name), None)
         if term is None:
             continue
+        if name in ("COLOR", "COLOUR") and "NUMBER" in expected:
+            continue  # the word before a colour, where a value may start: not a parameter
         if term.pattern.type == "str" and term.pattern.value.isidentifier():
             words.append(term.pattern.value)
         elif term.pattern.type == "re" and name not in _EXPR_START and name != "STRING":
@@ -242,9 +261,14 @@ def _context(state) -> str | None:
     if state is None:
         return None
     stack = list(state.value_stack)
+    depth = 0  # braces closed since: a block that is complete but not yet reduced
     for i in range(len(stack) - 1, -1, -1):
         v = stack[i]
-        if isinstance(v, Token) and v.type == "LBRACE":
+        if isinstance(v, Token) and v.type == "RBRACE":
+            depth += 1
+        elif isinstance(v, Token) and v.type == "LBRACE" and depth:
+            depth -= 1
+        elif isinstance(v, Token) and v.type == "LBRACE":
             words = []
             j = i - 1
             while j >= 0 and isinstance(stack[j], Token) and stack[j].type not in (
@@ -263,11 +287,14 @@ def _syntax_error(e: UnexpectedInput, text: str, filename: str) -> SceneError:
             return _error(text, filename, line, col, "unterminated string")
         if text.startswith("/*", e.pos_in_stream):
             return _error(text, filename, line, col, "unterminated comment '/*'")
+        habit = _pov_character(text, e.pos_in_stream)
+        if habit:
+            return _error(text, filename, line, col, habit)
         return _error(text, filename, line, col, f"unexpected character {ch!r}")
     if isinstance(e, UnexpectedEOF):
         return _error(text, filename, line, col, "unexpected end of file")
     assert isinstance(e, UnexpectedToken)
-    token, expected = e.token, set(e.expected)
+    token, expected = e.token, _expected(e)
     if token.type == "$END":
         opened = _last_open_brace(e.state)
         where = text.count("\n") + 1, len(text.rsplit("\n", 1)[-1]) + 1
@@ -286,13 +313,11 @@ def _syntax_error(e: UnexpectedInput, text: str, filename: str) -> SceneError:
                       "unterminated comment '/*'")
     keywords = _keywords(expected)
     context = _context(e.state)
-    stack = list(e.state.value_stack) if e.state is not None else []
-    last = stack[-1] if stack else None
-    if (token.type == "COLOR_KW" and isinstance(last, Expr) and last.op == "ref"
-            and last.value in ("color", "colour")):
-        return _error(text, filename, last.pos.line, last.pos.col,
-                      f"write the colour directly, without '{last.value}': "
-                      f"for example 'pigment {token.value} ...'")
+    previous = _previous_token(e.state)
+    habit = _pov_habit(token, previous, context, expected)
+    if habit:
+        return _error(text, filename, token.line, token.column, habit)
+    token = _as_keyword(token)
     if token.type == "NAME" and keywords and not expected & {"NAME"}:
         what = f"unknown parameter {quote(token.value)} in {context}" if context else \
             f"unknown statement {quote(token.value)}"
@@ -305,7 +330,6 @@ def _syntax_error(e: UnexpectedInput, text: str, filename: str) -> SceneError:
         return _error(text, filename, token.line, token.column,
                       f"unexpected value {got} in {context}: parameters are named; expected "
                       + _expected_list(expected))
-    previous = _previous_token(e.state)
     if context is None and previous is not None and keywords:
         return _error(text, filename, token.line, token.column,
                       f"unexpected {got} after '{previous.value}'; expected "
@@ -317,6 +341,145 @@ def _syntax_error(e: UnexpectedInput, text: str, filename: str) -> SceneError:
     where = f" in {context}" if context else ""
     return _error(text, filename, token.line, token.column,
                   f"unexpected {got}{where}; expected {_expected_list(expected)}")
+
+
+def _as_keyword(token: Token) -> Token:
+    """A NAME token that is a keyword somewhere in the language, as that keyword, so that
+    'interior' at the top level reads as a misplaced keyword, not an unknown word."""
+    if token.type != "NAME":
+        return token
+    try:
+        found = list(_lark().lex(token.value))
+    except UnexpectedInput:
+        return token
+    if len(found) == 1 and found[0].type != "NAME" and found[0].value == token.value:
+        return Token.new_borrow_pos(found[0].type, token.value, token)
+    return token
+
+
+# ------------------------------------------------------------------ POV-Ray's habits
+# What a POV-Ray user writes first, and what whitted writes instead: each is a targeted
+# error at the word, showing the form to write.
+_POV_WORDS = {
+    "light_source": "POV-Ray's 'light_source' is 'light KIND { ... }' in whitted, KIND being "
+                    "point, spot, parallel or area: for example "
+                    "'light point { location <0, 5, -5> color rgb 1 }'",
+    "texture": "whitted has no 'texture': write its pigment and finish in the object itself "
+               "('pigment ... finish { ... }') or as 'material { pigment ... finish { ... } }'",
+    "filter": "'filter' is part of a colour in whitted: write 'rgbf <r, g, b, f>', for "
+              "example 'pigment rgbf <1, 1, 1, 0.5>'",
+    "transmit": "'transmit' is part of a colour in whitted: write 'rgbt <r, g, b, t>', for "
+                "example 'pigment rgbt <1, 1, 1, 0.5>'",
+    "global_settings": "POV-Ray's 'global_settings' is 'settings { ... }' in whitted "
+                       "(max_trace_level, adc_bailout, ambient_light; also image, antialias "
+                       "and background)",
+}
+_POV_TOP_LEVEL_WORDS = {
+    "background": "whitted sets the background in settings: "
+                  "'settings { background rgb <r, g, b> }'",
+}
+_POV_PATTERNS = {
+    "checker": "whitted writes a checker's two pigments in braces: "
+               "'checker { rgb 1, rgb 0 }' or 'checker { color Red, color Blue }'",
+    "gradient": "whitted writes a gradient's direction and map in braces: "
+                "'gradient { direction y color_map { [0 rgb 0] [1 rgb 1] } }'",
+}
+
+
+def _pov_habit(token: Token, previous, context, expected) -> str | None:
+    """The message for a POV-Ray habit at `token`, if it is one."""
+    word = token.value if token.type == "NAME" or token.value.isidentifier() else None
+    if word in _POV_WORDS:
+        return _POV_WORDS[word]
+    if context is None and word in _POV_TOP_LEVEL_WORDS:
+        return _POV_TOP_LEVEL_WORDS[word]
+    if token.type == "LBRACE" and previous is not None and previous.type == "OBJECT":
+        return ("POV-Ray's 'object { NAME ... }' is 'use NAME { ... }' in whitted; "
+                "'object NAME = sphere { ... }' defines one")
+    if (previous is not None and previous.type in ("CHECKER", "GRADIENT")
+            and token.type != "LBRACE" and "LBRACE" in expected):
+        return _POV_PATTERNS[previous.value]
+    return None
+
+
+def _pov_character(text: str, at: int) -> str | None:
+    """The message for a POV-Ray directive (`#declare`, `#include`, ...) or a `;` at `at`."""
+    if text[at] == ";":
+        return "whitted uses no ';': remove it"
+    if text[at] != "#":
+        return None
+    m = _DIRECTIVE.match(text, at)
+    if m is None:
+        return None
+    directive, arg, equals, value = m.groups()
+    if directive in ("declare", "local"):
+        name = clip(arg) if arg.isidentifier() else "NAME"
+        if equals and value in _OBJECT_WORDS:
+            form = f"'object {name} = {value} {{ ... }}'"
+        elif equals and value in ("texture", "material", "pigment", "finish"):
+            form = f"'material {name} {{ pigment ... finish {{ ... }} }}'"
+        else:
+            form = f"'let {name} = ...'"
+        return (f"whitted has no '#{directive}': write {form}, with no ';' "
+                "(names are defined once, before they are used)")
+    if directive == "include":
+        if arg.strip('"').lower() == "colors.inc":
+            return ("POV-Ray's named colours (colors.inc) are built in: remove this line and "
+                    "write 'pigment Red' or 'pigment { color Red }'")
+        path = clip(arg) if arg.startswith('"') else '"file.scene"'
+        return (f"write 'include {path}' without '#'; whitted includes .scene files, not "
+                "POV-Ray's .inc files")
+    if directive == "version":
+        return "whitted has no '#version': remove this line"
+    return (f"'#{clip(directive)}' is a POV-Ray directive; whitted has none: 'let' names a "
+            "value and 'include' reads another .scene file")
+
+
+# `#word arg = value`: the directive, its argument (a name, a path), and what follows '='.
+_DIRECTIVE = re.compile(r"#[ \t]*([A-Za-z_]\w*)[ \t]*([^\s;=]*)[ \t]*(=?)[ \t]*([A-Za-z_]\w*)?")
+_OBJECT_WORDS = frozenset(
+    "sphere plane box cylinder cone disc torus triangle smooth_triangle mesh group union "
+    "intersection difference merge".split())
+
+
+def _expected(e: UnexpectedToken) -> set[str]:
+    """The terminals the parser would accept where it stopped. lark's own list is the state's
+    lexer's terminals when the lexer stops first (lacking the keywords that lexer reads as
+    NAMEs, see _WholeWords), and in a state that LALR shares between contexts (after a value
+    in a pigment, in a checker, in an object) it is the union of them all; so each candidate
+    from the table is kept only if the parser, reducing as it would, then shifts it."""
+    state = e.state
+    try:
+        states = state.parse_conf.states
+        stack = list(state.state_stack)
+        candidates = [n for n in states[stack[-1]] if n.isupper()]
+    except (AttributeError, KeyError, IndexError, TypeError):
+        return set(e.expected)
+    out = {n for n in candidates if n == "$END" or _shifts(states, stack, n)}
+    if "COLOR" in out:  # 'colour' is its synonym: not listed twice
+        out.discard("COLOUR")
+    return out or set(e.expected)
+
+
+def _shifts(states, stack, terminal: str) -> bool:
+    """Whether the LALR tables, from the state stack `stack`, shift `terminal` after the
+    reductions it calls for: the table alone, no values built."""
+    stack = list(stack)
+    for _ in range(10_000):  # each reduction pops; a bound all the same
+        action = states[stack[-1]].get(terminal)
+        if action is None:
+            return False
+        kind, arg = action
+        if kind is Shift:
+            return True
+        size = len(arg.expansion)
+        if size:
+            del stack[-size:]
+        goto = states[stack[-1]].get(arg.origin.name) if stack else None
+        if goto is None:
+            return False
+        stack.append(goto[1])
+    return False
 
 
 def _did_you_mean(word: str, candidates, context) -> str:
@@ -336,6 +499,8 @@ def _previous_token(state):
 def _expected_list(expected) -> str:
     if expected and expected <= _EXPR_START and {"NUMBER", "LESSTHAN"} <= expected:
         return "a value"
+    if {"NUMBER", "LESSTHAN"} <= expected:  # a value, or a word such as 'checker' or '{'
+        return "a value or " + _expected_list(expected - _EXPR_START)
     names = set()
     for n in expected:
         names.update(_describe_terminal(n).split(" or "))
@@ -481,6 +646,9 @@ class _ToSyntax(lark.Transformer):
     def pigment(self, meta, children):
         return Block("pigment", self._pos(meta), [children[0]])
 
+    def pigment_braced(self, meta, children):  # POV-Ray's `pigment { ... }`
+        return Block("pigment", self._pos(meta), [children[0]], name="{")
+
     def solid_pigment(self, meta, children):
         return Block("solid", self._pos(meta), [children[0]])
 
@@ -525,7 +693,8 @@ class _ToSyntax(lark.Transformer):
                 values.append(Expr(_token_kind(a), self._tpos(a), _token_value(a)))
             else:
                 values.append(a)
-        return Param(keyword.value, self._tpos(keyword), values)
+        name = "color" if keyword.value == "colour" else keyword.value  # a light's colour
+        return Param(name, self._tpos(keyword), values)
 
     settings_item = antialias_item = camera_item = light_item = gradient_item = _param
     image_map_item = finish_item = reflection_item = interior_item = flag = _param
@@ -542,6 +711,13 @@ class _ToSyntax(lark.Transformer):
     def color(self, meta, children):
         kw, value = children
         return Expr("color", self._tpos(kw), (kw.value, value))
+
+    def color_word(self, meta, children):  # meta: the word `color` or `colour`
+        return Expr("color_word", self._tpos(meta), (meta.value, children[0]))
+
+    def component(self, meta, children):
+        value, name = children
+        return Expr("component", self._tpos(name), (value, name.value))
 
     def call(self, meta, children):
         name, *args = children

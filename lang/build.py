@@ -14,8 +14,10 @@ from pathlib import Path
 
 from lang import defaults
 from lang._parser import MAX_NESTING, parse_syntax
-from lang.errors import Diagnostic, SceneError, clip, quote
-from lang.evaluate import BUILTINS, EvalError, Poisoned, Vector, evaluate, type_name
+from lang.colors import COLORS
+from lang.errors import Diagnostic, FilePos, SceneError, clip, quote
+from lang.evaluate import (BUILTINS, EvalError, Poisoned, Vector, as_color, color_problem,
+                           evaluate, type_name)
 from lang.ir import (Antialias, Box, Camera, Checker, Color, Cone, Csg, Cylinder, Disc,
                      Finish, Gradient, ImageMap, Interior, Light, Material, Matrix, Mesh,
                      Object, Plane, Pos, Reflection, Rotate, Scale, Scene, Settings,
@@ -35,6 +37,11 @@ OBJECT_KINDS = SHAPE_KINDS + CSG_KINDS + ("use",)
 TRANSFORMS = ("translate", "rotate", "scale", "matrix")
 FLAGS = ("inverse", "no_shadow")
 NO_INSIDE = ("triangle", "smooth_triangle", "mesh")
+
+# Words that an expression reads as keywords: a value (`let`) named so could never be used.
+# Materials and objects are named where no expression is read, so these names are theirs to use.
+EXPRESSION_KEYWORDS = ("color", "colour", "rgb", "rgbf", "rgbt", "rgbft", "true", "false", "on",
+                       "off")
 
 LIGHT_PARAMS = {
     "point": ("location", "color", "shadowless", "fade_distance", "fade_power"),
@@ -197,8 +204,10 @@ def build_file(path) -> Scene:
     try:
         text = read_source(path, allow_pipe=True)
     except _SourceProblem as p:
-        message = "file not found" if p.what == "not found" else f"file {p.what}"
-        raise SceneError([Diagnostic(Pos(str(path), p.line, p.col), message, p.text)]) from None
+        if p.what == "not found":  # about the file as a whole: `missing.scene: file not found`
+            raise SceneError([Diagnostic(FilePos(str(path), 0, 0), "file not found")]) from None
+        raise SceneError([Diagnostic(Pos(str(path), p.line, p.col), f"file {p.what}",
+                                     p.text)]) from None
     return build_scene(text, str(path))
 
 
@@ -321,6 +330,8 @@ class _Builder:
         if isinstance(stmt, Stmt):
             if stmt.kind == "let":
                 name, expr = stmt.value
+                if name in EXPRESSION_KEYWORDS:  # an expression would read it as the keyword
+                    self.fail(stmt.name_pos, f"{quote(name)} is a keyword and cannot be a name")
                 self.check_new_name(name, stmt.name_pos)
                 try:
                     value = self.eval(expr)
@@ -431,12 +442,17 @@ class _Builder:
             raise _Failed
 
     def lookup_value(self, name: str, pos: Pos):
+        """A name's value: the scene's own (which wins), else POV-Ray's named colour."""
         b = self.env.get(name)
         if b is None:
             if name in self.poisoned:
                 raise Poisoned
+            if name in COLORS:
+                return Color(*COLORS[name])
             values = [n for n, v in self.env.items() if v.kind == "value"] + list(BUILTINS)
-            close = difflib.get_close_matches(name, values, n=1)
+            close = difflib.get_close_matches(name, values, n=1) or \
+                [c for c in COLORS if c.lower() == name.lower()] or \
+                difflib.get_close_matches(name, COLORS, n=1, cutoff=0.8)
             hint = f"; did you mean '{close[0]}'?" if close else ""
             raise EvalError(pos, f"undefined name {quote(name)}{hint}")
         if b.kind != "value":
@@ -544,14 +560,9 @@ class _Builder:
     def color(self, p: Param, index: int = 0, rgb_only=False) -> Color:
         v = self.value(p, index)
         pos = p.args[index].pos
-        if isinstance(v, float) and not isinstance(v, bool):
-            c = Color(v, v, v)
-        elif isinstance(v, Vector) and len(v.v) == 3:
-            c = Color(*v.v)
-        elif isinstance(v, Color):
-            c = v
-        else:
-            self.fail(pos, f"'{p.name}' expects a colour, got {type_name(v)}")
+        c = as_color(v)  # a number is grey, <r, g, b> rgb and <r, g, b, f, t> rgbft
+        if c is None:
+            self.fail(pos, f"'{p.name}' {color_problem(v)}")
         if rgb_only and (c.filter != 0.0 or c.transmit != 0.0):
             self.fail(pos, f"'{p.name}' takes an rgb colour; filter and transmit mean nothing here")
         for name in ("filter", "transmit"):
@@ -648,10 +659,12 @@ class _Builder:
         for name in ("up", "right", "sky", "direction"):
             if name in ps:
                 c[name] = self.vec3(ps[name], nonzero=True)
-        if "angle" in ps:
+        if "angle" in ps:  # POV-Ray applies it to both the perspective and orthographic
             c["angle"] = self.number(ps["angle"], lo=0.0, lo_open=True)
-            if c["kind"] == "perspective" and c["angle"] >= 180.0:
+            if c["angle"] >= 180.0:
                 self.fail(ps["angle"].args[0].pos, f"'angle' must be < 180, got {_num(c['angle'])}")
+        if c["look_at"] is None:  # not turned: it looks along direction
+            return Camera(**c, pos=block.pos)
         view = _sub(c["look_at"], c["location"])
         scale = max(_length(c["look_at"]), _length(c["location"]), 1e-300)
         if _length(view) <= DEGENERATE_REL * scale:
@@ -721,6 +734,7 @@ class _Builder:
                 self.fail(item.pos, f"'{item.kind}' given twice in {what} (first at {self.at(seen[item.kind].pos)})")
             seen[item.kind] = item
             if item.kind == "pigment":
+                self.check_pigment_color_word(item)
                 pigment = self.build_pigment(item.items[0])
             elif item.kind == "finish":
                 finish = self.build_finish(item, finish)
@@ -729,6 +743,26 @@ class _Builder:
         if not seen:
             return base
         return Material(pigment, finish, interior, None, pos=items[0].pos)
+
+    def check_pigment_color_word(self, item: Block) -> None:
+        """`pigment color Red` is neither whitted's form (`pigment Red`) nor POV-Ray's
+        (`pigment { color Red }`): say which to write."""
+        body = item.items[0]
+        if item.name == "{" or body.kind != "solid":
+            return
+        e = body.items[0]
+        while e.op in ("add", "sub", "mul", "div"):
+            e = e.value[0]
+        if e.op != "color_word":
+            return
+        word, value = e.value
+        if value.op == "ref":
+            self.fail(e.pos, f"write the colour directly, without '{word}': for example "
+                      f"'pigment {clip(value.value)}', or in braces as POV-Ray does: "
+                      f"'pigment {{ {word} {clip(value.value)} }}'")
+        shown = value.value[0] if value.op == "color" else None
+        example = f"pigment {shown} ..." if shown else "pigment rgb ..."
+        self.fail(e.pos, f"write the colour directly, without '{word}': for example '{example}'")
 
     def build_pigment(self, body: Block):
         if body.kind == "solid":

@@ -19,9 +19,12 @@ SETTINGS = Settings(WIDTH, HEIGHT, ANTIALIAS, BACKGROUND, AMBIENT_LIGHT, MAX_TRA
 
 # Camera (POV-Ray's Camera::Init), except `right`: None means x * width/height, because
 # POV-Ray's fixed 1.33 stretches every image that is not 4:3.
-CAMERA = dict(kind="perspective", location=(0.0, 0.0, 0.0), look_at=(0.0, 0.0, 1.0),
-              angle=None, up=(0.0, 1.0, 0.0), right=None, sky=(0.0, 1.0, 0.0),
+# look_at and up None: not given (see lang.ir.Camera); POV-Ray's values for them when absent:
+CAMERA = dict(kind="perspective", location=(0.0, 0.0, 0.0), look_at=None,
+              angle=None, up=None, right=None, sky=(0.0, 1.0, 0.0),
               direction=(0.0, 0.0, 1.0))
+CAMERA_LOOK_AT = (0.0, 0.0, 1.0)  # Camera::Init: used by the orthographic sizing rule
+CAMERA_UP = (0.0, 1.0, 0.0)
 
 # Lights (LightSource::LightSource): no distance fade unless asked for.
 LIGHT = dict(location=(0.0, 0.0, 0.0), color=(1.0, 1.0, 1.0), point_at=(0.0, 0.0, 1.0),

@@ -70,6 +70,16 @@ def excerpt(line: str, col: int, width: int = EXCERPT_WIDTH) -> tuple[str, int]:
 
 
 @dataclass(frozen=True)
+class FilePos(Pos):
+    """The position of a problem with a file as a whole, not a place in it (the scene file
+    named on the command line does not exist): line and column 0, printed as the file's
+    name alone, so a report reads `missing.scene: file not found`."""
+
+    def __str__(self) -> str:
+        return self.file
+
+
+@dataclass(frozen=True)
 class Diagnostic:
     pos: Pos
     message: str

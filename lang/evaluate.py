@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from lang.errors import clip
 from lang.ir import Color, Pos
 from lang.syntax import Expr
 
@@ -60,8 +61,10 @@ def type_name(value) -> str:
 def _children(e: Expr) -> tuple:
     if e.op in ("vector", "add", "sub", "mul", "div", "neg"):
         return e.value
-    if e.op == "color":
+    if e.op in ("color", "color_word"):
         return (e.value[1],)
+    if e.op == "component":
+        return (e.value[0],)
     if e.op == "call":
         return e.value[1]
     return ()
@@ -113,6 +116,13 @@ def _apply(e: Expr, args: list, lookup):
         return Vector(tuple(args))
     if op == "color":
         return _color(pos, e.value[0], args[0])
+    if op == "color_word":
+        c = as_color(args[0])
+        if c is None:
+            raise EvalError(pos, f"'{e.value[0]}' {color_problem(args[0])}")
+        return c
+    if op == "component":
+        return component(pos, args[0], e.value[1])
     if op == "call":
         return _call(pos, e.value[0], args)
     if op == "neg":
@@ -134,6 +144,70 @@ def _color(pos: Pos, keyword: str, value) -> Color:
     f = comps[3] if keyword in ("rgbf", "rgbft") else 0.0
     t = comps[-1] if keyword in ("rgbt", "rgbft") else 0.0
     return Color(r, g, b, f, t)
+
+
+def as_color(value) -> Color | None:
+    """`value` where a colour is expected, as POV-Ray reads it: a colour; a number n as
+    rgb n; a vector of 3 components as rgb, of 5 as rgbft. None for anything else (a vector
+    of 4 is rgbf or rgbt: it must say which)."""
+    if isinstance(value, Color):
+        return value
+    if isinstance(value, float) and not isinstance(value, bool):
+        return Color(value, value, value)
+    if isinstance(value, Vector) and len(value.v) in (3, 5):
+        return Color(*value.v)
+    return None
+
+
+def color_problem(value) -> str:
+    """Why `value` is not a colour, to follow "'pigment' " or "'color' "."""
+    if isinstance(value, Vector) and len(value.v) == 4:
+        return ("expects a colour, got a 4-vector: write 'rgbf <r, g, b, f>' for filter or "
+                "'rgbt <r, g, b, t>' for transmit")
+    return f"expects a colour, got {type_name(value)}"
+
+
+# Components by name: POV-Ray's dot items (parser_expressions.cpp, Parse_Num_Factor: a
+# component is picked by its index, so .x .y .z name a colour's red, green and blue too).
+VECTOR_COMPONENTS = ("x", "y", "z")
+COLOR_COMPONENTS = ("red", "green", "blue", "filter", "transmit")
+_COLOR_INDEX = {**{n: i for i, n in enumerate(COLOR_COMPONENTS)}, "x": 0, "y": 1, "z": 2}
+
+
+def component(pos: Pos, value, name: str) -> float:
+    """`value.name`: a vector's .x .y .z; a colour's .red .green .blue .filter .transmit
+    (or .x .y .z for red, green, blue)."""
+    shown = clip(name)
+    if isinstance(value, Color):
+        if name in _COLOR_INDEX:
+            return _as_components(value)[_COLOR_INDEX[name]]
+        raise EvalError(pos, f"a colour has no component '.{shown}'" + _component_hint(
+            name, tuple(_COLOR_INDEX), ".red, .green, .blue, .filter, .transmit (or .x, .y, .z)"))
+    if isinstance(value, Vector):
+        if name in VECTOR_COMPONENTS:
+            i = VECTOR_COMPONENTS.index(name)
+            if i >= len(value.v):
+                raise EvalError(pos, f"'.{name}' needs 3 components, got {type_name(value)}")
+            return value.v[i]
+        if name in COLOR_COMPONENTS:
+            raise EvalError(pos, f"a vector has no component '.{name}' (a colour's); its "
+                            "components are .x, .y, .z")
+        raise EvalError(pos, f"a vector has no component '.{shown}'"
+                        + _component_hint(name, VECTOR_COMPONENTS, ".x, .y, .z"))
+    raise EvalError(pos, f"'.{shown}' takes a vector or a colour, got {type_name(value)}")
+
+
+def _component_hint(name: str, accepted, listed: str) -> str:
+    """"; did you mean '.red'?" for a near miss (another case, a prefix such as '.r', a
+    typo), else the list of components."""
+    import difflib
+    lower = name.lower()
+    close = [n for n in accepted if n == lower] or \
+        [n for n in accepted if n.startswith(lower)][:1] or \
+        difflib.get_close_matches(lower, accepted, n=1, cutoff=0.6)
+    if close:
+        return f"; did you mean '.{close[0]}'?"
+    return f"; its components are {listed}"
 
 
 _COLOR_FIELDS = ("r", "g", "b", "filter", "transmit")

@@ -61,10 +61,12 @@ def format_scene(scene: Scene) -> str:
     out.append("camera {")
     out.append(f"{INDENT}{c.kind}")
     out.append(f"{INDENT}location {vec(c.location)}")
-    out.append(f"{INDENT}look_at {vec(c.look_at)}")
+    if c.look_at is not None:  # absent: the camera is not turned
+        out.append(f"{INDENT}look_at {vec(c.look_at)}")
     if c.angle is not None:
         out.append(f"{INDENT}angle {num(c.angle)}")
-    out.append(f"{INDENT}up {vec(c.up)}")
+    if c.up is not None:  # absent matters to an orthographic camera's size
+        out.append(f"{INDENT}up {vec(c.up)}")
     if c.right is not None:
         out.append(f"{INDENT}right {vec(c.right)}")
     out.append(f"{INDENT}sky {vec(c.sky)}")

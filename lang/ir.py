@@ -314,13 +314,16 @@ class Object:
 @dataclass(frozen=True)
 class Camera:
     """POV-Ray's camera. `right` None means x * width/height of the rendered image (POV-Ray's own
-    default is 1.33 x; the translator always writes it out). `angle` None keeps `direction`."""
+    default is 1.33 x; the translator always writes it out). `angle` None keeps `direction`.
+    `look_at` None: the camera is not turned, it looks along `direction` (POV-Ray turns it only
+    when look_at is given). `up` None: y, not given (an orthographic camera given neither up
+    nor right is sized from |look_at - location|, as POV-Ray does)."""
 
     kind: str  # "perspective" | "orthographic"
     location: Vec3
-    look_at: Vec3
+    look_at: Vec3 | None
     angle: float | None
-    up: Vec3
+    up: Vec3 | None
     right: Vec3 | None
     sky: Vec3
     direction: Vec3

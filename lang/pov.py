@@ -18,7 +18,7 @@ from typing import Callable, Iterable
 
 import numpy as np
 
-from lang.defaults import MATERIAL
+from lang.defaults import CAMERA_LOOK_AT, CAMERA_UP, MATERIAL
 from lang.errors import Diagnostic, SceneError
 from lang.imagesize import image_size
 from lang.ir import (Box, Camera, Checker, Color, Cone, Csg, Cylinder, Disc, Finish, Gradient,
@@ -258,23 +258,38 @@ class _Writer:
     def camera(self) -> list[str]:
         c: Camera = self.s.camera
         right = c.right if c.right is not None else (self.width / self.height, 0.0, 0.0)
-        d = np.subtract(c.look_at, c.location)
-        if float(np.dot(d, d)) < POV_EPSILON:
-            self.inexact(c.pos, "camera: POV-Ray rejects a look_at equal to the location")
-        elif np.all(np.abs(np.cross(c.sky, d / np.linalg.norm(d))) < POV_EPSILON):
-            self.inexact(c.pos, "camera: sky is parallel to the viewing direction; POV-Ray "
-                                "then keeps the right vector it had, unrotated")
+        up = c.up if c.up is not None else CAMERA_UP
+        if c.look_at is not None:
+            d = np.subtract(c.look_at, c.location)
+            if float(np.dot(d, d)) < POV_EPSILON:
+                self.inexact(c.pos, "camera: POV-Ray rejects a look_at equal to the location")
+            elif np.all(np.abs(np.cross(c.sky, d / np.linalg.norm(d))) < POV_EPSILON):
+                self.inexact(c.pos, "camera: sky is parallel to the viewing direction; POV-Ray "
+                                    "then keeps the right vector it had, unrotated")
         if c.angle is not None and not 0.0 < c.angle < MAX_CAMERA_ANGLE:
             self.inexact(c.pos, f"camera: POV-Ray needs 0 < angle < {num(MAX_CAMERA_ANGLE)} "
                                 f"(it ignores angles <= 0 and rejects larger ones)")
+        note = "  // x * width/height" if c.right is None else ""
+        if (c.kind == "orthographic" and c.angle is None and c.up is None
+                and c.right is None):
+            # Sized from |look_at - location| / |direction|. POV-Ray does that only when it is
+            # given neither up nor right, and `right` must be written (its default is 1.33):
+            # so both are written already scaled, which turns its own scaling off.
+            look = c.look_at if c.look_at is not None else CAMERA_LOOK_AT
+            k1 = float(np.linalg.norm(np.subtract(look, c.location)))
+            k2 = float(np.linalg.norm(c.direction))
+            if k1 > POV_EPSILON and k2 > POV_EPSILON:
+                right, up = tuple(np.multiply(right, k1 / k2)), tuple(np.multiply(up, k1 / k2))
+                note = "  // scaled by |look_at - location| / |direction|, as POV-Ray would"
         body = [c.kind,
                 "// POV-Ray applies these in this fixed order, whatever the order written",
-                f"right {vec(right)}" + ("  // x * width/height" if c.right is None else ""),
+                f"right {vec(right)}" + note,
                 f"direction {vec(c.direction)}"]
         if c.angle is not None:
             body.append(f"angle {num(c.angle)}")
-        body += [f"up {vec(c.up)}", f"sky {vec(c.sky)}", f"location {vec(c.location)}",
-                 f"look_at {vec(c.look_at)}"]
+        body += [f"up {vec(up)}", f"sky {vec(c.sky)}", f"location {vec(c.location)}"]
+        if c.look_at is not None:  # without it POV-Ray does not turn the camera
+            body.append(f"look_at {vec(c.look_at)}")
         return block("camera", body)
 
     # ------------------------------------------------------------------------ lights

@@ -10,8 +10,10 @@ from lang.ir import Pos
 
 @dataclass
 class Expr:
-    """An unevaluated expression: op is number, vector, color, call, ref, bool, string, word,
-    add, sub, mul, div or neg; `value` holds the token text or the operands."""
+    """An unevaluated expression: op is number, vector, color, color_word, component, call,
+    ref, bool, string, word, add, sub, mul, div or neg; `value` holds the token text or the
+    operands: (keyword, operand) for color (`rgb ...`) and color_word (`color ...`), (operand,
+    name) for component (`V.x`), whose position is the name's."""
 
     op: str
     pos: Pos
@@ -30,7 +32,8 @@ class Param:
 @dataclass
 class Block:
     """`kind { items }`; `name` is a light's kind, a referenced or base material, a used
-    object; `args` are positional values (checker colours, reflection min/max)."""
+    object, or "{" for a pigment written in braces (POV-Ray's `pigment { color Red }`);
+    `args` are positional values (checker colours, reflection min/max)."""
 
     kind: str
     pos: Pos

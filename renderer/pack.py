@@ -18,12 +18,12 @@ from collections import namedtuple
 import numpy as np
 
 from lang import ir
-from lang.defaults import MATERIAL
+from lang.defaults import CAMERA_LOOK_AT, CAMERA_UP, MATERIAL
 from lang.errors import error_at
 from lang.transform import compose
 from lang.imagesize import image_size
 from renderer import bvh
-from renderer.config import MAX_INTERIORS
+from renderer.config import EPSILON, MAX_INTERIORS
 from renderer.intersect import (K_BOX, K_CONE, K_CYLINDER, K_DISC, K_PLANE, K_SMOOTH,
                                 K_SPHERE, K_TORUS, K_TRIANGLE)
 
@@ -414,28 +414,40 @@ def _maybe_transparent(p) -> bool:
 
 # --------------------------------------------------------------------------- camera, lights
 def camera_basis(cam: ir.Camera, width: int, height: int):
-    """POV-Ray's camera modifiers, applied in its fixed order (docs/pov-semantics.md 1.3):
-    right, direction, angle, up, sky, location, look_at. Returns (direction, right, up)."""
+    """POV-Ray's camera modifiers, applied in its fixed order (docs/pov-semantics.md 1.3, and
+    Parser::Parse_Camera): right, direction, angle, up, sky, location, look_at, then the
+    orthographic sizing. Returns (direction, right, up).
+
+    `angle` sets |direction| for perspective and orthographic cameras alike; `look_at`
+    turns the camera only when it is given; an orthographic camera given `angle`, or given
+    neither `up` nor `right`, has right and up scaled by |look_at - location| / |direction|
+    (look_at's default <0, 0, 1> when it was not given)."""
     right = np.array(cam.right if cam.right is not None else (width / height, 0.0, 0.0), float)
     direction = np.array(cam.direction, float)
-    up = np.array(cam.up, float)
-    if cam.angle is not None and cam.kind == "perspective":
+    up = np.array(cam.up if cam.up is not None else CAMERA_UP, float)
+    if cam.angle is not None and cam.angle > 0.0:
         direction = direction / np.linalg.norm(direction) * (
             np.linalg.norm(right) / math.tan(math.radians(cam.angle) / 2.0) / 2.0)
-    loc, look = np.array(cam.location, float), np.array(cam.look_at, float)
-    dl, ul, rl = (np.linalg.norm(direction), np.linalg.norm(up), np.linalg.norm(right))
-    handed = np.dot(np.cross(up, direction), right)
-    d = look - loc
-    if np.linalg.norm(d) > 0:
-        d = d / np.linalg.norm(d)
-        r = np.cross(np.array(cam.sky, float), d)
-        if np.linalg.norm(r) > 1e-10:
-            r = r / np.linalg.norm(r)
+    loc = np.array(cam.location, float)
+    look = np.array(cam.look_at if cam.look_at is not None else CAMERA_LOOK_AT, float)
+    if cam.look_at is not None:
+        dl, ul, rl = (np.linalg.norm(direction), np.linalg.norm(up), np.linalg.norm(right))
+        handed = np.dot(np.cross(up, direction), right)
+        d = look - loc
+        if np.linalg.norm(d) > 0:
+            d = d / np.linalg.norm(d)
+            r = np.cross(np.array(cam.sky, float), d)
+            if np.linalg.norm(r) > EPSILON:
+                r = r / np.linalg.norm(r)
+            else:  # POV-Ray warns and keeps the right vector it had
+                r = right / rl
             u = np.cross(d, r)
             direction, right, up = d * dl, r * (rl if handed > 0 else -rl), u * ul
-    if cam.kind == "orthographic" and cam.angle is not None:
-        s = np.linalg.norm(look - loc) / np.linalg.norm(direction)
-        right, up = right * s, up * s
+    if cam.kind == "orthographic" and (cam.angle is not None
+                                       or (cam.up is None and cam.right is None)):
+        k1, k2 = np.linalg.norm(look - loc), np.linalg.norm(direction)
+        if k1 > EPSILON and k2 > EPSILON:
+            right, up = right * (k1 / k2), up * (k1 / k2)
     return direction, right, up
 
 
