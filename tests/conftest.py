@@ -20,6 +20,17 @@ def update_goldens(request):
     return request.config.getoption("--update-goldens")
 
 
+# A tiny scene shared by the CLI tests: its one kernel (plane, sphere, phong, a point light)
+# is compiled once for all of them.
+TINY_SCENE = """// a tiny scene (the golden machinery's, so its kernel is shared)
+settings { image 80 60 }
+camera { location <0, 1, -4> look_at <0, 0.5, 0> angle 40 }
+light point { location <-3, 5, -4> }
+plane { normal y offset 0 material { pigment rgb 0.6 } }
+sphere { center <0, 0.7, 0> radius 0.7 material { pigment rgb <0.9, 0.3, 0.2> finish { phong 0.5 } } }
+"""
+
+
 def have_povray() -> bool:
     return shutil.which("povray") is not None
 

@@ -11,17 +11,12 @@ import textwrap
 import numpy as np
 import pytest
 
+from conftest import TINY_SCENE
 from lang import parse_text
 from lang.imagesize import image_size
 from renderer.image import Image, load_image
 
-SCENE = """// a tiny scene (the golden machinery's, so its kernel is shared)
-settings { image 80 60 }
-camera { location <0, 1, -4> look_at <0, 0.5, 0> angle 40 }
-light point { location <-3, 5, -4> }
-plane { normal y offset 0 material { pigment rgb 0.6 } }
-sphere { center <0, 0.7, 0> radius 0.7 material { pigment rgb <0.9, 0.3, 0.2> finish { phong 0.5 } } }
-"""
+SCENE = TINY_SCENE
 
 
 def whitted(*args):

@@ -15,16 +15,10 @@ import uuid
 import numpy as np
 import pytest
 
-from conftest import needs_povray
+from conftest import TINY_SCENE, needs_povray
 from lang import outfiles
 
-SCENE = """// a tiny scene (the golden machinery's, so its kernel is shared)
-settings { image 80 60 }
-camera { location <0, 1, -4> look_at <0, 0.5, 0> angle 40 }
-light point { location <-3, 5, -4> }
-plane { normal y offset 0 material { pigment rgb 0.6 } }
-sphere { center <0, 0.7, 0> radius 0.7 material { pigment rgb <0.9, 0.3, 0.2> finish { phong 0.5 } } }
-"""
+SCENE = TINY_SCENE
 GOOD = b"a good file that must survive"
 
 
