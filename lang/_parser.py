@@ -332,7 +332,7 @@ def _syntax_error(e: UnexpectedInput, text: str, filename: str) -> SceneError:
                       + _expected_list(expected))
     if context is None and previous is not None and keywords:
         return _error(text, filename, token.line, token.column,
-                      f"unexpected {got} after '{previous.value}'; expected "
+                      f"unexpected {got} after {quote(previous.value)}; expected "
                       + _expected_list(expected))
     if context is None and keywords:
         return _error(text, filename, token.line, token.column,

@@ -97,7 +97,7 @@ def _apply(e: Expr, args: list, lookup):
     if op == "number":
         x = float(e.value)
         if not math.isfinite(x):
-            raise EvalError(pos, f"number out of range: {e.value}")
+            raise EvalError(pos, f"number out of range: {clip(e.value)}")
         return x
     if op == "bool":
         return bool(e.value)

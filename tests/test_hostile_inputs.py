@@ -436,3 +436,18 @@ def test_the_whole_scene_is_limited_too():
     assert d.message == (f"too many primitives: this brings the scene to {2 ** (level + 1):,} "
                          "once every 'use' is expanded, more than the limit of "
                          f"{MAX_EXPANDED_PRIMITIVES:,}")
+
+
+def test_a_number_of_100000_digits_gets_a_short_message():
+    """Found by bench/fuzz.py: the message quoted every digit (100,177 characters)."""
+    with pytest.raises(lang.SceneError) as e:
+        lang.parse_text("let n = " + "7" * 100_000 + "\n", "t.scene")
+    first = str(e.value).splitlines()[0]
+    assert first.startswith("t.scene:1:9: number out of range: 777") and len(first) < 200
+
+
+def test_a_nul_in_the_token_before_an_error_is_escaped():
+    """Found by bench/fuzz.py: `include"\\0"(` printed a raw NUL in the message."""
+    with pytest.raises(lang.SceneError) as e:
+        lang.parse_text('include"\0"(', "t.scene")
+    assert "\0" not in str(e.value) and "\\x00" in str(e.value)
