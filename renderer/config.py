@@ -53,10 +53,16 @@ TORUS_OFFSET_REL = 1e-7
 # CSG classifies a hit by probing each side of it this far (relative, as above): larger than
 # the hit error, so coincident faces of different operands are resolved consistently.
 CSG_PROBE_REL = 1e-7
-# POV-Ray's SHADOW_TOLERANCE: occluders within this distance of the light are ignored.
+# POV-Ray's SHADOW_TOLERANCE: occluders within this distance of the light are ignored. An
+# absolute length, right for scenes of unit size and larger (where whitted keeps it, so it
+# renders as POV-Ray does); a smaller scene gets it scaled by its size (pack.scene_scale), or
+# a scene 1e-4 across would lose every shadow.
 SHADOW_TOLERANCE = 1e-3
-# POV-Ray's MAX_DISTANCE: shapes ignore hits farther than this.
+# POV-Ray's MAX_DISTANCE: shapes ignore hits farther than this. Kept for scenes up to
+# MAX_DISTANCE_SCENE across; a larger scene gets it scaled by size / MAX_DISTANCE_SCENE, or
+# a scene 1e5 across would have its distant ground cut off.
 MAX_DISTANCE = 1e7
+MAX_DISTANCE_SCENE = 1e3
 # POV-Ray's EPSILON: lights with N.L below this add nothing; also its "is zero" test.
 EPSILON = 1e-10
 # Relative IORs closer to 1 than this give a "continued" ray (POV-Ray's test).

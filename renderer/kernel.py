@@ -15,9 +15,8 @@ import math
 import numpy as np
 
 from renderer.bvh import node_slab
-from renderer.config import (CHECKER_BIAS, CSG_PROBE_REL, EPSILON, IOR_EQUAL_TOL, MAX_DISTANCE,
-                             MAX_INTERIORS, OFFSET_REL, SHADOW_TOLERANCE, TORUS_OFFSET_REL,
-                             jit, jit_alloc)
+from renderer.config import (CHECKER_BIAS, CSG_PROBE_REL, EPSILON, IOR_EQUAL_TOL,
+                             MAX_INTERIORS, OFFSET_REL, TORUS_OFFSET_REL, jit, jit_alloc)
 from renderer.intersect import (K_BOX, K_CONE, K_CYLINDER, K_DISC, K_PLANE, K_SMOOTH, K_SPHERE,
                                 K_TORUS, K_TRIANGLE, barycentric, box_hits, box_inside,
                                 box_normal, cone_hits, cone_inside, cone_normal, disc_hits,
@@ -38,8 +37,9 @@ from renderer.pack import (I_HASX, I_INTERIOR, I_KIND, I_MAT, I_NODE, I_OBJECT,
                            M_PHONG, M_PHONG_SIZE, M_REFL_MAX, M_REFL_MIN, M_SPEC_EXP,
                            M_SPECULAR, OP_DIFFERENCE, OP_INTERSECTION, OP_LEAF, OP_MERGE,
                            P_CHECKER, P_GRADIENT, P_IMAGE, P_SOLID, S_ADC, S_ALPHA,
-                           S_AMBIENT_LIGHT, S_BACKGROUND, S_HEIGHT, S_MAX_LEVEL, S_ORDERED_SHADOWS,
-                           S_SKIP_CAMERA, S_SKIP_SHADOW, S_WIDTH)
+                           S_AMBIENT_LIGHT, S_BACKGROUND, S_HEIGHT, S_MAX_DIST, S_MAX_LEVEL,
+                           S_ORDERED_SHADOWS, S_SHADOW_TOL, S_SKIP_CAMERA, S_SKIP_SHADOW,
+                           S_WIDTH)
 from renderer.stats import (C_ADC_CUT, C_BVH_NODES, C_DEPTH_CUT, C_HITS, C_MAX_LEVEL, C_NAN,
                             C_REFLECTED, C_REFRACTED, C_SAMPLES, C_SHADOW, C_STACK_FULL,
                             C_TESTS, C_TIR, C_TRANSMITTED, N_COUNTERS)
@@ -728,7 +728,7 @@ def shadow_filter(S, prim0, P, ng, L, dist, ilist0, nint0, W, cnt):
     else the product of `pig * filter + transmit` at every surface crossed (no refraction).
     In one unordered pass unless an interior fade needs the crossings in order."""
     o = offset_origin(S, prim0, P, ng, L)
-    remaining = dist - SHADOW_TOLERANCE
+    remaining = dist - S.settings[S_SHADOW_TOL]
     if not F_INTERIOR_FADE or S.settings[S_ORDERED_SHADOWS] == 0.0:
         cnt[C_SHADOW] += 1
         return shadow_pass(S, o, L, remaining, int(S.settings[S_SKIP_SHADOW]),
@@ -1011,8 +1011,8 @@ def trace(S, o, d, W, cnt, id_only):
             cnt[C_TIR] += 1
         elif kind == R_TRANSMITTED:
             cnt[C_TRANSMITTED] += 1
-        t, prim = closest_hit(S, o, d, 0.0, MAX_DISTANCE, int(S.settings[S_SKIP_CAMERA]), origin,
-                              W, cnt)
+        t, prim = closest_hit(S, o, d, 0.0, S.settings[S_MAX_DIST],
+                              int(S.settings[S_SKIP_CAMERA]), origin, W, cnt)
         if prim < 0:
             if kind == R_CAMERA and st[S_ALPHA] != 0.0:
                 continue  # transparent black where the camera sees nothing (+UA)

@@ -23,7 +23,8 @@ from lang.errors import error_at
 from lang.transform import compose
 from lang.imagesize import image_size
 from renderer import bvh
-from renderer.config import EPSILON, MAX_INTERIORS
+from renderer.config import (EPSILON, MAX_DISTANCE, MAX_DISTANCE_SCENE, MAX_INTERIORS,
+                             SHADOW_TOLERANCE)
 from renderer.intersect import (K_BOX, K_CONE, K_CYLINDER, K_DISC, K_PLANE, K_SMOOTH,
                                 K_SPHERE, K_TORUS, K_TRIANGLE)
 
@@ -68,6 +69,9 @@ S_SKIP_CAMERA, S_SKIP_SHADOW = 11, 12
 # 1 where some transparent material has an interior fade: shadow rays must then visit their
 # crossings in order (the fade depends on the distance inside); else one pass, any order.
 S_ORDERED_SHADOWS = 13
+# The shadow tolerance and the largest hit distance, each POV-Ray's constant scaled to the
+# scene's size where it would be wrong (renderer/config.py, scene_scale).
+S_SHADOW_TOL, S_MAX_DIST = 14, 15
 
 # Primitive columns: floats (prim_f) and ints (prim_i).
 X_OFW, X_WFO = 18, 30          # object_from_world, world_from_object (3x4 row-major each)
@@ -413,6 +417,21 @@ def _maybe_transparent(p) -> bool:
 
 
 # --------------------------------------------------------------------------- camera, lights
+def scene_scale(scene: ir.Scene, prims) -> float:
+    """How large the scene is: the diagonal of its finite primitives' bounds, or the camera's
+    distance to what it looks at where that is larger (a scene of planes only)."""
+    loc = np.array(scene.camera.location, float)
+    look = (np.array(scene.camera.look_at, float) if scene.camera.look_at is not None
+            else loc + np.array(scene.camera.direction, float))
+    size = float(np.linalg.norm(look - loc))
+    boxes = [(p["lo"], p["hi"]) for p in prims if p["lo"] is not None]
+    if boxes:
+        lo = np.min([b[0] for b in boxes], axis=0)
+        hi = np.max([b[1] for b in boxes], axis=0)
+        size = max(size, float(np.linalg.norm(np.asarray(hi) - np.asarray(lo))))
+    return size if math.isfinite(size) and size > 0.0 else 1.0
+
+
 def camera_basis(cam: ir.Camera, width: int, height: int):
     """POV-Ray's camera modifiers, applied in its fixed order (docs/pov-semantics.md 1.3, and
     Parser::Parse_Camera): right, direction, angle, up, sky, location, look_at, then the
@@ -610,7 +629,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     cam[CAM_UP:CAM_UP + 3] = up
 
     st = scene.settings
-    settings = np.zeros(14)
+    settings = np.zeros(16)
     bg = st.background
     settings[S_BACKGROUND:S_BACKGROUND + 3] = np.array(bg.rgb) * (1.0 - bg.transmit)
     settings[S_AMBIENT_LIGHT:S_AMBIENT_LIGHT + 3] = st.ambient_light
@@ -619,6 +638,9 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     settings[S_WIDTH], settings[S_HEIGHT] = width, height
     settings[S_ALPHA] = 1.0 if alpha else 0.0
     settings[S_SKIP_CAMERA], settings[S_SKIP_SHADOW] = 0, FLAG_NO_SHADOW
+    size = scene_scale(scene, pk.prims)
+    settings[S_SHADOW_TOL] = SHADOW_TOLERANCE * min(1.0, size)
+    settings[S_MAX_DIST] = MAX_DISTANCE * max(1.0, size / MAX_DISTANCE_SCENE)
 
     tex_info = np.zeros((len(pk.textures), 3), np.int64)
     off = 0

@@ -31,8 +31,10 @@ def moved(sc: ir.Scene, scale: float, offset) -> ir.Scene:
 
 
 @pytest.mark.parametrize("scale,offset", [(1.0, (1e5, -3e4, 2e5)), (1e4, (0.0, 0.0, 0.0)),
-                                          (1e-3, (0.0, 0.0, 0.0))],
-                         ids=["far", "huge", "tiny"])
+                                          (1e-3, (0.0, 0.0, 0.0)), (1e-4, (0.0, 0.0, 0.0)),
+                                          (1e-6, (0.0, 0.0, 0.0)), (1e5, (0.0, 0.0, 0.0)),
+                                          (1e6, (0.0, 0.0, 0.0))],
+                         ids=["far", "huge", "tiny", "1e-4", "1e-6", "1e5", "1e6"])
 def test_moved_or_scaled_scene_renders_the_same(scale, offset):
     sc = classic(48, 36)
     ref = render(sc, kernel="all")
@@ -42,6 +44,21 @@ def test_moved_or_scaled_scene_renders_the_same(scale, offset):
     diff = np.abs(ref.rgb - got.rgb).max(axis=2)
     # Identical up to float rounding; a few pixels may flip where a reflected ray grazes an edge.
     assert np.mean(diff > 1e-3) < 0.01, np.mean(diff > 1e-3)
+
+
+def test_scenes_of_unit_size_and_up_keep_pov_rays_tolerances():
+    """The shadow tolerance and the largest hit distance are POV-Ray's constants wherever
+    they are right (so that translated scenes render the same in both), scaled only for
+    scenes smaller than a unit or larger than MAX_DISTANCE_SCENE."""
+    from renderer import pack as P
+    from renderer.config import MAX_DISTANCE, SHADOW_TOLERANCE
+    S = P.pack(classic(48, 36), 48, 36, False)
+    assert S.settings[P.S_SHADOW_TOL] == SHADOW_TOLERANCE
+    assert S.settings[P.S_MAX_DIST] == MAX_DISTANCE
+    tiny = P.pack(moved(classic(48, 36), 1e-4, (0.0, 0.0, 0.0)), 48, 36, False)
+    assert tiny.settings[P.S_SHADOW_TOL] < SHADOW_TOLERANCE * 1e-2
+    huge = P.pack(moved(classic(48, 36), 1e6, (0.0, 0.0, 0.0)), 48, 36, False)
+    assert huge.settings[P.S_MAX_DIST] > MAX_DISTANCE * 1e3
 
 
 def test_no_acne_on_a_huge_ground_sphere():
