@@ -54,18 +54,10 @@ def _usage(msg: str) -> int:
 
 def validate_render_args(args) -> str | None:
     """The usage problem of a render's options, or None; checked before anything runs."""
-    out = Path(args.output)
-    ext = out.suffix.lower()
-    from renderer.image import INTEGER_FORMATS, SUPPORTED_EXTENSIONS
-    if ext not in SUPPORTED_EXTENSIONS:
-        return (f"cannot write {out.name!r}: the output must end in "
-                f"{', '.join(SUPPORTED_EXTENSIONS)}")
-    if args.float and ext != ".exr":
-        return "--float applies to .exr output only"
-    if args.bits is not None and args.bits not in INTEGER_FORMATS.get(ext, ("", ()))[1]:
-        return f"--bits {args.bits} does not apply to {ext} output"
-    if args.alpha and not INTEGER_FORMATS.get(ext, ("", (), ext == ".exr"))[2]:
-        return f"{ext} output has no alpha channel; write .png, .tif or .exr"
+    from renderer.image import option_problem
+    problem = option_problem(args.output, args.bits, args.float, args.alpha)
+    if problem:
+        return problem
     for name in ("width", "height", "threads"):
         v = getattr(args, name)
         if v is not None and v < 1:
@@ -150,8 +142,9 @@ def render_once(args, quiet: bool, freeze: bool = True):
 
     from lang.outfiles import write_text
     from renderer.image import HALF_MAX
-    if ext == ".exr" and not args.float and img.count_over(HALF_MAX):
-        print(f"warning: {img.count_over(HALF_MAX):,} values exceed half float's largest "
+    over = img.count_over(HALF_MAX) if ext == ".exr" and not args.float else 0
+    if over:
+        print(f"warning: {over:,} values exceed half float's largest "
               f"({HALF_MAX:g}) and are clamped to it; --float writes 32-bit floats",
               file=sys.stderr)
     for key, what in (("nonfinite_values", "non-finite"), ("clamped_values",

@@ -34,6 +34,24 @@ INTEGER_FORMATS = {".png": ("PNG", (8, 16), True), ".tif": ("TIFF", (8, 16), Tru
                    ".jpg": ("JPEG", (8,), False), ".jpeg": ("JPEG", (8,), False)}
 SUPPORTED_EXTENSIONS = (*INTEGER_FORMATS, ".exr", ".hdr")
 JPEG_QUALITY = 95
+
+
+def option_problem(path: str | os.PathLike, bits: int | None, float32: bool,
+                   alpha: bool) -> str | None:
+    """Why the output options do not fit the format `path`'s extension picks, or None: the
+    usage check of `whitted render` and `whitted povray`."""
+    ext = Path(path).suffix.lower()
+    if ext not in SUPPORTED_EXTENSIONS:
+        return (f"cannot write {Path(path).name!r}: the output must end in "
+                f"{', '.join(SUPPORTED_EXTENSIONS)}")
+    integer = INTEGER_FORMATS.get(ext)
+    if float32 and ext != ".exr":
+        return "--float applies to .exr output only"
+    if bits is not None and (integer is None or bits not in integer[1]):
+        return f"--bits {bits} does not apply to {ext} output"
+    if alpha and not (integer[2] if integer else ext == ".exr"):
+        return f"{ext} output has no alpha channel; write .png, .tif or .exr"
+    return None
 HALF_MAX = 65504.0  # the largest finite half float: larger values would be written as inf
 PNG_FILTER_SUB = 16  # libpng's PNG_FILTER_SUB, as OpenImageIO's "png:filter" takes it
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from lang.pov_cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, _common, _fail, _usage_problem, _warn
 
@@ -39,20 +38,9 @@ def run_povray(args: argparse.Namespace) -> int:
     import lang
     from renderer.povray import DEFAULT_TIMEOUT_S, PovrayError, render_with_povray
 
-    from renderer.image import INTEGER_FORMATS, SUPPORTED_EXTENSIONS
-    problem = None
-    ext = Path(args.output).suffix.lower()
-    if ext not in SUPPORTED_EXTENSIONS:
-        problem = (f"cannot write {args.output!r}: the extension must be one of "
-                   f"{', '.join(SUPPORTED_EXTENSIONS)}")
-    problem = problem or _usage_problem(args)
-    if problem is None and args.bits is not None and args.bits not in INTEGER_FORMATS.get(
-            ext, ("", ()))[1]:
-        problem = f"--bits {args.bits} does not apply to {ext} output"
-    if problem is None and args.float32 and ext != ".exr":
-        problem = "--float applies to .exr output only"
-    if problem is None and args.alpha and not INTEGER_FORMATS.get(ext, ("", (), ext == ".exr"))[2]:
-        problem = f"{ext} output has no alpha channel; write .png, .tif or .exr"
+    from renderer.image import option_problem
+    problem = (option_problem(args.output, args.bits, args.float32, args.alpha)
+               or _usage_problem(args))
     if problem:
         print(f"whitted povray: {problem}", file=sys.stderr)
         return EXIT_USAGE

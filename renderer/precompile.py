@@ -19,36 +19,20 @@ sphere { center 0 radius 1 }
 """
 
 
-def warm_up(K, S, group: str) -> None:
-    """Call the group's entry points over zero rows: compiles (or loads) without rendering."""
-    import numpy as np
-    from renderer import pack as P
-    from renderer import stats as st
-    leaves = P.max_csg_leaves(S)
-    h, w = 1, 1
-    rgb, alpha, ids = np.zeros((h, w, 3)), np.zeros((h, w)), np.full((h, w), -1, np.int32)
-    counters = np.zeros((h + 1, st.N_COUNTERS), np.int64)
-    if group == "adaptive":
-        corners = np.zeros((h + 1, w + 1, 4))
-        K.corner_rows(S, 0, 0, K.make_work(S, leaves), corners, counters)
-        K.adaptive_rows(S, 0, 0, 1, 0.1, K.make_work(S, leaves), corners, rgb, alpha, ids,
-                        counters)
-    else:
-        K.render_rows(S, 0, 0, 1, False, False, 0.0, K.make_work(S, leaves, 1), rgb, rgb,
-                      alpha, ids, counters)
-
-
 def main(argv) -> int:
     group, names, lock = argv[0], set(json.loads(argv[1])), Path(argv[2])
     try:
         import lang
+        from lang.ir import Antialias
         from renderer import pack as P
         from renderer import specialise
+        from renderer.render import buffers_for, warm
         flags = {k: k in names for k in specialise.FLAGS}
         S = P.pack(lang.parse_text(TINY), 2, 2, False)
+        aa = Antialias("adaptive", 1, 0.1, 1) if group == "adaptive" else Antialias("none")
         t = time.perf_counter()
         K = specialise.kernel_module(flags)
-        warm_up(K, S, group)
+        warm(K, S, P.max_csg_leaves(S), aa, buffers_for(1, 1, aa.method))
         specialise.mark_ready(flags, group, time.perf_counter() - t)
         return 0
     finally:

@@ -131,18 +131,25 @@ SUPERSET_SLOWDOWN = 2.0  # the all-features kernel renders 1.1-2.9x slower than 
 PROBE_ROWS = 8  # rows a superset kernel renders to estimate the whole render's time
 
 
-def _warm(K, S, csg_leaves, aa, buffers):
-    """Call the entry points `aa` needs over zero rows: compiles or loads them. Returns them."""
+def buffers_for(width: int, height: int, method: str):
+    """(rgb, alpha, ids, counters, corners) a render accumulates into; corners only for
+    adaptive anti-aliasing."""
+    return (np.zeros((height, width, 3), np.float64), np.zeros((height, width), np.float64),
+            np.full((height, width), -1, np.int32), _counter_rows(height + 1),
+            np.zeros((height + 1, width + 1, 4)) if method == "adaptive" else None)
+
+
+def warm(K, S, csg_leaves, aa, buffers) -> None:
+    """Call the entry points `aa` needs over zero rows: compiles or loads them."""
     rgb, alpha_, ids, counters, corners = buffers
     method, n = aa.method, max(1, int(aa.samples))
     if method == "adaptive":
         K.corner_rows(S, 0, 0, K.make_work(S, csg_leaves), corners, counters)
         K.adaptive_rows(S, 0, 0, max(1, aa.depth), aa.threshold, K.make_work(S, csg_leaves),
                         corners, rgb, alpha_, ids, counters)
-        return K.corner_rows, K.adaptive_rows
-    K.render_rows(S, 0, 0, n if method != "none" else 1, method == "pov", False, 0.0,
-                  K.make_work(S, csg_leaves, n), rgb, rgb, alpha_, ids, counters)
-    return (K.render_rows,)
+    else:
+        K.render_rows(S, 0, 0, n if method != "none" else 1, method == "pov", False, 0.0,
+                      K.make_work(S, csg_leaves, n), rgb, rgb, alpha_, ids, counters)
 
 
 def _cache_misses(K, group: str) -> int:
@@ -196,7 +203,7 @@ def _choose_kernel(S, csg_leaves, flags, group, kernel, aa, buffers, nthreads, t
         return flags, "exact", "no compiled kernel has the scene's features: compiling its own"
     t = time.perf_counter()
     K = specialise.kernel_module(superset)
-    _warm(K, S, csg_leaves, aa, buffers)
+    warm(K, S, csg_leaves, aa, buffers)
     estimate = _probe(K, S, csg_leaves, aa, buffers, nthreads)
     times["probe"] = time.perf_counter() - t
     compile_s = specialise.compile_estimate(group)
@@ -245,13 +252,9 @@ def render(scene: ir.Scene | str | os.PathLike, width: int | None = None, height
     csg_leaves = P.max_csg_leaves(S)
     times["pack"] = time.perf_counter() - t
 
-    rgb = np.zeros((height, width, 3), np.float64)
-    alpha_ = np.zeros((height, width), np.float64)
-    ids = np.full((height, width), -1, np.int32)
-    counters = _counter_rows(height + 1)
     method, n = aa.method, max(1, int(aa.samples))
-    corners = np.zeros((height + 1, width + 1, 4)) if method == "adaptive" else None
-    buffers = (rgb, alpha_, ids, counters, corners)
+    buffers = buffers_for(width, height, method)
+    rgb, alpha_, ids, counters, corners = buffers
     nthreads = _default_threads()
     if threads:
         nthreads = max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS))
@@ -268,7 +271,7 @@ def render(scene: ir.Scene | str | os.PathLike, width: int | None = None, height
     note = _CompileNote(names, progress)
     misses = _cache_misses(K, group)
     try:
-        _warm(K, S, csg_leaves, aa, buffers)
+        warm(K, S, csg_leaves, aa, buffers)
     finally:
         note.close()
     times["compile"] = time.perf_counter() - t

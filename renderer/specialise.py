@@ -11,6 +11,7 @@ flag on.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.util
 import os
@@ -119,6 +120,7 @@ def feature_names(flags: dict[str, bool]) -> list[str]:
     return [k[2:].lower() for k in FLAGS if flags[k]]
 
 
+@functools.lru_cache(maxsize=1)  # the sources do not change under a running process
 def _sources_digest() -> str:
     h = hashlib.sha256(numba.__version__.encode())
     for name in KERNEL_SOURCES:

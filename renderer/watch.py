@@ -65,14 +65,14 @@ def _state(files: set[Path]) -> dict[Path, tuple]:
 
 
 def run(args) -> int:
-    from renderer.cli import render_once, validate_render_args
+    from renderer.cli import validate_render_args
     problem = validate_render_args(args)
     if problem:
         print(f"whitted watch: error: {problem}", file=sys.stderr)
         return 2
     path = Path(args.file)
     print(f"watching {path} (Ctrl-C to stop)", file=sys.stderr, flush=True)
-    scene = _render(args, path, render_once)
+    scene = _render(args)
     files = watched_files(path, scene)
     seen = _state(files)
     while True:
@@ -82,13 +82,14 @@ def run(args) -> int:
             continue
         time.sleep(SETTLE_S)
         t = time.perf_counter()
-        scene = _render(args, path, render_once, t)
+        scene = _render(args, t)
         files = watched_files(path, scene)
         seen = _state(files)
 
 
-def _render(args, path: Path, render_once, t0: float | None = None):
+def _render(args, t0: float | None = None):
     """One render; prints one line (or the error) and returns the scene (None on error)."""
+    from renderer.cli import render_once
     t0 = time.perf_counter() if t0 is None else t0
     code, scene, info = render_once(args, quiet=True, freeze=False)
     if code == 0:

@@ -1,7 +1,10 @@
 """Shared test options: `--update-goldens` rewrites the goldens that fail or are missing."""
 
+import importlib.util
 import os
 import shutil
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -29,6 +32,16 @@ light point { location <-3, 5, -4> }
 plane { normal y offset 0 material { pigment rgb 0.6 } }
 sphere { center <0, 0.7, 0> radius 0.7 material { pigment rgb <0.9, 0.3, 0.2> finish { phong 0.5 } } }
 """
+
+
+def load_bench(name: str):
+    """A script of bench/ (not a package) imported as a module, for its tests."""
+    path = Path(__file__).resolve().parents[1] / "bench" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"whitted_bench_{name}", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
 
 
 def have_povray() -> bool:

@@ -2,7 +2,6 @@
 planted failures. Real findings (lang bugs) do not fail this test: it checks the report's
 shape, not that nothing was found."""
 
-import importlib.util
 import re
 import subprocess
 import sys
@@ -15,19 +14,13 @@ from lang import SceneError
 from lang.errors import Diagnostic
 from lang.ir import Pos
 
+from conftest import load_bench
+
 ROOT = Path(__file__).parent.parent
 SCRIPT = ROOT / "bench" / "fuzz.py"
 
 
-def _load():
-    spec = importlib.util.spec_from_file_location("whitted_bench_fuzz", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-fuzz = _load()
+fuzz = load_bench("fuzz")
 
 
 def test_a_five_second_run_prints_the_report_with_its_counts(tmp_path):

@@ -22,6 +22,9 @@ def test_kernel_sources_follow_every_renderer_import():
 
 def test_the_kernel_key_changes_with_any_source(monkeypatch):
     before = specialise._sources_digest()
+    specialise._sources_digest.cache_clear()  # it is computed once per process
+    monkeypatch.setattr(specialise, "_sources_digest",
+                        specialise._sources_digest.__wrapped__)
     real = Path.read_bytes
 
     def edited(self):

@@ -3,7 +3,6 @@ picks whitted's fastest point at matched or lower error, and `--quick` runs end 
 (both renderers, the table and a summary line). Nothing here asserts on speed."""
 
 import csv
-import importlib.util
 import math
 import subprocess
 import sys
@@ -12,21 +11,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import needs_povray
+from conftest import load_bench, needs_povray
 
 ROOT = Path(__file__).parent.parent
 SCRIPT = ROOT / "bench" / "time_vs_error.py"
 
 
-def _load():
-    spec = importlib.util.spec_from_file_location("whitted_bench_time_vs_error", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-tve = _load()
+tve = load_bench("time_vs_error")
 
 
 def grey_of_lightness(L: float) -> float:
