@@ -41,6 +41,13 @@ JIT_FLAGS = dict(cache=True, error_model="numpy", nogil=True)
 # (atomically, on counters shared by all threads), which cost more than the ray tests.
 jit = functools.partial(numba.njit, _nrt=False, **JIT_FLAGS)
 jit_alloc = functools.partial(numba.njit, **JIT_FLAGS)  # for kernels that allocate arrays
+# Functions only other kernels call: no CPython or C wrapper is generated for them (the
+# wrapper unboxes every argument, the packed scene's 25 arrays among them: about 60 ms a
+# function, 2 s of a kernel's compile). Calling one from Python fails; tests that do use
+# the kernel copy that keeps them (specialise.kernel_module(python_calls=True)).
+_NO_WRAPPERS = dict(no_cpython_wrapper=True, no_cfunc_wrapper=True)
+jit_internal = functools.partial(numba.njit, _nrt=False, **_NO_WRAPPERS, **JIT_FLAGS)
+jit_alloc_internal = functools.partial(numba.njit, **_NO_WRAPPERS, **JIT_FLAGS)
 
 # ------------------------------------------------------------------------------ tolerances
 # Secondary-ray origins move this far along the geometric normal, relative to 1 + the

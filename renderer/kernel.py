@@ -16,7 +16,8 @@ import numpy as np
 
 from renderer.bvh import node_slab
 from renderer.config import (CHECKER_BIAS, CSG_PROBE_REL, EPSILON, IOR_EQUAL_TOL,
-                             MAX_INTERIORS, OFFSET_REL, TORUS_OFFSET_REL, jit, jit_alloc)
+                             MAX_INTERIORS, OFFSET_REL, TORUS_OFFSET_REL, jit, jit_alloc,
+                             jit_alloc_internal, jit_internal)
 from renderer.intersect import (K_BOX, K_CONE, K_CYLINDER, K_DISC, K_PLANE, K_SMOOTH, K_SPHERE,
                                 K_TORUS, K_TRIANGLE, barycentric, box_hits, box_inside,
                                 box_normal, cone_hits, cone_inside, cone_normal, disc_hits,
@@ -83,7 +84,13 @@ F_CONSERVE = True
 F_CHECKER = True
 F_GRADIENT = True
 F_IMAGE_MAP = True
+PYTHON_CALLS = True
 # --- FEATURE FLAGS END ---
+
+# Functions only the kernel calls are compiled without Python wrappers (config.jit_internal),
+# except in the copy that tests call into (PYTHON_CALLS; this template has it on).
+internal = jit if PYTHON_CALLS else jit_internal
+internal_alloc = jit_alloc if PYTHON_CALLS else jit_alloc_internal
 
 STACK_CAP = 64          # secondary rays pending per sample (depth-first, so ~ the trace depth)
 BVH_STACK = 128         # BVH nodes pending per traversal
@@ -96,7 +103,7 @@ R_CAMERA, R_REFLECTED, R_REFRACTED, R_TIR, R_TRANSMITTED = range(5)
 
 
 # ====================================================================== primitive dispatch
-@jit
+@internal
 def prim_hits(S, i, o, d):
     """All roots of primitive i with the world ray (o, d): (n, t0, t1, t2, t3)."""
     kind = S.prim_i[i, I_KIND]
@@ -124,7 +131,7 @@ def prim_hits(S, i, o, d):
     return 0, INF, INF, INF, INF
 
 
-@jit
+@internal
 def prim_inside(S, i, P):
     """Is the world point P inside primitive i (before its inverse flag)?"""
     kind = S.prim_i[i, I_KIND]
@@ -147,7 +154,7 @@ def prim_inside(S, i, P):
     return False
 
 
-@jit(inline='always')
+@internal(inline='always')
 def sphere_project(c, r, x):
     """x moved radially onto the sphere (c, r) and the unit outward normal there (docs/robustness.md
     1: hit points re-projected onto the surface); (x, zero) at the centre itself."""
@@ -165,7 +172,7 @@ def sphere_project(c, r, x):
 # few words, where inlining each body at every site cost compile time (and ran no faster).
 # (np.int64(...) turns literal constants into plain integers: Numba compiles a callee once per
 # literal value it is called with.)
-@jit
+@internal
 def surface_normals(pf, pi, i, P):
     """(geometric, shading) unit outward normals of primitive i at world point P."""
     kind = pi[i, I_KIND]
@@ -200,12 +207,12 @@ def surface_normals(pf, pi, i, P):
     return n, n
 
 
-@jit(inline='always')
+@internal(inline='always')
 def prim_normals(S, i, P):
     return surface_normals(S.prim_f, S.prim_i, np.int64(i), P)
 
 
-@jit
+@internal
 def surface_frame(pf, pi, i, o, d, t):
     """(P, geometric normal, shading normal) where the world ray (o, d) hits primitive i at t,
     normals unit and outward. On spheres P is re-projected onto the surface (docs/robustness.md 1)
@@ -226,18 +233,18 @@ def surface_frame(pf, pi, i, o, d, t):
     return P, ng, ns
 
 
-@jit(inline='always')
+@internal(inline='always')
 def hit_frame(S, i, o, d, t):
     return surface_frame(S.prim_f, S.prim_i, np.int64(i), o, d, t)
 
 
-@jit(inline='always')
+@internal(inline='always')
 def hit_point(S, i, o, d, t):
     """The hit point alone (surface_frame's: on spheres the same square root serves both)."""
     return hit_frame(S, i, o, d, t)[0]
 
 
-@jit
+@internal
 def offset_point(pf, pi, i, P, ng, toward):
     """P moved off the surface along the geometric normal, to the side `toward` points to,
     by an amount relative to the coordinates of P and of the primitive (docs/robustness.md 1):
@@ -249,23 +256,28 @@ def offset_point(pf, pi, i, P, ng, toward):
     return madd(P, ng, eps)
 
 
-@jit(inline='always')
+@internal(inline='always')
 def leaving(S, prim, ng, v):
+    return leaving_prim(S.prim_i, np.int64(prim), ng, v)
+
+
+@internal
+def leaving_prim(pi, prim, ng, v):
     """prim, where a ray leaving it along v cannot meet it again (any plane; a sphere left
     outward, being convex), else -1: the direct-item loops skip it for that ray."""
-    kind = S.prim_i[prim, I_KIND]
+    kind = pi[prim, I_KIND]
     if (F_PLANE and kind == K_PLANE) or (F_SPHERE and kind == K_SPHERE and dot(ng, v) > 0.0):
         return prim
     return -1
 
 
-@jit(inline='always')
+@internal(inline='always')
 def offset_origin(S, i, P, ng, toward):
     return offset_point(S.prim_f, S.prim_i, np.int64(i), P, ng, toward)
 
 
 # ====================================================================================== CSG
-@jit
+@internal
 def node_inside(S, k, P, val):
     """Inside test of the CSG subtree at node k (with inverse flags), bottom-up over its
     pre-order range; `val` is scratch indexed by node."""
@@ -293,7 +305,7 @@ def node_inside(S, k, P, val):
     return val[k]
 
 
-@jit
+@internal
 def csg_keep(S, root, prim, o, d, t, val):
     """POV-Ray's CSG rule for one operand hit, robust on coincident faces: the other operands
     are classified at a point probed just off the surface, on the side that matters."""
@@ -333,7 +345,7 @@ def csg_keep(S, root, prim, o, d, t, val):
     return True
 
 
-@jit
+@internal
 def csg_hits(S, root, o, d, tmin, tmax, W, cnt):
     """Every operand hit of the CSG tree at `root` in (tmin, tmax), sorted: counts into
     W's scratch (hit_t, hit_p)."""
@@ -363,7 +375,7 @@ def csg_hits(S, root, o, d, tmin, tmax, W, cnt):
     return nh
 
 
-@jit
+@internal
 def csg_closest(S, root, o, d, tmin, tmax, W, cnt):
     nh = csg_hits(S, root, o, d, tmin, tmax, W, cnt)
     for k in range(nh):
@@ -373,7 +385,7 @@ def csg_closest(S, root, o, d, tmin, tmax, W, cnt):
 
 
 # ============================================================================= closest hit
-@jit
+@internal
 def item_hit(S, it, o, d, tmin, tmax, W, cnt):
     """Nearest hit of top-level item `it` in (tmin, tmax): (t, prim) or (inf, -1)."""
     idx = S.item_i[it, 1]
@@ -389,7 +401,7 @@ def item_hit(S, it, o, d, tmin, tmax, W, cnt):
     return INF, -1
 
 
-@jit(inline='always')
+@internal(inline='always')
 def direct_sphere(df, u, o, d, cnt):
     """The two roots of direct sphere u (`direct_f` row: centre, radius), counted."""
     n, t0, t1, t2, t3 = sphere_hits(o, d, (df[u, 0], df[u, 1], df[u, 2]), df[u, 3])
@@ -397,7 +409,7 @@ def direct_sphere(df, u, o, d, cnt):
     return t0, t1
 
 
-@jit(inline='always')
+@internal(inline='always')
 def direct_plane(df, u, o, d, cnt):
     """The root of direct plane u (`direct_f` row: unit normal, offset), counted."""
     n, t0, t1, t2, t3 = plane_hits(o, d, (df[u, 0], df[u, 1], df[u, 2]), df[u, 3])
@@ -405,13 +417,13 @@ def direct_plane(df, u, o, d, cnt):
     return t0
 
 
-@jit(inline='always')
-def direct_closest(S, o, d, tmin, tmax, skip, origin, cnt):
-    """`closest_hit` over the direct spheres and planes (pack): one loop per kind, so the
-    test is known in each (a dispatch per item cost 15 % of the classic scene's time)."""
-    best_t, best_p = tmax, -1
-    df, di = S.direct_f, S.direct_i
-    ns, npl = S.direct_n[0], S.direct_n[1]
+@internal(inline='always')
+def direct_closest(df, di, dn, o, d, tmin, tmax, skip, origin, cnt):
+    """`closest_hit` over the direct spheres and planes (pack's direct_f, direct_i,
+    direct_n): one loop per kind, so the test is known in each (a dispatch per item cost
+    15 % of the classic scene's time)."""
+    best_t, best_p = tmax, np.int64(-1)
+    ns, npl = dn[0], dn[1]
     if F_SPHERE:
         for u in range(ns):
             if (F_NO_SHADOW and (di[u, 1] & skip)) or di[u, 0] == origin:
@@ -434,13 +446,14 @@ def direct_closest(S, o, d, tmin, tmax, skip, origin, cnt):
     return best_t, best_p
 
 
-@jit(inline='always')
+@internal(inline='always')
 def closest_hit(S, o, d, tmin, tmax, skip, origin, W, cnt):
     """Nearest hit along the ray in (tmin, tmax): (t, prim), prim -1 on a miss. Items with
     any of the flags `skip` are ignored (shadow rays skip `no_shadow` objects), and so is the
     direct primitive `origin` the ray leaves and cannot meet again (`leaving`; -1 for none).
     Inlined (see `trace`)."""
-    best_t, best_p = direct_closest(S, o, d, tmin, tmax, skip, origin, cnt)
+    best_t, best_p = direct_closest(S.direct_f, S.direct_i, S.direct_n, o, d, np.float64(tmin),
+                                    np.float64(tmax), np.int64(skip), np.int64(origin), cnt)
     for u in range(S.unbounded.shape[0] if F_GENERIC else 0):
         it = S.unbounded[u]
         if F_NO_SHADOW and (S.item_i[it, 2] & skip):
@@ -486,13 +499,13 @@ def closest_hit(S, o, d, tmin, tmax, skip, origin, W, cnt):
 
 
 # ================================================================================ pigments
-@jit
+@internal
 def fmod(x, y):
     """C's fmod (the result has the sign of x); Numba has no math.fmod."""
     return x - y * math.trunc(x / y)
 
 
-@jit
+@internal
 def texel(S, tex, x, y):
     off, w = S.tex_info[tex, 0], S.tex_info[tex, 1]
     k = off + (y * w + x) * 4
@@ -501,7 +514,7 @@ def texel(S, tex, x, y):
             1.0 - float(a))
 
 
-@jit
+@internal
 def image_color(S, tex, flags, q):
     """Planar image map onto the unit square of x-y, top row at y = 1, repeating unless
     `once` (then clear outside)."""
@@ -533,7 +546,7 @@ def image_color(S, tex, flags, q):
             (1 - ay) * ((1 - ax) * c00[4] + ax * c10[4]) + ay * ((1 - ax) * c01[4] + ax * c11[4]))
 
 
-@jit
+@internal
 def gradient_color(S, node, q):
     g = S.pig_f
     r = q[0] * g[node, PG_DIR] + q[1] * g[node, PG_DIR + 1] + q[2] * g[node, PG_DIR + 2]
@@ -561,7 +574,7 @@ def gradient_color(S, node, q):
     return (m[k, 1], m[k, 2], m[k, 3], m[k, 4], m[k, 5])
 
 
-@jit(inline='always')
+@internal(inline='always')
 def pigment_at(S, prim, P):
     """(r, g, b, filter, transmit) of primitive prim's pigment at world point P."""
     node = int(S.mat_f[S.prim_i[prim, I_MAT], M_PIGMENT])
@@ -588,7 +601,7 @@ def pigment_at(S, prim, P):
 
 
 # ================================================================================= shadows
-@jit
+@internal
 def interior_index(ilist, n, obj):
     for k in range(n):
         if ilist[k] == obj:
@@ -596,14 +609,14 @@ def interior_index(ilist, n, obj):
     return -1
 
 
-@jit
+@internal
 def pattern_crossing(S, prim, o, d, t):
     """`crossing_filter` of a patterned pigment: a real call (it is rare, and inlining the
     pigment code at every crossing site doubled compile time)."""
     return transmitted(pigment_at(S, prim, hit_point(S, prim, o, d, t)))
 
 
-@jit(inline='always')
+@internal(inline='always')
 def crossing_filter(S, prim, o, d, t):
     """`pig * filter + transmit` where a shadow ray crosses primitive prim at t; 0 where prim
     is opaque."""
@@ -617,7 +630,7 @@ def crossing_filter(S, prim, o, d, t):
     return pattern_crossing(S, np.int64(prim), o, d, np.float64(t))
 
 
-@jit(inline='always')
+@internal(inline='always')
 def item_filter(S, it, o, d, tmax, W, cnt):
     """The product of `crossing_filter` over every surface of top-level item `it` on the
     segment (0, tmax) (the kept hits of a CSG item); 0 as soon as one is opaque."""
@@ -647,7 +660,7 @@ def item_filter(S, it, o, d, tmax, W, cnt):
     return f
 
 
-@jit(inline='always')
+@internal(inline='always')
 def direct_filter(S, o, d, tmax, skip, origin, cnt):
     """`shadow_pass` over the direct spheres and planes (see `direct_closest`)."""
     f = (1.0, 1.0, 1.0)
@@ -674,7 +687,7 @@ def direct_filter(S, o, d, tmax, skip, origin, cnt):
     return f
 
 
-@jit(inline='always')
+@internal(inline='always')
 def shadow_pass(S, o, d, tmax, skip, origin, W, cnt):
     """Light fraction along the segment (0, tmax) in one traversal, without order: the
     product of every crossing's filter, 0 at the first opaque one. Right when no interior
@@ -722,7 +735,7 @@ def shadow_pass(S, o, d, tmax, skip, origin, W, cnt):
         node = stack[sp]
 
 
-@jit(inline='always')
+@internal(inline='always')
 def shadow_filter(S, prim0, P, ng, L, dist, ilist0, nint0, W, cnt):
     """Light fraction reaching P from distance `dist` along L: 0 behind any opaque occluder,
     else the product of `pig * filter + transmit` at every surface crossed (no refraction).
@@ -777,7 +790,7 @@ def shadow_filter(S, prim0, P, ng, L, dist, ilist0, nint0, W, cnt):
     return f
 
 
-@jit
+@internal
 def hash_uniform(seed, a, b, c):
     """A deterministic uniform [0, 1) from integers (splitmix64 finaliser)."""
     z = np.uint64(seed) * np.uint64(0x9E3779B97F4A7C15) + np.uint64(a & 0xFFFFFFFFFFFF)
@@ -787,7 +800,7 @@ def hash_uniform(seed, a, b, c):
     return float(z >> np.uint64(11)) * (1.0 / 9007199254740992.0)
 
 
-@jit(inline='always')
+@internal(inline='always')
 def area_shadow(S, l, prim, P, ng, ilist, nint, W, cnt):
     """POV-Ray's area light: the shadow fraction over its n1 x n2 samples with its recursive
     averaging weights (precomputed in pack); jitter from a hash of the seed, the sample and
@@ -823,11 +836,11 @@ def area_shadow(S, l, prim, P, ng, ilist, nint, W, cnt):
 
 
 # ================================================================================= shading
-@jit(inline='always')
-def light_ray(S, l, P):
-    """(L, dist, attenuated colour) of light l at P (docs/pov-semantics.md 2.2-2.4)."""
-    lf = S.light_f
-    kind = S.light_i[l, LI_KIND]
+@internal(inline='always')
+def light_ray(lf, li, l, P):
+    """(L, dist, attenuated colour) of light l (rows of light_f, light_i) at P
+    (docs/pov-semantics.md 2.2-2.4)."""
+    kind = li[l, LI_KIND]
     pos = (lf[l, LF_POS], lf[l, LF_POS + 1], lf[l, LF_POS + 2])
     col = (lf[l, LF_COLOR], lf[l, LF_COLOR + 1], lf[l, LF_COLOR + 2])
     sdir = (lf[l, LF_DIR], lf[l, LF_DIR + 1], lf[l, LF_DIR + 2])
@@ -855,7 +868,7 @@ def light_ray(S, l, P):
     return L, dist, mul(col, att)
 
 
-@jit(inline='always')
+@internal(inline='always')
 def shade_local(S, prim, P, ng, N, V, pig, ilist, nint, W, cnt):
     """Ambient, emission and every light's diffuse and highlights at P (docs/pov-semantics.md 3.3):
     highlights are not multiplied by the pigment (unless metallic) nor by opacity, and a
@@ -872,7 +885,7 @@ def shade_local(S, prim, P, ng, N, V, pig, ilist, nint, W, cnt):
     C = mul(hadamard(rgb, amb), opacity)
     diffuse = m[mat, M_DIFFUSE]
     for l in range(S.light_i.shape[0]):
-        L, dist, Lc = light_ray(S, l, P)
+        L, dist, Lc = light_ray(S.light_f, S.light_i, np.int64(l), P)
         if max3(Lc) <= 0.0:
             continue
         cos_l = dot(N, L)
@@ -913,24 +926,24 @@ def shade_local(S, prim, P, ng, N, V, pig, ilist, nint, W, cnt):
     return C
 
 
-@jit(inline='always')
-def relative_ior_fresnel(S, obj, ilist, nint):
+@internal
+def relative_ior_fresnel(iors, obj, ilist, nint):
     """n_t / n_i for `fresnel`, with POV-Ray's ComputeRelativeIOR quirk
     (docs/pov-semantics.md 4.6)."""
-    ior = S.interior_ior[obj]
+    ior = iors[obj]
     if interior_index(ilist, nint, obj) < 0:
-        return ior / (S.interior_ior[ilist[nint - 1]] if nint > 0 else 1.0)
-    return (S.interior_ior[ilist[nint - 1]] if nint > 1 else 1.0) / ior
+        return ior / (iors[ilist[nint - 1]] if nint > 0 else 1.0)
+    return (iors[ilist[nint - 1]] if nint > 1 else 1.0) / ior
 
 
-@jit(inline='always')
-def reflectivity(S, mat, cos_i, obj, ilist, nint):
-    """(reflectivity colour, reflected-ray weight factor) of docs/pov-semantics.md 3.4."""
-    m = S.mat_f
+@internal(inline='always')
+def reflectivity(m, iors, mat, cos_i, obj, ilist, nint):
+    """(reflectivity colour, reflected-ray weight factor) of docs/pov-semantics.md 3.4, from
+    the materials `m` and the interiors' iors."""
     rmin = (m[mat, M_REFL_MIN], m[mat, M_REFL_MIN + 1], m[mat, M_REFL_MIN + 2])
     rmax = (m[mat, M_REFL_MAX], m[mat, M_REFL_MAX + 1], m[mat, M_REFL_MAX + 2])
     if F_FRESNEL and m[mat, M_FRESNEL] != 0.0:
-        F = fr_dielectric(cos_i, relative_ior_fresnel(S, obj, ilist, nint))
+        F = fr_dielectric(cos_i, relative_ior_fresnel(iors, obj, ilist, nint))
         r = madd(mul(rmin, 1.0 - F), rmax, F)
         return r, max3(r)
     falloff = m[mat, M_FALLOFF]
@@ -940,7 +953,7 @@ def reflectivity(S, mat, cos_i, obj, ilist, nint):
 
 
 # ============================================================================ the ray stack
-@jit
+@internal
 def push_ray(fs, is_, sp, o, d, w, wscalar, level, continued, kind, origin, ilist, nint, cnt):
     if sp >= fs.shape[0]:
         cnt[C_STACK_FULL] += 1
@@ -956,14 +969,14 @@ def push_ray(fs, is_, sp, o, d, w, wscalar, level, continued, kind, origin, ilis
     return sp + 1
 
 
-@jit(inline='always')
+@internal(inline='always')
 def push(W, sp, o, d, w, wscalar, level, continued, kind, origin, ilist, nint, cnt):
     return push_ray(W[0], W[1], np.int64(sp), o, d, w, np.float64(wscalar), np.int64(level),
                     np.int64(continued), np.int64(kind), np.int64(origin), ilist, np.int64(nint),
                     cnt)
 
 
-@jit(inline='always')
+@internal(inline='always')
 def trace(S, o, d, W, cnt, id_only):
     """The Whitted tree of one camera ray, depth first through an explicit stack (no Python
     recursion). Returns (r, g, b, covered, first object id); with `id_only` only the first
@@ -1035,7 +1048,8 @@ def trace(S, o, d, W, cnt, id_only):
         obj = S.prim_i[prim, I_INTERIOR]
         refl, refl_w = (0.0, 0.0, 0.0), 0.0
         if F_REFLECTION:
-            refl, refl_w = reflectivity(S, mat, cos_i, obj, cur, nint)
+            refl, refl_w = reflectivity(S.mat_f, S.interior_ior, np.int64(mat), cos_i,
+                                         np.int64(obj), cur, np.int64(nint))
         tir = False
         if F_TRANSPARENCY:
             fil = transmitted(pig)
@@ -1076,22 +1090,19 @@ def trace(S, o, d, W, cnt, id_only):
                     if nint < MAX_INTERIORS:
                         nxt[nint] = obj
                         nn = nint + 1
-                if not F_REFRACTION or abs(eta - 1.0) < IOR_EQUAL_TOL:
-                    # A continued ray: straight on, no trace level used.
-                    o2 = offset_origin(S, prim, P, ng, d)
-                    sp = push(W, sp, o2, d, hadamard(hadamard(w, att), fil), tw, level, 1,
-                              R_TRANSMITTED, leaving(S, prim, ng, d), nxt, nn, cnt)
-                else:
+                # The ray that goes on (one push site: each inlined site costs compile time).
+                D, wt, cont, rk, lst, nl = d, hadamard(hadamard(w, att), fil), 1, R_TRANSMITTED, \
+                    nxt, nn  # a continued ray: straight on, no trace level used
+                if F_REFRACTION and abs(eta - 1.0) >= IOR_EQUAL_TOL:
                     tir, T = refract(d, N, eta)
                     if tir:
-                        R = reflect(d, N)
-                        o2 = offset_origin(S, prim, P, ng, R)
-                        sp = push(W, sp, o2, R, hadamard(w, att), tw, level, 0, R_TIR,
-                                  leaving(S, prim, ng, R), cur, nint, cnt)
+                        D, wt, cont, rk, lst, nl = reflect(d, N), hadamard(w, att), 0, R_TIR, \
+                            cur, nint
                     else:
-                        o2 = offset_origin(S, prim, P, ng, T)
-                        sp = push(W, sp, o2, T, hadamard(hadamard(w, att), fil), tw, level, 0,
-                                  R_REFRACTED, leaving(S, prim, ng, T), nxt, nn, cnt)
+                        D, cont, rk = T, 0, R_REFRACTED
+                o2 = offset_origin(S, prim, P, ng, D)
+                sp = push(W, sp, o2, D, wt, tw, level, cont, rk, leaving(S, prim, ng, D), lst,
+                          nl, cnt)
         if F_REFLECTION and not tir and max3(refl) > 0.0:
             R = reflect(d, N)  # unit to a few ulps (d and N are): no normalising needed
             o2 = offset_origin(S, prim, P, ng, R)
@@ -1101,13 +1112,18 @@ def trace(S, o, d, W, cnt, id_only):
 
 
 # ========================================================================== camera, pixels
-@jit(inline='always')
+@internal(inline='always')
 def camera_ray(S, sx, sy):
-    """POV-Ray's camera ray through continuous pixel position (sx, sy); the centre of pixel
-    (i, j) is (i + 0.5, j + 0.5), row 0 at the top (docs/pov-semantics.md 1.4)."""
-    c = S.cam
-    x0 = sx / S.settings[S_WIDTH] - 0.5
-    y0 = 0.5 - sy / S.settings[S_HEIGHT]
+    return camera_ray_at(S.cam, S.settings, np.float64(sx), np.float64(sy))
+
+
+@internal
+def camera_ray_at(c, st, sx, sy):
+    """POV-Ray's camera ray (camera `c`, settings `st`) through continuous pixel position
+    (sx, sy); the centre of pixel (i, j) is (i + 0.5, j + 0.5), row 0 at the top
+    (docs/pov-semantics.md 1.4)."""
+    x0 = sx / st[S_WIDTH] - 0.5
+    y0 = 0.5 - sy / st[S_HEIGHT]
     loc = (c[CAM_LOCATION], c[CAM_LOCATION + 1], c[CAM_LOCATION + 2])
     dr = (c[CAM_DIRECTION], c[CAM_DIRECTION + 1], c[CAM_DIRECTION + 2])
     rt = (c[CAM_RIGHT], c[CAM_RIGHT + 1], c[CAM_RIGHT + 2])
@@ -1129,7 +1145,7 @@ def make_work(S, csg_leaves, n=1):
             np.empty(MAX_INTERIORS, np.int32), (np.arange(max(1, n)) + 0.5) / max(1, n))
 
 
-@jit(inline='always')
+@internal(inline='always')
 def sample(S, sx, sy, W, cnt, id_only):
     """One camera sample: (r, g, b, alpha, id); NaN or inf never leaves (counted). With
     `id_only`, just the id (and coverage) of the first hit, not counted as a sample."""
@@ -1143,13 +1159,13 @@ def sample(S, sx, sy, W, cnt, id_only):
     return r, g, b, a, oid
 
 
-@jit
+@internal
 def sample_call(S, sx, sy, W, cnt, id_only):
     """`sample` as a called function, for the adaptive passes (one copy of `trace` there)."""
     return sample(S, sx, sy, W, cnt, id_only)
 
 
-@jit(inline='always')
+@internal
 def aa_needed(centre, i, j, threshold):
     """Method 1's test: does pixel (i, j)'s centre sample differ from a 4-neighbour's by
     >= threshold?"""
@@ -1166,7 +1182,7 @@ def aa_needed(centre, i, j, threshold):
     return False
 
 
-@jit(inline='always')
+@internal(inline='always')
 def render_row(S, j, n, pov, refine, threshold, W, centre, rgb, alpha, ids, cnt):
     """Row j, every sample through one call site of `sample` (so `trace` is inlined once).
 
@@ -1237,7 +1253,7 @@ def render_rows(S, row0, row1, n, pov, refine, threshold, W, centre, rgb, alpha,
                    counters[jj])
 
 
-@jit
+@internal
 def aa_distance(a0, a1, a2, b0, b1, b2):
     """POV-Ray's colour distance for anti-aliasing: sum of channel differences in gamma 2.5."""
     g = 1.0 / AA_GAMMA
@@ -1245,7 +1261,7 @@ def aa_distance(a0, a1, a2, b0, b1, b2):
             + abs(max(a2, 0.0) ** g - max(b2, 0.0) ** g))
 
 
-@jit
+@internal
 def corner_row(S, j, W, corners, cnt):
     """Adaptive pass 1: samples at the pixel corners (i, j) of corner-grid row j."""
     for i in range(corners.shape[1]):
@@ -1260,7 +1276,7 @@ def corner_rows(S, row0, row1, W, corners, counters):
         corner_row(S, row0 + jj, W, corners, counters[jj])
 
 
-@jit
+@internal
 def differ(cache, x0, y0, x1, y1, threshold):
     """Do any two of the square's four corners differ by at least threshold?"""
     xs = (x0, x1, x0, x1)
@@ -1274,7 +1290,7 @@ def differ(cache, x0, y0, x1, y1, threshold):
     return False
 
 
-@jit_alloc
+@internal_alloc
 def adaptive_row(S, j, depth, threshold, W, corners, rgb, alpha, ids, cnt):
     """Adaptive pass 2 (POV-Ray's method 2) over row j: each pixel square is split
     recursively, down to 2^(depth-1) cells a side, wherever two of its corners differ by

@@ -146,27 +146,30 @@ def _prune(d: Path) -> None:
 ALL_FLAGS = {k: True for k in FLAGS}
 
 
-def _block(flags: dict[str, bool]) -> str:
+def _block(flags: dict[str, bool], python_calls: bool = False) -> str:
     return "# --- FEATURE FLAGS BEGIN (generated) ---\n" + "".join(
-        f"{k} = {bool(flags[k])}\n" for k in FLAGS) + "# --- FEATURE FLAGS END ---"
+        f"{k} = {bool(flags[k])}\n" for k in FLAGS) + f"PYTHON_CALLS = {python_calls}\n" \
+        "# --- FEATURE FLAGS END ---"
 
 
-def kernel_name(flags: dict[str, bool] | None = None) -> str:
+def kernel_name(flags: dict[str, bool] | None = None, python_calls: bool = False) -> str:
     """The module name of the kernel for `flags`: a hash of the sources and the flags."""
-    block = _block(ALL_FLAGS if flags is None else flags)
+    block = _block(ALL_FLAGS if flags is None else flags, python_calls)
     return "whitted_kernel_" + hashlib.sha256((_sources_digest() + block).encode()
                                               ).hexdigest()[:20]
 
 
-def kernel_module(flags: dict[str, bool] | None = None):
+def kernel_module(flags: dict[str, bool] | None = None, python_calls: bool = False):
     """The kernel module for `flags` (None: every feature, the all-features kernel). It is
     always the generated copy, never `renderer.kernel` itself: Numba's cache of a static
-    module would not notice a change in the constants it imports."""
+    module would not notice a change in the constants it imports. With `python_calls`, a
+    copy whose internal functions can also be called from Python (for tests; renders never
+    use it)."""
     if flags is None:
         flags = ALL_FLAGS
-    block = _block(flags)
+    block = _block(flags, python_calls)
     text = _BLOCK.sub(block, _TEMPLATE.read_text(), count=1)
-    name = kernel_name(flags)
+    name = kernel_name(flags, python_calls)
     key = name.rsplit("_", 1)[1]
     if key in _loaded:
         return _loaded[key]

@@ -19,7 +19,7 @@ from renderer.stats import N_COUNTERS
 from test_intersect import reference_inside
 from test_render_helpers import camera, color, light, material, obj, scene
 
-K = kernel_module()  # the all-features kernel, shared with render(kernel="all")
+K = kernel_module(python_calls=True)  # the all-features kernel, callable from Python
 
 
 def classify(o: ir.Object, p) -> bool:

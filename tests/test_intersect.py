@@ -19,7 +19,7 @@ from renderer.pack import pack
 
 from test_render_helpers import obj, scene
 
-K = kernel_module()  # the all-features kernel, shared with render(kernel="all")
+K = kernel_module(python_calls=True)  # the all-features kernel, callable from Python
 
 N_RAYS = 300
 TOL = 1e-7

@@ -16,7 +16,7 @@ from renderer.stats import N_COUNTERS
 
 from test_render_helpers import classic, light, material, obj, scene
 
-K = kernel_module()  # the all-features kernel, shared with render(kernel="all")
+K = kernel_module(python_calls=True)  # the all-features kernel, callable from Python
 
 W, H = 32, 24
 

@@ -14,7 +14,7 @@ from renderer.pack import pack
 
 from test_render_helpers import color, material, obj, scene
 
-K = kernel_module()  # the all-features kernel, shared with render(kernel="all")
+K = kernel_module(python_calls=True)  # the all-features kernel, callable from Python
 
 RED, BLUE, GREEN = color(1, 0, 0), color(0, 0, 1), color(0, 1, 0)
 
