@@ -25,8 +25,7 @@ from lang.imagesize import image_size
 from renderer import bvh
 from renderer.config import (EPSILON, MAX_DISTANCE, MAX_DISTANCE_SCENE, MAX_INTERIORS,
                              SHADOW_TOLERANCE)
-from renderer.intersect import (K_BOX, K_CONE, K_CYLINDER, K_DISC, K_PLANE, K_SMOOTH,
-                                K_SPHERE, K_TORUS, K_TRIANGLE)
+from renderer.shapes import BY_IR, K_PLANE, K_SPHERE, SHAPES
 
 # CSG node operations.
 OP_UNION, OP_MERGE, OP_INTERSECTION, OP_DIFFERENCE, OP_LEAF = range(5)
@@ -39,6 +38,10 @@ L_POINT, L_SPOT, L_PARALLEL, L_AREA = range(4)
 _LIGHT_KIND = {"point": L_POINT, "spot": L_SPOT, "parallel": L_PARALLEL, "area": L_AREA}
 # Flags on primitives and items.
 FLAG_INVERSE, FLAG_NO_SHADOW = 1, 2
+# CSG node columns (node_i), nodes in pre-order: a node's subtree ends before its N_END.
+N_OP, N_FLAGS, N_PARENT, N_END, N_PRIM = range(5)
+# Top-level item kinds (item_i[:, 0]): a primitive, or the root node of a CSG tree.
+ITEM_PRIM, ITEM_CSG = 0, 1
 
 # Scenes with at most this many finite items get no BVH (it would be a single leaf, see
 # bvh.LEAF_SIZE): on the classic scene's two spheres that renders 6 % faster.
@@ -105,21 +108,6 @@ def _rows(m4: np.ndarray) -> np.ndarray:
     """The 3x4 affine part of a 4x4 matrix, row-major, as 12 floats."""
     return np.ascontiguousarray(m4[:3, :4]).reshape(12)
 
-
-def _frame(origin, ex, ey, ez) -> np.ndarray:
-    """The matrix taking canonical coordinates to the frame (columns ex, ey, ez, origin)."""
-    m = np.eye(4)
-    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = ex, ey, ez, origin
-    return m
-
-
-def _perpendicular_basis(axis):
-    a = np.asarray(axis, float)
-    a = a / np.linalg.norm(a)
-    t = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    e1 = np.cross(a, t)
-    e1 /= np.linalg.norm(e1)
-    return e1, np.cross(a, e1)
 
 
 def _is_identity(m) -> bool:
@@ -254,7 +242,7 @@ class _Packer:
                 self.walk(child, m, (mat, owner), node, top, flags)
             self.nodes[node]["end"] = len(self.nodes)
             if parent_node is None:
-                self.add_item(1, node, flags)
+                self.add_item(ITEM_CSG, node, flags)
             return
         if isinstance(shape, ir.Mesh):
             if shape.file is not None:
@@ -291,18 +279,9 @@ class _Packer:
     def leaf(self, shape, m, mat, owner, parent_node, top, flags):
         kind, params, local_m, lo, hi = _primitive(shape)
         full = m @ local_m
-        if kind in (K_TRIANGLE, K_SMOOTH):
-            # Bake the transform: world-space vertices, normals by the inverse transpose.
-            pts = params[:9].reshape(3, 3) @ full[:3, :3].T + full[:3, 3]
-            params = params.copy()
-            params[:9] = pts.reshape(9)
-            if kind == K_SMOOTH:
-                nt = np.linalg.inv(full[:3, :3]).T
-                ns = params[9:18].reshape(3, 3) @ nt.T
-                ns /= np.linalg.norm(ns, axis=1, keepdims=True)
-                params[9:18] = ns.reshape(9)
+        if hasattr(SHAPES[kind], "bake"):  # the transform goes into the parameters
+            params, lo, hi = SHAPES[kind].bake(params, full)
             full = np.eye(4)
-            lo, hi = pts.min(axis=0), pts.max(axis=0)
         elif lo is not None:
             lo, hi = _world_bounds(full, lo, hi)
         if np.linalg.det(full[:3, :3]) == 0.0:
@@ -319,7 +298,7 @@ class _Packer:
             self.nodes[node]["end"] = node + 1
             prim["node"] = node
         else:
-            self.add_item(0, pi, flags)
+            self.add_item(ITEM_PRIM, pi, flags)
 
     def add_item(self, kind, index, flags):
         self.items.append((kind, index, flags))
@@ -354,56 +333,13 @@ class _Packer:
 
 
 def _primitive(shape):
-    """(kind, params[18], object_from_canonical 4x4, canonical bounds lo, hi or None)."""
-    p = np.zeros(18)
-    eye = np.eye(4)
-    if isinstance(shape, ir.Sphere):
-        p[:3], p[3] = shape.center, shape.radius
-        c, r = np.array(shape.center), shape.radius
-        return K_SPHERE, p, eye, c - r, c + r
-    if isinstance(shape, ir.Plane):
-        n = np.array(shape.normal, float)
-        p[:3], p[3] = n / np.linalg.norm(n), shape.offset
-        return K_PLANE, p, eye, None, None
-    if isinstance(shape, ir.Box):
-        lo = np.minimum(shape.corner1, shape.corner2)
-        hi = np.maximum(shape.corner1, shape.corner2)
-        p[:3], p[3:6] = lo, hi
-        return K_BOX, p, eye, lo, hi
-    if isinstance(shape, (ir.Cylinder, ir.Cone)):
-        base, cap = np.array(shape.base, float), np.array(shape.cap, float)
-        axis = cap - base
-        e1, e2 = _perpendicular_basis(axis)
-        if isinstance(shape, ir.Cylinder):
-            r = shape.radius
-            p[0] = 1.0 if shape.open else 0.0
-            return (K_CYLINDER, p, _frame(base, e1 * r, e2 * r, axis),
-                    np.array([-1.0, -1.0, 0.0]), np.array([1.0, 1.0, 1.0]))
-        p[0], p[1], p[2] = shape.base_radius, shape.cap_radius, 1.0 if shape.open else 0.0
-        rm = max(shape.base_radius, shape.cap_radius)
-        return (K_CONE, p, _frame(base, e1, e2, axis), np.array([-rm, -rm, 0.0]),
-                np.array([rm, rm, 1.0]))
-    if isinstance(shape, ir.Disc):
-        n = np.array(shape.normal, float)
-        n /= np.linalg.norm(n)
-        e1, e2 = _perpendicular_basis(n)
-        p[0], p[1] = shape.radius, shape.hole_radius
-        r = shape.radius
-        return (K_DISC, p, _frame(np.array(shape.center, float), e1, e2, n),
-                np.array([-r, -r, 0.0]), np.array([r, r, 0.0]))
-    if isinstance(shape, ir.Torus):
-        p[0], p[1] = shape.major, shape.minor
-        e = shape.major + shape.minor
-        return K_TORUS, p, eye, np.array([-e, -shape.minor, -e]), np.array([e, shape.minor, e])
-    if isinstance(shape, ir.Triangle):
-        p[:9] = np.array([shape.a, shape.b, shape.c], float).reshape(9)
-        return K_TRIANGLE, p, eye, None, None
-    if isinstance(shape, ir.SmoothTriangle):
-        p[:9] = np.array([shape.a, shape.b, shape.c], float).reshape(9)
-        ns = np.array([shape.na, shape.nb, shape.nc], float)
-        p[9:] = (ns / np.linalg.norm(ns, axis=1, keepdims=True)).reshape(9)
-        return K_SMOOTH, p, eye, None, None
-    raise TypeError(shape)
+    """(kind, params[18], object_from_canonical 4x4, canonical bounds lo, hi or None): the
+    shape's own module packs it (renderer/shapes)."""
+    try:
+        kind, module = BY_IR[type(shape)]
+    except KeyError:
+        raise TypeError(shape) from None
+    return (kind, *module.pack(shape))
 
 
 def _maybe_transparent(p) -> bool:
@@ -516,26 +452,12 @@ def _pack_lights(scene, area_w: list):
 
 # ------------------------------------------------------------------------ inside (Python)
 def _inside_prim(prim, p) -> bool:
+    """The kernel's inside test of the shape (its module's `inside`), at world point p."""
     m = np.eye(4)
     m[:3, :4] = prim["ofw"].reshape(3, 4)
     x = m[:3, :3] @ p + m[:3, 3]
-    k, a = prim["kind"], prim["p"]
-    if k == K_SPHERE:
-        return float(np.sum((x - a[:3]) ** 2)) < a[3] ** 2
-    if k == K_PLANE:
-        return float(np.dot(a[:3], x)) < a[3]
-    if k == K_BOX:
-        return bool(np.all(a[:3] < x) and np.all(x < a[3:6]))
-    if k in (K_CYLINDER, K_CONE):
-        r1, r2 = (1.0, 1.0) if k == K_CYLINDER else (a[0], a[1])
-        rz = r1 + (r2 - r1) * x[2]
-        return 0.0 < x[2] < 1.0 and x[0] ** 2 + x[1] ** 2 < rz * rz
-    if k == K_DISC:
-        return x[2] < 0.0
-    if k == K_TORUS:
-        q = math.hypot(x[0], x[2]) - a[0]
-        return q * q + x[1] ** 2 < a[1] ** 2
-    return False
+    return bool(SHAPES[prim["kind"]].inside(prim["p"].reshape(1, -1), 0,
+                                            (float(x[0]), float(x[1]), float(x[2]))))
 
 
 def _inside_node(pk: _Packer, n, p) -> bool:
@@ -662,7 +584,8 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
         if p["lo"] is not None:
             prim_f[i, X_SCALE] = max(np.abs(p["lo"]).max(), np.abs(p["hi"]).max())
         else:
-            prim_f[i, X_SCALE] = abs(p["p"][3]) if p["kind"] == K_PLANE else 0.0
+            scale = getattr(SHAPES[p["kind"]], "scale", None)
+            prim_f[i, X_SCALE] = scale(p["p"]) if scale else 0.0
     pig_f = np.zeros((len(pk.pig_nodes), N_PIG_F))
     pig_i = np.zeros((len(pk.pig_nodes), 3), np.int32)
     for i, g in enumerate(pk.pig_nodes):
@@ -708,6 +631,6 @@ def max_csg_leaves(S: Packed) -> int:
     """The largest number of leaves under one CSG root (sizes the kernels' scratch)."""
     best = 0
     for kind, r, _ in S.item_i:
-        if kind == 1:
-            best = max(best, int(np.sum(S.node_i[r:S.node_i[r, 3], 4] >= 0)))
+        if kind == ITEM_CSG:
+            best = max(best, int(np.sum(S.node_i[r:S.node_i[r, N_END], N_PRIM] >= 0)))
     return best

@@ -1,12 +1,13 @@
 """Kernels specialised per scene: the features a scene uses become compile-time constants.
 
-`kernel.py` is the template. For a feature set, a copy with its flag block rewritten is
-written once into the kernel cache (`$WHITTED_CACHE_DIR`, default `~/.cache/whitted`) and
-imported from there, so Numba's `cache=True` keeps its machine code next to it and a second
-run starts fast. Closures over jitted functions would never hit Numba's cache; a module per
-feature set does. The module name carries a hash of the kernel's source files and Numba's
-version, so an edit never reuses a stale kernel. The all-features kernel is the copy with every
-flag on.
+The package `renderer/kernel/` is the template. For a feature set, a copy of the whole
+package with the flag block of its `flags.py` rewritten is written once into the kernel
+cache (`$WHITTED_CACHE_DIR`, default `~/.cache/whitted`) and imported from there, so Numba's
+`cache=True` keeps its machine code next to it and a second run starts fast. Closures over
+jitted functions would never hit Numba's cache; a package per feature set does. The package
+name carries a hash of the kernel's source files (every file of the package, found by
+listing it, and the renderer modules they import) and Numba's version, so an edit never
+reuses a stale kernel. The all-features kernel is the copy with every flag on.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import hashlib
 import importlib.util
 import os
 import re
+import shutil
 import sys
 import tempfile
 from pathlib import Path
@@ -24,36 +26,58 @@ import numba
 import numpy as np
 
 from renderer import pack as P
+from renderer import shapes
 
 _HERE = Path(__file__).resolve().parent
-_TEMPLATE = _HERE / "kernel.py"
+_PACKAGE = _HERE / "kernel"
+_FLAGS_FILE = "flags.py"  # the package's file whose flag block a copy rewrites
 _BLOCK = re.compile(r"# --- FEATURE FLAGS BEGIN.*?# --- FEATURE FLAGS END ---", re.S)
-FLAGS = tuple(re.findall(r"^(F_[A-Z_]+) = True$", _BLOCK.search(_TEMPLATE.read_text()).group(0),
-                         re.M))
+_DISPATCH_FILE = "dispatch.py"  # generated from the shape registry (dispatch_source)
+# One flag per primitive kind of the registry, then the flags of the template's block.
+SHAPE_FLAGS = tuple(shapes.flag(s) for s in shapes.SHAPES)
+FLAGS = SHAPE_FLAGS + tuple(re.findall(
+    r"^(F_[A-Z_]+) = True$", _BLOCK.search((_PACKAGE / _FLAGS_FILE).read_text()).group(0),
+    re.M))
 _loaded: dict[str, object] = {}
 
 
-def kernel_sources(start: str = "kernel.py") -> tuple[str, ...]:
-    """The renderer modules the kernel's machine code depends on, found by following its
-    imports (`from renderer.X import ...`, `from renderer import X`) to a fixed point, never
-    by a hand-kept list: a new module the kernel reaches goes into the hash by itself."""
+def package_files() -> tuple[str, ...]:
+    """Every file of the kernel package, by listing it."""
+    return tuple(sorted(p.name for p in _PACKAGE.glob("*.py")))
+
+
+def kernel_sources() -> tuple[str, ...]:
+    """The files the kernel's machine code depends on (paths under renderer/): every file of
+    the package, and the renderer modules they import (`from renderer.X import ...`, `from
+    renderer import X`) followed to a fixed point; never a hand-kept list, so a new module
+    of the package or one the kernel reaches goes into the hash by itself."""
     import ast
-    found, todo = set(), [start]
+    found, todo = set(), [f"kernel/{name}" for name in package_files()]
     while todo:
         name = todo.pop()
-        if name in found or not (_HERE / name).is_file():
+        path = _HERE / name
+        if name in found or not path.is_file():
             continue
         found.add(name)
-        for node in ast.walk(ast.parse((_HERE / name).read_text(), name)):
-            if isinstance(node, ast.ImportFrom) and node.module:
+        for node in ast.walk(ast.parse(path.read_text(), name)):
+            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
                 if node.module.startswith("renderer."):
-                    todo.append(node.module.split(".", 1)[1].replace(".", "/") + ".py")
+                    sub = node.module.split(".", 1)[1]
+                    todo.append(_module_file(sub))
+                    if (_HERE / sub.replace(".", "/")).is_dir():  # names may be its modules
+                        todo.extend(_module_file(f"{sub}.{a.name}") for a in node.names)
                 elif node.module == "renderer":
-                    todo.extend(f"{a.name}.py" for a in node.names)
+                    todo.extend(_module_file(a.name) for a in node.names)
             elif isinstance(node, ast.Import):
-                todo.extend(a.name.split(".", 1)[1].replace(".", "/") + ".py"
+                todo.extend(_module_file(a.name.split(".", 1)[1])
                             for a in node.names if a.name.startswith("renderer."))
     return tuple(sorted(found))
+
+
+def _module_file(dotted: str) -> str:
+    """renderer-relative path of module `dotted` (a package: its __init__.py)."""
+    rel = dotted.replace(".", "/")
+    return f"{rel}/__init__.py" if (_HERE / rel).is_dir() else f"{rel}.py"
 
 
 KERNEL_SOURCES = kernel_sources()  # the module hash covers their text
@@ -75,20 +99,15 @@ def cache_dir() -> Path:
 def flags_for(S: P.Packed) -> dict[str, bool]:
     """The flags a packed scene needs: exact, from the arrays themselves."""
     kinds = set(int(k) for k in S.prim_i[:, P.I_KIND])
-    from renderer.intersect import (K_BOX, K_CONE, K_CYLINDER, K_DISC, K_PLANE, K_SMOOTH,
-                                    K_SPHERE, K_TORUS, K_TRIANGLE)
     m = S.mat_f
     transparent = m[:, P.M_OPAQUE] == 0.0
     lk = set(int(k) for k in S.light_i[:, P.LI_KIND])
     lf = S.light_f
     area = S.light_i[:, P.LI_KIND] == P.L_AREA
     pk = set(int(k) for k in S.pig_i[:, 0])
-    f = {
-        "F_SPHERE": K_SPHERE in kinds, "F_PLANE": K_PLANE in kinds, "F_BOX": K_BOX in kinds,
-        "F_CYLINDER": K_CYLINDER in kinds, "F_CONE": K_CONE in kinds,
-        "F_DISC": K_DISC in kinds, "F_TORUS": K_TORUS in kinds,
-        "F_TRIANGLE": K_TRIANGLE in kinds, "F_SMOOTH": K_SMOOTH in kinds,
-        "F_CSG": bool(np.any(S.item_i[:, 0] == 1)),
+    f = {flag: code in kinds for code, flag in enumerate(SHAPE_FLAGS)}
+    f.update({
+        "F_CSG": bool(np.any(S.item_i[:, 0] == P.ITEM_CSG)),
         "F_TRANSFORM": bool(np.any(S.prim_i[:, P.I_HASX])),
         "F_BVH": S.bvh_i.shape[0] > 0,
         "F_GENERIC": S.unbounded.shape[0] > 0,  # items outside the BVH that are not direct
@@ -111,7 +130,7 @@ def flags_for(S: P.Packed) -> dict[str, bool]:
         "F_CONSERVE": bool(np.any(transparent & (m[:, P.M_CONSERVE] != 0))),
         "F_CHECKER": P.P_CHECKER in pk, "F_GRADIENT": P.P_GRADIENT in pk,
         "F_IMAGE_MAP": P.P_IMAGE in pk,
-    }
+    })
     assert set(f) == set(FLAGS), set(FLAGS) ^ set(f)
     return f
 
@@ -133,23 +152,73 @@ KEEP_KERNELS = 32  # generated kernels kept in the cache, most recently used fir
 
 
 def _prune(d: Path) -> None:
-    """Drop the least recently used generated kernels (and Numba's files for them)."""
-    mods = sorted(d.glob("whitted_kernel_*.py"), key=lambda p: p.stat().st_mtime, reverse=True)
-    for old in mods[KEEP_KERNELS:]:
-        for f in [old, *(d / "__pycache__").glob(old.stem + ".*"), *d.glob(old.stem + ".*")]:
-            try:
-                f.unlink()
-            except OSError:
-                pass  # another process got there first
+    """Drop the least recently used generated kernels (their packages, with Numba's files
+    inside, and their ready records)."""
+    pkgs = sorted((p for p in d.glob("whitted_kernel_*") if p.is_dir()),
+                  key=lambda p: p.stat().st_mtime, reverse=True)
+    for old in pkgs[KEEP_KERNELS:]:
+        shutil.rmtree(old, ignore_errors=True)  # another process may get there first
+        for f in d.glob(old.name + ".*"):
+            f.unlink(missing_ok=True)
 
 
 ALL_FLAGS = {k: True for k in FLAGS}
 
 
+def _kinds(flags: dict[str, bool]) -> list:
+    return [s for s, f in zip(shapes.SHAPES, SHAPE_FLAGS) if flags[f]]
+
+
 def _block(flags: dict[str, bool], python_calls: bool = False) -> str:
-    return "# --- FEATURE FLAGS BEGIN (generated) ---\n" + "".join(
-        f"{k} = {bool(flags[k])}\n" for k in FLAGS) + f"PYTHON_CALLS = {python_calls}\n" \
-        "# --- FEATURE FLAGS END ---"
+    kinds = tuple(s.NAME for s in _kinds(flags))
+    return "# --- FEATURE FLAGS BEGIN (generated) ---\n" f"KINDS = {kinds!r}\n" + "".join(
+        f"{k} = {bool(flags[k])}\n" for k in FLAGS if k not in SHAPE_FLAGS) + \
+        f"PYTHON_CALLS = {python_calls}\n# --- FEATURE FLAGS END ---"
+
+
+def dispatch_source(kinds=shapes.SHAPES) -> str:
+    """The kernel's dispatch over primitive kinds (renderer/kernel/dispatch.py), for the
+    shape modules `kinds` (their codes: positions in the registry): a branch per kind that
+    calls its module's hooks. The template's file is this for every kind
+    (tests/test_specialise.py checks it; `python -m renderer.specialise` rewrites it)."""
+    code = {s: k for k, s in enumerate(shapes.SHAPES)}
+    names = sorted(s.NAME for s in kinds)
+    out = ['"""The dispatch over the primitive kinds compiled in: a branch per kind, calling its',
+           "module's hooks in renderer/shapes. Generated by renderer/specialise.py",
+           "(dispatch_source) from the shape registry: do not edit; `python -m",
+           'renderer.specialise` rewrites it."""', "", "from __future__ import annotations", "", "import math", "",
+           "from renderer.config import OFFSET_REL"]
+    out += [f"from renderer.shapes import {n}" for n in names]
+    out += ["", "from .flags import internal", "", "INF = math.inf", ""]
+
+    def function(head, doc, branch, default):
+        # Inlined into the kernel's primitives routines: as a call, the scenes with
+        # transforms and a BVH rendered 15 % slower (finishes, lights), although some
+        # rendered faster (primitives by 33 %: to be understood).
+        out.extend(["", "@internal(inline='always')", f"def {head}:", f'    """{doc}"""'])
+        for s in kinds:
+            lines = branch(s)
+            if lines:
+                out.append(f"    if kind == {code[s]}:  # {s.NAME}")
+                out.extend("        " + line for line in lines)
+        out.extend([f"    return {default}", ""])
+
+    function("object_hits(pf, kind, i, o, d)", "Every root of the object-space ray with "
+             "primitive i: (n, t0, t1, t2, t3).",
+             lambda s: [f"return {s.NAME}.hits(pf, i, o, d)"], "0, INF, INF, INF, INF")
+    function("object_inside(pf, kind, i, x)", "Is the object-space point x inside "
+             "primitive i?", lambda s: [f"return {s.NAME}.inside(pf, i, x)"], "False")
+    function("object_normals(pf, kind, i, x)", "(geometric, shading) outward object-space "
+             "normals of primitive i at x, not unit.",
+             lambda s: [f"return {s.NAME}.normal(pf, i, x), {s.NAME}.shading_normal(pf, i, x)"]
+             if hasattr(s, "shading_normal") else
+             [f"n = {s.NAME}.normal(pf, i, x)", "return n, n"],
+             "(0.0, 0.0, 1.0), (0.0, 0.0, 1.0)")
+    function("offset_rel(kind)", "The relative ray offset of the kind (config.OFFSET_REL "
+             "unless its module has its own).",
+             lambda s: [f"return {s.NAME}.OFFSET_REL"] if hasattr(s, "OFFSET_REL") else [],
+             "OFFSET_REL")
+    return "\n".join(out).rstrip("\n") + "\n"
 
 
 def kernel_name(flags: dict[str, bool] | None = None, python_calls: bool = False) -> str:
@@ -167,26 +236,49 @@ def kernel_module(flags: dict[str, bool] | None = None, python_calls: bool = Fal
     use it)."""
     if flags is None:
         flags = ALL_FLAGS
-    block = _block(flags, python_calls)
-    text = _BLOCK.sub(block, _TEMPLATE.read_text(), count=1)
     name = kernel_name(flags, python_calls)
     key = name.rsplit("_", 1)[1]
     if key in _loaded:
         return _loaded[key]
-    path = cache_dir() / f"{name}.py"
-    if not path.exists() or path.read_text() != text:
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(text)
-        os.replace(tmp, path)  # atomic: concurrent runs never import a half-written file
+    texts = {f: (_PACKAGE / f).read_text() for f in package_files()}
+    texts[_FLAGS_FILE] = _BLOCK.sub(_block(flags, python_calls), texts[_FLAGS_FILE], count=1)
+    texts[_DISPATCH_FILE] = dispatch_source(_kinds(flags))
+    path = cache_dir() / name
+    if not all((path / f).is_file() and (path / f).read_text() == t for f, t in texts.items()):
+        _write_package(path, texts)
         _prune(path.parent)
     else:
         os.utime(path)  # most recently used: kept by _prune
-    spec = importlib.util.spec_from_file_location(name, path)
+    spec = importlib.util.spec_from_file_location(name, path / "__init__.py",
+                                                  submodule_search_locations=[str(path)])
     mod = importlib.util.module_from_spec(spec)
     sys.modules[name] = mod
     spec.loader.exec_module(mod)
     _loaded[key] = mod
     return mod
+
+
+def _write_package(path: Path, texts: dict[str, str]) -> None:
+    """The package `path` with files `texts`, put in place by renaming a complete copy, so a
+    concurrent run never imports a half-written one. A stale copy (an interrupted write, or
+    a file removed) is moved aside first; if another run put its copy in place meanwhile,
+    theirs is the same and stays."""
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir()
+    for f, t in texts.items():
+        (tmp / f).write_text(t)
+    if path.exists():
+        old = path.with_name(f"{path.name}.{os.getpid()}.old")
+        try:
+            os.replace(path, old)
+            shutil.rmtree(old, ignore_errors=True)
+        except OSError:
+            pass
+    try:
+        os.rename(tmp, path)
+    except OSError:  # another run's copy arrived first
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 # ---------------------------------------------------------------------- serving a kernel
@@ -243,7 +335,7 @@ def _ready_kernels(group: str):
         except (OSError, ValueError, KeyError, TypeError):
             continue
         name = path.name.split(".", 1)[0]
-        if kernel_name(flags) != name or not (cache_dir() / f"{name}.py").exists():
+        if kernel_name(flags) != name or not (cache_dir() / name / "__init__.py").exists():
             path.unlink(missing_ok=True)  # compiled from other sources
             continue
         if info.get("numba_cache_dir", "") == here:
@@ -320,3 +412,8 @@ def _spawn_detached(argv: list[str]) -> None:
         finally:
             os._exit(0)
     os.waitpid(pid, 0)
+
+
+if __name__ == "__main__":  # rewrite the template's dispatch after a change to the registry
+    (_PACKAGE / _DISPATCH_FILE).write_text(dispatch_source())
+    print(f"wrote {_PACKAGE / _DISPATCH_FILE}")

@@ -7,7 +7,7 @@ import json
 
 import numpy as np
 
-from renderer.intersect import KIND_NAMES, N_KINDS
+from renderer.shapes import KIND_NAMES, N_KINDS
 
 # Counter columns.
 C_SAMPLES = 0          # camera samples (= camera rays)

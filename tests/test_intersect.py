@@ -14,6 +14,8 @@ import pytest
 from lang import ir
 from lang.transform import compose
 from renderer import intersect as X
+from renderer import shapes
+from renderer.shapes import box, cone, sphere, triangle
 from renderer.specialise import kernel_module
 from renderer.pack import pack
 
@@ -330,12 +332,12 @@ def test_normals_match_reference(shape, transforms):
 
 def test_box_and_cone_normals_are_the_face_normals():
     lo, hi = (-1.0, -2.0, -3.0), (1.0, 2.0, 3.0)
-    assert X.box_normal((1.0, 0.3, 0.2), lo, hi) == (1.0, 0.0, 0.0)
-    assert X.box_normal((0.2, -2.0, 0.1), lo, hi) == (0.0, -1.0, 0.0)
-    assert X.box_normal((0.2, 0.5, 3.0), lo, hi) == (0.0, 0.0, 1.0)
-    assert X.cone_normal((0.2, 0.1, 0.0), 1.0, 1.0, False) == (0.0, 0.0, -1.0)
-    assert X.cone_normal((0.2, 0.1, 1.0), 1.0, 1.0, False) == (0.0, 0.0, 1.0)
-    assert X.cone_normal((1.0, 0.0, 0.5), 1.0, 1.0, False) == (1.0, 0.0, 0.0)
+    assert box.box_normal((1.0, 0.3, 0.2), lo, hi) == (1.0, 0.0, 0.0)
+    assert box.box_normal((0.2, -2.0, 0.1), lo, hi) == (0.0, -1.0, 0.0)
+    assert box.box_normal((0.2, 0.5, 3.0), lo, hi) == (0.0, 0.0, 1.0)
+    assert cone.cone_normal((0.2, 0.1, 0.0), 1.0, 1.0, False) == (0.0, 0.0, -1.0)
+    assert cone.cone_normal((0.2, 0.1, 1.0), 1.0, 1.0, False) == (0.0, 0.0, 1.0)
+    assert cone.cone_normal((1.0, 0.0, 0.5), 1.0, 1.0, False) == (1.0, 0.0, 0.0)
 
 
 def test_sphere_far_away_keeps_hitting():
@@ -348,7 +350,7 @@ def test_sphere_far_away_keeps_hitting():
         target = tuple(ci + oi for ci, oi in zip(c, off))
         ln = math.sqrt(dot(target, target))
         d = tuple(x / ln for x in target)
-        n, t0, t1, _, _ = X.sphere_hits(o, d, c, 1.0)
+        n, t0, t1, _, _ = sphere.sphere_hits(o, d, c, 1.0)
         assert n == 2 and t0 < t1
 
 
@@ -366,7 +368,7 @@ def test_watertight_triangles_never_crack_on_shared_edges():
         o = (rng.uniform(-2, 2), rng.uniform(-2, 2), -3.0)
         d = np.subtract(edge_pt, o)
         d = tuple(d / np.linalg.norm(d))
-        hit = any(X.triangle_hit(o, d, *t)[0] < math.inf for t in tris)
+        hit = any(triangle.triangle_hit(o, d, *t)[0] < math.inf for t in tris)
         assert hit, (o, d, edge_pt)
 
 
@@ -383,10 +385,10 @@ def test_slab_handles_zero_direction_components():
 
 def test_degenerate_and_nan_rays_miss_quietly():
     nan = float("nan")
-    assert X.sphere_hits((nan, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0, 0.0, 0.0), 1.0)[0] == 0
-    assert X.triangle_hit((0.0, 0.0, -1.0), (1.0, 0.0, 0.0), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0),
+    assert sphere.sphere_hits((nan, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0, 0.0, 0.0), 1.0)[0] == 0
+    assert triangle.triangle_hit((0.0, 0.0, -1.0), (1.0, 0.0, 0.0), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0),
                           (2.0, 0.0, 0.0))[0] == math.inf
-    assert X.box_hits((nan, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (1.0, 1.0, 1.0))[0] == 0
+    assert box.box_hits((nan, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (1.0, 1.0, 1.0))[0] == 0
 
 
 def test_smooth_triangle_normals_interpolate_and_meshes_expand():
@@ -402,7 +404,7 @@ def test_smooth_triangle_normals_interpolate_and_meshes_expand():
     mesh = ir.Mesh(vertices=((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (1.0, 1.0, 0.0), (0.0, 1.0, 0.0)),
                    faces=((0, 1, 2), (0, 2, 3)))
     S = pack(scene([obj(mesh, transforms=(ir.Scale((2.0, 2.0, 2.0)),))]))
-    assert list(S.prim_i[:, 0]) == [X.K_TRIANGLE, X.K_TRIANGLE]
+    assert list(S.prim_i[:, 0]) == [shapes.CODE["triangle"], shapes.CODE["triangle"]]
     assert list(S.prim_i[:, 4]) == [0, 0]  # one object id for the whole mesh
     # A ray down the shared diagonal hits (watertight), at the scaled position.
     hits = [kernel_hits(S, k, (1.0, 1.0, -1.0), (0.0, 0.0, 1.0)) for k in range(2)]

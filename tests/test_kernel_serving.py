@@ -70,7 +70,8 @@ def test_ready_superset_picks_the_smallest_cover(tmp_path, monkeypatch):
     more = dict(few, F_BOX=True)
     for flags in (specialise.ALL_FLAGS, more):
         specialise.mark_ready(flags, "rows", 3.0)
-        (tmp_path / f"{specialise.kernel_name(flags)}.py").write_text("# stand-in\n")
+        (tmp_path / specialise.kernel_name(flags)).mkdir()
+        (tmp_path / specialise.kernel_name(flags) / "__init__.py").write_text("# stand-in\n")
     assert specialise.ready_superset(few, "rows") == more
     assert specialise.ready_superset(dict(few, F_TORUS=True), "rows") == specialise.ALL_FLAGS
     assert specialise.ready_superset(few, "adaptive") is None

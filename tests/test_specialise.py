@@ -2,6 +2,8 @@
 following imports (no hand-kept list can miss a new module)."""
 
 import ast
+import shutil
+import sys
 from pathlib import Path
 
 from renderer import specialise
@@ -14,10 +16,43 @@ def test_kernel_sources_follow_every_renderer_import():
     for name in found:
         for node in ast.walk(ast.parse((RENDERER / name).read_text())):
             if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("renderer."):
-                assert node.module.split(".", 1)[1] + ".py" in found, (name, node.module)
-    assert {"kernel.py", "config.py", "intersect.py", "optics.py", "vec.py", "bvh.py",
-            "pack.py", "stats.py"} <= found
+                rel = node.module.split(".", 1)[1].replace(".", "/")
+                if (RENDERER / rel).is_dir():
+                    assert f"{rel}/__init__.py" in found, (name, node.module)
+                    assert all(f"{rel}/{a.name}.py" in found for a in node.names
+                               if (RENDERER / rel / f"{a.name}.py").exists()), (name, node.module)
+                else:
+                    assert f"{rel}.py" in found, (name, node.module)
+    assert {"config.py", "intersect.py", "optics.py", "vec.py", "bvh.py", "pack.py",
+            "stats.py", "patterns.py", "camera.py", "shapes/__init__.py", "shapes/sphere.py",
+            "shapes/torus.py"} <= found
     assert "cli.py" not in found and "compare.py" not in found  # not the kernel's
+
+
+def test_kernel_sources_list_every_file_of_the_package(tmp_path, monkeypatch):
+    package = {f"kernel/{p.name}" for p in (RENDERER / "kernel").glob("*.py")}
+    assert {"kernel/__init__.py", "kernel/flags.py", "kernel/traverse.py"} <= package
+    assert package <= set(specialise.KERNEL_SOURCES)
+    # a module added to the package is in the key without being named anywhere
+    fake = tmp_path / "renderer"
+    shutil.copytree(RENDERER / "kernel", fake / "kernel")
+    (fake / "kernel" / "newconcern.py").write_text("X = 1\n")
+    monkeypatch.setattr(specialise, "_HERE", fake)
+    monkeypatch.setattr(specialise, "_PACKAGE", fake / "kernel")
+    assert "kernel/newconcern.py" in specialise.kernel_sources()
+
+
+def test_a_generated_kernel_is_the_whole_package_with_its_flags(tmp_path, monkeypatch):
+    monkeypatch.setenv("WHITTED_CACHE_DIR", str(tmp_path))
+    flags = {k: k in ("F_SPHERE", "F_PLANE") for k in specialise.FLAGS}
+    K = specialise.kernel_module(flags)
+    path = Path(K.__file__).parent
+    assert path.parent == tmp_path and path.name == specialise.kernel_name(flags)
+    assert {p.name for p in path.glob("*.py")} == set(specialise.package_files())
+    assert K.pixels.__name__ == f"{path.name}.pixels"  # its own modules, not the template's
+    flags_mod = sys.modules[f"{path.name}.flags"]
+    assert flags_mod.F_SPHERE is True and flags_mod.F_CSG is False
+    assert flags_mod.PYTHON_CALLS is False
 
 
 def test_the_kernel_key_changes_with_any_source(monkeypatch):
@@ -63,3 +98,20 @@ def test_stats_say_whether_the_kernel_was_compiled_or_loaded(tmp_path):
         assert r.returncode == 0, r.stderr
         runs.append(json.loads((tmp_path / "s.json").read_text()))
     assert runs[1]["kernel_compiled"] is False and runs[1]["kernel"] == runs[0]["kernel"]
+
+
+def test_the_template_dispatch_is_generated_from_the_registry():
+    """renderer/kernel/dispatch.py is dispatch_source() for every kind: after a change to
+    renderer/shapes, `python -m renderer.specialise` rewrites it."""
+    assert (RENDERER / "kernel" / "dispatch.py").read_text() == specialise.dispatch_source()
+
+
+def test_a_kernel_dispatches_over_its_own_kinds_only(tmp_path, monkeypatch):
+    monkeypatch.setenv("WHITTED_CACHE_DIR", str(tmp_path))
+    flags = {k: k in ("F_TORUS", "F_PLANE", "F_PHONG") for k in specialise.FLAGS}
+    K = specialise.kernel_module(flags)
+    text = (Path(K.__file__).parent / "dispatch.py").read_text()
+    assert "torus.hits" in text and "plane.hits" in text and "sphere" not in text
+    flags_mod = sys.modules[f"{K.__name__}.flags"]
+    assert flags_mod.KINDS == ("plane", "torus")
+    assert flags_mod.F_TORUS and flags_mod.F_PLANE and not flags_mod.F_SPHERE

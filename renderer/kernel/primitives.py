@@ -1,0 +1,117 @@
+"""Primitives of the packed scene, whatever their kind: roots, inside tests, normals and hit
+frames of primitive `i` in world space (transforms applied here; each kind's own routines
+are its module in renderer/shapes, reached through the generated `dispatch`), and the
+offset of secondary-ray origins off a surface."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from renderer.pack import I_HASX, I_KIND, X_OFW, X_SCALE, X_WFO
+from renderer.shapes import K_PLANE, K_SPHERE
+from renderer.shapes.sphere import sphere_project
+from renderer.vec import dot, madd, max_abs, normalize, xform_normal, xform_point, xform_vector
+
+from .dispatch import object_hits, object_inside, object_normals, offset_rel
+from .flags import F_PLANE, F_SPHERE, F_TRANSFORM, internal
+
+
+@internal
+def prim_hits(S, i, o, d):
+    """All roots of primitive i with the world ray (o, d): (n, t0, t1, t2, t3)."""
+    if F_TRANSFORM and S.prim_i[i, I_HASX]:
+        o = xform_point(S.prim_f, i, X_OFW, o)
+        d = xform_vector(S.prim_f, i, X_OFW, d)
+    return object_hits(S.prim_f, S.prim_i[i, I_KIND], np.int64(i), o, d)
+
+
+@internal
+def prim_inside(S, i, P):
+    """Is the world point P inside primitive i (before its inverse flag)?"""
+    x = xform_point(S.prim_f, i, X_OFW, P) if (F_TRANSFORM and S.prim_i[i, I_HASX]) else P
+    return object_inside(S.prim_f, S.prim_i[i, I_KIND], np.int64(i), x)
+
+
+# hit_point, prim_normals, hit_frame, offset_origin and push are inlined wrappers around plain
+# functions of the one or two arrays they read: the bodies compile once and a call passes a
+# few words, where inlining each body at every site cost compile time (and ran no faster).
+# (np.int64(...) turns literal constants into plain integers: Numba compiles a callee once per
+# literal value it is called with.)
+@internal
+def surface_normals(pf, pi, i, P):
+    """(geometric, shading) unit outward normals of primitive i at world point P."""
+    x = xform_point(pf, i, X_OFW, P) if (F_TRANSFORM and pi[i, I_HASX]) else P
+    n, ns = object_normals(pf, pi[i, I_KIND], i, x)
+    if F_TRANSFORM and pi[i, I_HASX]:
+        n = xform_normal(pf, i, X_OFW, n)
+        ns = xform_normal(pf, i, X_OFW, ns)
+    return normalize(n), normalize(ns)
+
+
+@internal(inline='always')
+def prim_normals(S, i, P):
+    return surface_normals(S.prim_f, S.prim_i, np.int64(i), P)
+
+
+@internal
+def surface_frame(pf, pi, i, o, d, t):
+    """(P, geometric normal, shading normal) where the world ray (o, d) hits primitive i at t,
+    normals unit and outward. On spheres P is re-projected onto the surface (docs/robustness.md 1)
+    by the same square root that normalises the normal."""
+    P = madd(o, d, t)
+    kind = pi[i, I_KIND]
+    if F_SPHERE and kind == K_SPHERE:
+        x = xform_point(pf, i, X_OFW, P) if (F_TRANSFORM and pi[i, I_HASX]) else P
+        x, n = sphere_project((pf[i, 0], pf[i, 1], pf[i, 2]), pf[i, 3], x)
+        if not (F_TRANSFORM and pi[i, I_HASX]):
+            return x, n, n
+        n = normalize(xform_normal(pf, i, X_OFW, n))
+        return xform_point(pf, i, X_WFO, x), n, n
+    if F_PLANE and kind == K_PLANE and not (F_TRANSFORM and pi[i, I_HASX]):
+        n = (pf[i, 0], pf[i, 1], pf[i, 2])  # unit already (pack)
+        return P, n, n
+    ng, ns = surface_normals(pf, pi, i, P)
+    return P, ng, ns
+
+
+@internal(inline='always')
+def hit_frame(S, i, o, d, t):
+    return surface_frame(S.prim_f, S.prim_i, np.int64(i), o, d, t)
+
+
+@internal(inline='always')
+def hit_point(S, i, o, d, t):
+    """The hit point alone (surface_frame's: on spheres the same square root serves both)."""
+    return hit_frame(S, i, o, d, t)[0]
+
+
+@internal
+def offset_point(pf, pi, i, P, ng, toward):
+    """P moved off the surface along the geometric normal, to the side `toward` points to,
+    by an amount relative to the coordinates of P and of the primitive (docs/robustness.md 1):
+    no fixed epsilon."""
+    rel = offset_rel(pi[i, I_KIND])
+    eps = rel * (1.0 + max(max_abs(P), pf[i, X_SCALE]))
+    if dot(ng, toward) < 0.0:
+        eps = -eps
+    return madd(P, ng, eps)
+
+
+@internal(inline='always')
+def leaving(S, prim, ng, v):
+    return leaving_prim(S.prim_i, np.int64(prim), ng, v)
+
+
+@internal
+def leaving_prim(pi, prim, ng, v):
+    """prim, where a ray leaving it along v cannot meet it again (any plane; a sphere left
+    outward, being convex), else -1: the direct-item loops skip it for that ray."""
+    kind = pi[prim, I_KIND]
+    if (F_PLANE and kind == K_PLANE) or (F_SPHERE and kind == K_SPHERE and dot(ng, v) > 0.0):
+        return prim
+    return -1
+
+
+@internal(inline='always')
+def offset_origin(S, i, P, ng, toward):
+    return offset_point(S.prim_f, S.prim_i, np.int64(i), P, ng, toward)

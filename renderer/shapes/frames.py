@@ -1,0 +1,31 @@
+"""Frames for shapes packed in a canonical space of their own (cylinder, cone, disc)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+N_PARAMS = 18  # the parameter columns of a primitive row (pack.prim_f[:, :18])
+EYE = np.eye(4)
+
+
+def params(*values) -> np.ndarray:
+    """A primitive's parameter row: `values` first, zeros after."""
+    p = np.zeros(N_PARAMS)
+    p[:len(values)] = values
+    return p
+
+
+def frame(origin, ex, ey, ez) -> np.ndarray:
+    """The matrix taking canonical coordinates to the frame (columns ex, ey, ez, origin)."""
+    m = np.eye(4)
+    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = ex, ey, ez, origin
+    return m
+
+
+def perpendicular_basis(axis):
+    a = np.asarray(axis, float)
+    a = a / np.linalg.norm(a)
+    t = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e1 = np.cross(a, t)
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(a, e1)
