@@ -293,7 +293,7 @@ def _safe_str(e) -> str:
 
 
 # What the renderer's packer may refuse in a scene that check accepts (documented gaps).
-RENDER_MAY_REFUSE = ("mesh files are not supported", "cannot read image map")
+RENDER_MAY_REFUSE = ("cannot read image map",)
 PACK = {"enabled": True, "function": None}  # renderer.pack.pack, imported by the worker
 
 

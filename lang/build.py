@@ -12,7 +12,7 @@ import stat
 import sys
 from pathlib import Path
 
-from lang import defaults
+from lang import defaults, meshfile
 from lang._parser import MAX_NESTING, parse_syntax
 from lang.colors import COLORS
 from lang.errors import Diagnostic, FilePos, SceneError, clip, quote
@@ -924,7 +924,10 @@ class _Builder:
                 axis = _log(_length(_sub(shape.cap, shape.base)))
                 r = _log(shape.radius) if isinstance(shape, Cylinder) else 0.0
                 lo, hi = min(0.0, axis, r), max(0.0, axis, r)
-            prims = len(shape.faces) if isinstance(shape, Mesh) and shape.faces else 1
+            prims = 1
+            if isinstance(shape, Mesh):  # its triangles (a file was read when it was built)
+                prims = max(1, len(meshfile.load(shape.file).faces) if shape.file is not None
+                            else len(shape.faces))
             e = _Extent(prims, 0, lo, hi)
         self.extents[id(shape)] = (shape, e)
         return e
@@ -1091,7 +1094,8 @@ class _Builder:
         return SmoothTriangle(*pts, *ns, pos=b.pos)
 
     def shape_mesh(self, b: Block) -> Mesh:
-        ps = self.params(b, ("vertices", "faces", "normals", "file"))
+        ps = self.params(b, ("vertices", "faces", "normals", "file", "flat"))
+        flat = self.flag(ps["flat"]) if "flat" in ps else False
         if "file" in ps:
             for other in ("vertices", "faces", "normals"):
                 if other in ps:
@@ -1099,7 +1103,14 @@ class _Builder:
             name = self.string(ps["file"])
             path = Path(b.pos.file).parent / name if not b.pos.file.startswith("<") else Path(name)
             self.check_file(ps["file"].args[0].pos, "mesh", name, path)
-            return Mesh(file=str(path.resolve()), pos=b.pos)
+            if path.suffix.lower() not in meshfile.MESH_SUFFIXES:
+                self.fail(ps["file"].args[0].pos, f"mesh file '{name}': unknown format "
+                          f"(expected one of {', '.join(meshfile.MESH_SUFFIXES)})")
+            try:  # read now, so that check rejects what render would
+                meshfile.load(str(path))
+            except meshfile.MeshFileError as e:
+                self.fail(ps["file"].args[0].pos, str(e))
+            return Mesh(file=str(path.resolve()), flat=flat, pos=b.pos)
         self.require(b, ps, ("vertices", "faces"), "mesh")
         verts = tuple(self.vec3(ps["vertices"], i) for i in range(len(ps["vertices"].args)))
         faces = []
@@ -1124,7 +1135,7 @@ class _Builder:
                             for i in range(len(ps["normals"].args)))
             if len(normals) != len(verts):
                 self.fail(ps["normals"].pos, f"a mesh needs one normal per vertex: {len(verts)} vertices, {len(normals)} normals")
-        return Mesh(verts, tuple(faces), normals, pos=b.pos)
+        return Mesh(verts, tuple(faces), () if flat else normals, flat=flat, pos=b.pos)
 
     # ------------------------------------------------------------------ transforms
     def transform(self, p: Param):

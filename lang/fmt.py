@@ -181,13 +181,14 @@ def _shape_params(shape) -> list[str]:
         return [f"corners {vec(shape.a)}, {vec(shape.b)}, {vec(shape.c)}",
                 f"normals {vec(shape.na)}, {vec(shape.nb)}, {vec(shape.nc)}"]
     assert isinstance(shape, Mesh)
+    flat = ["flat"] if shape.flat else []
     if shape.file is not None:
-        return [f"file {_string(shape.file)}"]
+        return [f"file {_string(shape.file)}"] + flat
     lines = ["vertices { " + ", ".join(vec(v) for v in shape.vertices) + " }",
              "faces { " + ", ".join(vec(f) for f in shape.faces) + " }"]
     if shape.normals:
         lines.append("normals { " + ", ".join(vec(n) for n in shape.normals) + " }")
-    return lines
+    return lines + flat
 
 
 def _object(obj: Object, depth: int) -> list[str]:

@@ -249,15 +249,16 @@ class SmoothTriangle:
 
 @dataclass(frozen=True)
 class Mesh:
-    """Inline triangles (`vertices`, `faces`, optional per-vertex unit `normals`), or a `file`.
-
-    A file mesh keeps only its resolved path here; loading it is the mesh-file issue's work.
-    """
+    """Inline triangles (`vertices`, `faces`, optional per-vertex unit `normals`), or a `file`
+    (OBJ or PLY; its resolved path: `lang.meshfile.triangles` reads it, once). `flat`: no
+    shading normals (a file mesh is otherwise smooth, with the file's normals or normals
+    computed per vertex)."""
 
     vertices: tuple[Vec3, ...] = ()
     faces: tuple[tuple[int, int, int], ...] = ()
     normals: tuple[Vec3, ...] = ()
     file: str | None = None
+    flat: bool = False
     pos: Pos = _pos()
 
 

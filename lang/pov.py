@@ -12,12 +12,14 @@ round-trip), so the values POV-Ray reads are exactly the IR's doubles.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import PurePath
 from typing import Callable, Iterable
 
 import numpy as np
 
+from lang import meshfile
 from lang.defaults import CAMERA_LOOK_AT, CAMERA_UP, MATERIAL
 from lang.errors import Diagnostic, SceneError
 from lang.imagesize import image_size
@@ -423,10 +425,8 @@ class _Writer:
         material's patterns with the shape, as the IR means."""
         if _unwritable_mesh(obj.shape):
             mesh = obj.shape
-            self.inexact(mesh.pos, "mesh files are not supported by the POV-Ray translation "
-                                   "yet" if mesh.file is not None else
-                                   "POV-Ray rejects a mesh without faces")
-            return [f"// mesh left out: {mesh.file or 'no faces'}".replace("\n", " ")]
+            self.inexact(mesh.pos, "POV-Ray rejects a mesh without faces")
+            return ["// mesh left out: no faces"]
         if obj.name is not None and self.declared_objects.get(obj.name) is not None \
                 and _body_key(self.declared_objects[obj.name]) == _body_key(obj):
             body = self.default_material_lines() if obj.material is None and top else []
@@ -489,15 +489,19 @@ class _Writer:
         raise TypeError(s)
 
     def mesh(self, m: Mesh) -> list[str]:
-        body = _counted("vertex_vectors", [vec(v) for v in m.vertices])
-        if m.normals and len(m.normals) != len(m.vertices):
+        if m.file is None and m.normals and len(m.normals) != len(m.vertices):
             self.inexact(m.pos, f"mesh has {len(m.normals)} normals for {len(m.vertices)} "
                                 "vertices; written flat, without its normals")
-        elif m.normals:
-            # With as many normals as vertices POV-Ray indexes them by the face indices.
-            body += _counted("normal_vectors", [vec(n) for n in m.normals])
-        body += _counted("face_indices", ["<" + ", ".join(str(int(i)) for i in f) + ">"
-                                          for f in m.faces])
+            m = dataclasses.replace(m, normals=())
+        v, faces, normals, nfaces = meshfile.triangles(m)
+        body = _counted("vertex_vectors", [vec(x) for x in v.tolist()])
+        if normals is not None:
+            body += _counted("normal_vectors", [vec(n) for n in normals.tolist()])
+        body += _counted("face_indices", [f"<{a}, {b}, {c}>" for a, b, c in faces.tolist()])
+        if normals is not None and not (len(normals) == len(v) and np.array_equal(nfaces, faces)):
+            # Otherwise POV-Ray indexes the normals by the face indices.
+            body += _counted("normal_indices", [f"<{a}, {b}, {c}>"
+                                                for a, b, c in nfaces.tolist()])
         return body
 
 
@@ -508,8 +512,8 @@ def _counted(head: str, items: list[str]) -> list[str]:
 
 
 def _unwritable_mesh(shape) -> bool:
-    """A mesh POV-Ray cannot be given: from a file (not supported yet) or without faces."""
-    return isinstance(shape, Mesh) and (shape.file is not None or not shape.faces)
+    """A mesh POV-Ray cannot be given: one without faces."""
+    return isinstance(shape, Mesh) and shape.file is None and not shape.faces
 
 
 def _body_key(obj: Object):

@@ -17,7 +17,7 @@ from collections import namedtuple
 
 import numpy as np
 
-from lang import ir
+from lang import ir, meshfile
 from lang.defaults import CAMERA_LOOK_AT, CAMERA_UP, MATERIAL
 from lang.errors import error_at
 from lang.transform import compose
@@ -25,7 +25,7 @@ from lang.imagesize import image_size
 from renderer import bvh
 from renderer.config import (EPSILON, MAX_DISTANCE, MAX_DISTANCE_SCENE, MAX_INTERIORS,
                              SHADOW_TOLERANCE)
-from renderer.shapes import BY_IR, K_PLANE, K_SPHERE, SHAPES
+from renderer.shapes import BY_IR, CODE, K_PLANE, K_SPHERE, SHAPES
 
 # CSG node operations.
 OP_UNION, OP_MERGE, OP_INTERSECTION, OP_DIFFERENCE, OP_LEAF = range(5)
@@ -245,20 +245,10 @@ class _Packer:
                 self.add_item(ITEM_CSG, node, flags)
             return
         if isinstance(shape, ir.Mesh):
-            if shape.file is not None:
-                raise error_at(shape.pos, "mesh files are not supported by the renderer yet")
             node = None
             if parent_node is not None:  # a mesh in CSG is a union of its triangles
                 node = self.new_node(OP_UNION, flags | inv, parent_node)
-            v = np.array(shape.vertices, float).reshape(-1, 3)
-            nrm = np.array(shape.normals, float).reshape(-1, 3)
-            for face in shape.faces:
-                a, b, c = (tuple(v[i]) for i in face)
-                if len(nrm):
-                    tri = ir.SmoothTriangle(a, b, c, *(tuple(nrm[i]) for i in face))
-                else:
-                    tri = ir.Triangle(a, b, c)
-                self.leaf(tri, m, mat, owner, node, top, flags | inv)
+            self.mesh_leaves(*meshfile.triangles(shape), m, mat, owner, node, top, flags | inv)
             if node is not None:
                 self.nodes[node]["end"] = len(self.nodes)
             return
@@ -299,6 +289,35 @@ class _Packer:
             prim["node"] = node
         else:
             self.add_item(ITEM_PRIM, pi, flags)
+
+    def mesh_leaves(self, v, faces, nrm, nfaces, m, mat, owner, parent_node, top, flags):
+        """A mesh's triangles as `leaf` makes them (the transform baked into world-space
+        vertices, normals by its inverse transpose), computed for all of them at once."""
+        v = v @ m[:3, :3].T + m[:3, 3]
+        params = np.zeros((len(faces), 18))
+        params[:, :9] = v[faces].reshape(-1, 9)
+        kind = CODE["triangle"]
+        if nrm is not None:
+            kind = CODE["smooth_triangle"]
+            n = nrm @ np.linalg.inv(m[:3, :3])
+            n /= np.linalg.norm(n, axis=1, keepdims=True)
+            params[:, 9:] = n[nfaces].reshape(-1, 9)
+        corners = params[:, :9].reshape(-1, 3, 3)
+        los, his = corners.min(axis=1), corners.max(axis=1)
+        eye = _rows(np.eye(4))
+        for k in range(len(faces)):
+            prim = dict(kind=kind, p=params[k], hasx=0, ofw=eye, wfo=eye, mat=mat,
+                        interior=owner[0], pattern=owner[1], object=top, flags=flags,
+                        node=-1, lo=los[k], hi=his[k])
+            self.prims.append(prim)
+            pi = len(self.prims) - 1
+            if parent_node is not None:
+                node = self.new_node(OP_LEAF, flags, parent_node)
+                self.nodes[node]["prim"] = pi
+                self.nodes[node]["end"] = node + 1
+                prim["node"] = node
+            else:
+                self.add_item(ITEM_PRIM, pi, flags)
 
     def add_item(self, kind, index, flags):
         self.items.append((kind, index, flags))
@@ -453,6 +472,8 @@ def _pack_lights(scene, area_w: list):
 # ------------------------------------------------------------------------ inside (Python)
 def _inside_prim(prim, p) -> bool:
     """The kernel's inside test of the shape (its module's `inside`), at world point p."""
+    if not getattr(SHAPES[prim["kind"]], "SOLID", True):
+        return False  # (it has no inside: spare the call)
     m = np.eye(4)
     m[:3, :4] = prim["ofw"].reshape(3, 4)
     x = m[:3, :3] @ p + m[:3, 3]

@@ -270,14 +270,30 @@ def test_area_jitter_is_an_error_or_a_warning():
     assert len(warnings) == 1 and "\n  jitter\n" in text
 
 
-def test_mesh_file_is_not_supported_yet():
-    s = scene([Object(Mesh(file="/meshes/bunny.obj", pos=AT), material())])
-    with pytest.raises(SceneError, match="mesh files are not supported by the POV-Ray "
-                                         "translation yet"):
-        to_pov(s)
-    text, warnings = to_pov(s, approximate=True)
-    assert "// mesh left out: /meshes/bunny.obj" in text and "mesh2" not in text
-    assert [w.pos for w in warnings] == [AT]
+QUAD_OBJ = """# a unit square in z = 0 as one quad, normals per corner of their own
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+vn 0 0 1
+vn 0 0.6 0.8
+f 1//1 2//2 3//1 4//2
+"""
+
+
+def test_a_mesh_file_is_written_as_mesh2(tmp_path):
+    path = tmp_path / "quad.obj"
+    path.write_text(QUAD_OBJ)
+    text, warnings = to_pov(scene([Object(Mesh(file=str(path), pos=AT), material())]))
+    assert warnings == [] and "mesh2 {" in text
+    body = text[text.index("mesh2 {"):]
+    assert "vertex_vectors {\n" in body and "  4,\n" in body
+    assert "face_indices {\n" in body and "<0, 1, 2>" in body and "<0, 2, 3>" in body
+    # the file's normals have indices of their own: written as normal_indices
+    assert "normal_vectors {" in body and "normal_indices {" in body
+    assert "<0, 1, 0>" in body[body.index("normal_indices"):]
+    flat, _ = to_pov(scene([Object(Mesh(file=str(path), flat=True, pos=AT), material())]))
+    assert "normal_vectors" not in flat and "face_indices" in flat
 
 
 def test_every_difference_is_reported_at_once():
@@ -351,9 +367,9 @@ def test_povray_accepts_every_construct(image_file):
 @needs_povray
 def test_povray_accepts_approximations():
     s = scene([Object(Sphere((0, 0, 0), 1.0), material()),
-               Object(Mesh(file="/meshes/bunny.obj"), material()),
-               Object(Csg("union", (Object(Mesh(file="/meshes/cow.obj")),
-                                    Object(Sphere((2, 0, 0), 0.5)))), material())],
+               Object(Mesh(), material()),  # no faces: left out
+               Object(Csg("union", (Object(Mesh()), Object(Sphere((2, 0, 0), 0.5)))),
+                      material())],
               [light("spot", location=(0, 5, -5), point_at=(0, 0, 0), shadowless=True),
                light("area", location=(0, 5, 0), size1=2, size2=2, jitter=True)],
               width=16, height=12)

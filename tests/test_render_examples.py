@@ -20,8 +20,6 @@ EXAMPLES = sorted((Path(__file__).resolve().parent.parent / "examples").glob("*.
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
 def test_example_renders_without_nan(path):
     scene = lang.parse_file(path)
-    if "mesh_file" in scene.features:
-        pytest.skip("mesh files are the mesh issue's work")
     img = render(scene, width=48, height=36, kernel="all")
     assert img.stats["nan_samples"] == 0
     assert np.all(np.isfinite(img.rgb))

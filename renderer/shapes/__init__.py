@@ -14,6 +14,7 @@ Each kind is a module of this package holding all of it:
     bake(p, m)          the transform baked into the parameters: (p, lo, hi), no frame kept
     scale(p)            the coordinate magnitude of the primitive (ray offsets; default 0)
     OFFSET_REL          its relative ray offset (default config.OFFSET_REL)
+    SOLID = False       it has no inside (triangles): `inside` is always False
 
 A kind's code is its position in SHAPES (the packed `prim_i[:, I_KIND]` and the statistics
 order), and its feature flag is F_<NAME>. The kernel's dispatch over kinds

@@ -13,6 +13,7 @@ from renderer.shapes.triangle import barycentric
 
 NAME, IR = "smooth_triangle", ir.SmoothTriangle
 hits, inside, normal = triangle.hits, triangle.inside, triangle.normal
+SOLID = False
 
 
 def pack(shape: ir.SmoothTriangle):

@@ -12,6 +12,7 @@ from renderer.config import jit
 from renderer.shapes.frames import EYE, params
 
 NAME, IR = "triangle", ir.Triangle
+SOLID = False  # no inside: `inside` is always False
 INF = math.inf
 
 

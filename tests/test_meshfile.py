@@ -1,0 +1,223 @@
+"""Mesh files (lang/meshfile.py): OBJ and PLY read into arrays, every real model with its
+known counts, malformed files each with a clear error naming the file and the place, and
+file meshes through check, render and the POV-Ray translation."""
+
+from __future__ import annotations
+
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import lang
+from lang import meshfile
+from lang.errors import SceneError
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED = ROOT.parent / "shared" / "meshes"
+needs_models = pytest.mark.skipif(not SHARED.is_dir(), reason=f"the public test models are "
+                                  f"not here ({SHARED} is absent)")
+
+# name: (vertices, triangles) as read; counts from the models' README (faces: polygons)
+MODELS = {"suzanne.obj": (507, 968), "cow.obj": (2903, 5804), "spot.obj": (2930, 5856),
+          "teapot.obj": (3644, 6320), "stanford-bunny.obj": (35947, 69451),
+          "nefertiti.obj": (49971, 99938), "igea.ply": (134345, None)}
+
+
+@needs_models
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_every_public_model_loads_with_its_counts(name):
+    m = meshfile.load(str(SHARED / name))
+    nv, nt = MODELS[name]
+    assert m.vertices.shape == (nv, 3) and np.all(np.isfinite(m.vertices))
+    if nt is not None:
+        assert len(m.faces) + m.dropped == nt
+    assert m.faces.min() >= 0 and m.faces.max() < nv
+    if name == "igea.ply":  # one tristrips element: about two triangles a vertex
+        assert 2 * nv * 0.9 < len(m.faces) + m.dropped < 2 * nv * 1.1
+    if name == "suzanne.obj":  # 500 polygons, mostly quads, split into fans
+        assert m.normals is not None and m.normal_faces.shape == m.faces.shape
+
+
+def test_polygons_become_fans_and_negative_indices_count_back(tmp_path):
+    p = tmp_path / "quad.obj"
+    p.write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf -4 -3 -2 -1\n")
+    m = meshfile.load(str(p))
+    assert m.faces.tolist() == [[0, 1, 2], [0, 2, 3]] and m.normals is None
+
+
+def test_strips_alternate_their_winding_and_restart_at_minus_one(tmp_path):
+    p = tmp_path / "strip.ply"
+    verts = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (1, 1, 0), (0, 2, 0), (1, 2, 0)]
+    strip = [0, 1, 2, 3, -1, 2, 3, 4, 5]
+    head = ("ply\nformat binary_little_endian 1.0\nelement vertex 6\nproperty float x\n"
+            "property float y\nproperty float z\nelement tristrips 1\n"
+            "property list int int vertex_indices\nend_header\n").encode()
+    body = b"".join(struct.pack("<3f", *v) for v in verts)
+    body += struct.pack("<i", len(strip)) + struct.pack(f"<{len(strip)}i", *strip)
+    p.write_bytes(head + body)
+    m = meshfile.load(str(p))
+    assert m.faces.tolist() == [[0, 1, 2], [2, 1, 3], [2, 3, 4], [4, 3, 5]]
+    n = np.cross(m.vertices[m.faces[:, 1]] - m.vertices[m.faces[:, 0]],
+                 m.vertices[m.faces[:, 2]] - m.vertices[m.faces[:, 0]])
+    assert np.all(n[:, 2] > 0)  # all facing the same way
+
+
+def test_ascii_and_big_endian_ply_read_the_same(tmp_path):
+    verts = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1)]
+    faces = [(0, 2, 1), (0, 1, 3), (0, 3, 2), (1, 2, 3)]
+    head = ("ply\nformat {}\nelement vertex 4\nproperty double x\nproperty double y\n"
+            "property double z\nelement face 4\nproperty list uchar uint vertex_indices\n"
+            "end_header\n")
+    a = tmp_path / "a.ply"
+    a.write_text(head.format("ascii 1.0") + "".join(f"{x} {y} {z}\n" for x, y, z in verts)
+                 + "".join(f"3 {i} {j} {k}\n" for i, j, k in faces))
+    b = tmp_path / "b.ply"
+    b.write_bytes(head.format("binary_big_endian 1.0").encode()
+                  + b"".join(struct.pack(">3d", *v) for v in verts)
+                  + b"".join(struct.pack(">B3I", 3, *f) for f in faces))
+    ma, mb = meshfile.load(str(a)), meshfile.load(str(b))
+    assert np.array_equal(ma.vertices, mb.vertices) and ma.faces.tolist() == [list(f) for f in faces]
+    assert np.array_equal(ma.faces, mb.faces)
+
+
+def _ply(fmt="binary_little_endian", n_vert=3, body=None, props=("x", "y", "z"),
+         faces="element face 1\nproperty list uchar int vertex_indices\n"):
+    head = (f"ply\nformat {fmt} 1.0\nelement vertex {n_vert}\n"
+            + "".join(f"property float {c}\n" for c in props) + faces + "end_header\n")
+    if body is None:
+        body = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0) + struct.pack("<B3i", 3, 0, 1, 2)
+    return head.encode() + body
+
+
+# Malformed files: (file name, content, what the message must say)
+MALFORMED = [
+    ("zero.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", "zero.obj:4: face vertex index 0 is out of range"),
+    ("far.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", "far.obj:4: face vertex index 9 is out of range (3 vertices so far)"),
+    ("back.obj", "v 0 0 0\nf -1 -2 -3\n", "back.obj:2: face vertex index -2 is out of range"),
+    ("word.obj", "v 0 zero 0\n", "word.obj:1: 'v' coordinates must be numbers"),
+    ("short.obj", "v 0 0\n", "short.obj:1: 'v' needs three coordinates"),
+    ("nan.obj", "v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "vertex 1 has a coordinate that is not a finite number"),
+    ("inf.obj", "v 0 0 0\nv 1e999 0 0\nv 0 1 0\nf 1 2 3\n", "vertex 2 has a coordinate that is not a finite number"),
+    ("two.obj", "v 0 0 0\nv 1 0 0\nf 1 2\n", "two.obj:3: a face needs at least three vertices"),
+    ("noface.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n", "'noface.obj' has no faces"),
+    ("empty.obj", "# nothing\n", "'empty.obj' has no vertices"),
+    ("flat.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n", "'flat.obj' has no triangles (1 degenerate ones dropped)"),
+    ("binary.obj", b"v 0 0 0\n\xff\xfe\x00garbage", "binary.obj:2: not a text OBJ file"),
+    ("stray.obj", "v 0 0 0\n<html>\n", "stray.obj:2: not an OBJ statement"),
+    ("badindex.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n", "badindex.obj:4: a face vertex index must be an integer, got 'x'"),
+    ("noheader.ply", b"not a ply file", "'noheader.ply' is not a PLY file"),
+    ("format.ply", _ply(fmt="binary_middle_endian"), "unknown PLY format 'binary_middle_endian'"),
+    ("cut.ply", _ply()[:-20], "vertex data is truncated"),
+    ("cutface.ply", _ply()[:-5], "face 0: the data is truncated"),
+    ("range.ply", _ply(body=struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0) + struct.pack("<B3i", 3, 0, 1, 7)),
+     "face 0: vertex index 7 is out of range (3 vertices)"),
+    ("noxyz.ply", _ply(props=("x", "y", "w")), "the vertex element has no x, y, z"),
+    ("type.ply", _ply().replace(b"property float x", b"property quad x"), "a PLY property this reader does not know"),
+    ("ascii.ply", _ply(fmt="ascii", body=b"0 0 0\n1 0 zero\n0 1 0\n3 0 1 2\n"), "vertex 1: 'z' is not a number"),
+    ("twoface.ply", _ply(body=struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0) + struct.pack("<B2i", 2, 0, 1)),
+     "face 0 has 2 vertices (a face needs three)"),
+]
+
+
+@pytest.mark.parametrize("name,content,message", MALFORMED, ids=[m[0] for m in MALFORMED])
+def test_a_malformed_file_gives_one_clear_error(tmp_path, name, content, message):
+    p = tmp_path / name
+    p.write_bytes(content if isinstance(content, bytes) else content.encode())
+    with pytest.raises(meshfile.MeshFileError) as e:
+        meshfile.load(str(p))
+    assert message in str(e.value), str(e.value)
+    assert name in str(e.value)  # the file is named
+    assert "\n" not in str(e.value)
+
+
+def test_check_rejects_a_malformed_mesh_file_at_its_name(tmp_path):
+    (tmp_path / "bad.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 5\n")
+    scene = tmp_path / "s.scene"
+    scene.write_text('camera { location <0, 0, -3> look_at 0 }\nlight point { location <0, 3, -3> }\n'
+                     'mesh { file "bad.obj" }\n')
+    for cmd in ("check", "render"):
+        extra = ["-o", str(tmp_path / "a.png")] if cmd == "render" else []
+        r = subprocess.run([sys.executable, "-m", "lang.cli", cmd, str(scene), *extra],
+                           capture_output=True, text=True, timeout=300)
+        assert r.returncode == 1, r.stderr
+        assert r.stderr.splitlines()[0] == (f"{scene}:3:13: bad.obj:4: face vertex index 5 is "
+                                            "out of range (3 vertices so far)"), r.stderr
+        assert "Traceback" not in r.stderr
+    assert not (tmp_path / "a.png").exists()
+
+
+TETRA = [(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)]
+TETRA_FACES = [(0, 2, 1), (0, 1, 3), (0, 3, 2), (1, 2, 3)]
+
+
+def _scene(shape_block: str) -> str:
+    return ("settings { image 40 30 }\ncamera { location <1.5, 1.2, -2.5> look_at <0.3, 0.3, 0.3> }\n"
+            "light point { location <3, 4, -3> }\n"
+            f"{shape_block}\n")
+
+
+def test_a_file_mesh_renders_as_the_same_inline_mesh(tmp_path):
+    from renderer import render
+    (tmp_path / "t.obj").write_text("".join(f"v {x} {y} {z}\n" for x, y, z in TETRA)
+                                    + "".join(f"f {a + 1} {b + 1} {c + 1}\n"
+                                              for a, b, c in TETRA_FACES))
+    material = "material { pigment rgb <0.8, 0.5, 0.3> finish { phong 0.4 } }"
+    (tmp_path / "file.scene").write_text(_scene(f'mesh {{ file "t.obj" flat {material} }}'))
+    verts = ", ".join(f"<{x}, {y}, {z}>" for x, y, z in TETRA)
+    faces = ", ".join(f"<{a}, {b}, {c}>" for a, b, c in TETRA_FACES)
+    (tmp_path / "inline.scene").write_text(
+        _scene(f"mesh {{ vertices {{ {verts} }} faces {{ {faces} }} {material} }}"))
+    a = render(tmp_path / "file.scene", kernel="all")
+    b = render(tmp_path / "inline.scene", kernel="all")
+    assert np.array_equal(a.rgb, b.rgb) and a.rgb.max() > 0.1
+    assert np.array_equal(a.object_ids, b.object_ids)
+
+
+def test_file_meshes_are_smooth_unless_flat(tmp_path):
+    (tmp_path / "t.obj").write_text("".join(f"v {x} {y} {z}\n" for x, y, z in TETRA)
+                                    + "".join(f"f {a + 1} {b + 1} {c + 1}\n"
+                                              for a, b, c in TETRA_FACES))
+    smooth = lang.parse_text(_scene('mesh { file "t.obj" }'), str(tmp_path / "s.scene"))
+    flat = lang.parse_text(_scene('mesh { file "t.obj" flat }'), str(tmp_path / "s.scene"))
+    v, f, n, nf = meshfile.triangles(smooth.objects[0].shape)
+    assert n is not None and np.allclose(np.linalg.norm(n, axis=1), 1.0)
+    assert np.allclose(n[0], -np.ones(3) / np.sqrt(3))  # the corner at the origin: outward
+    assert meshfile.triangles(flat.objects[0].shape)[2] is None
+    from lang.fmt import format_scene
+    assert "flat" in format_scene(flat) and "flat" not in format_scene(smooth)
+
+
+def test_an_unknown_suffix_is_refused(tmp_path):
+    (tmp_path / "t.stl").write_text("solid x\n")
+    with pytest.raises(SceneError, match=r"mesh file 't.stl': unknown format \(expected one "
+                                         r"of \.obj, \.ply\)"):
+        lang.parse_text(_scene('mesh { file "t.stl" }'), str(tmp_path / "s.scene"))
+
+
+@needs_models
+@pytest.mark.skipif(__import__("shutil").which("povray") is None,
+                    reason="POV-Ray 3.7 is not installed (apt-get install -y povray)")
+@pytest.mark.parametrize("name,camera", [
+    ("stanford-bunny.obj", "location <-0.05, 0.17, 0.35> look_at <-0.02, 0.1, 0> angle 40"),
+    ("suzanne.obj", "location <-2.5, 1.3, -2.5> look_at <-2.5, 1.25, 4.1> angle 40"),
+])
+def test_a_real_model_agrees_with_povray_as_mesh2(tmp_path, name, camera):
+    """The model as we render it and as POV-Ray renders our mesh2 translation: the
+    validation limits of docs/validation.md (renderer.compare's defaults)."""
+    from renderer import render
+    from renderer.compare import compare
+    from renderer.povray import povray_image
+    text = (f"settings {{ image 96 72 }}\ncamera {{ {camera} }}\n"
+            "light point { location <1, 2, 2> }\nlight point { location <-2, 1, -3> color 0.4 }\n"
+            f'mesh {{ file "{SHARED / name}" material {{ pigment rgb <0.9, 0.8, 0.6> '
+            "finish { phong 0.3 } } }\n")
+    scene = lang.parse_text(text, str(tmp_path / "m.scene"))
+    ours = render(scene, kernel="all")
+    pov = povray_image(scene)
+    result = compare(pov.image.rgb, ours.rgb, ours.object_ids)
+    assert result.passed, result.failures
+    assert ours.rgb.max() > 0.2 and np.mean(ours.object_ids == 0) > 0.1  # the model is seen
