@@ -280,6 +280,10 @@ class _Packer:
                     ofw=_rows(np.linalg.inv(full)), wfo=_rows(full), mat=mat,
                     interior=owner[0], pattern=owner[1], object=top, flags=flags, node=-1,
                     lo=lo, hi=hi)
+        self.place(prim, parent_node, flags)
+
+    def place(self, prim: dict, parent_node, flags) -> None:
+        """Add a primitive: a leaf of the CSG node `parent_node`, or a top-level item."""
         self.prims.append(prim)
         pi = len(self.prims) - 1
         if parent_node is not None:
@@ -306,18 +310,9 @@ class _Packer:
         los, his = corners.min(axis=1), corners.max(axis=1)
         eye = _rows(np.eye(4))
         for k in range(len(faces)):
-            prim = dict(kind=kind, p=params[k], hasx=0, ofw=eye, wfo=eye, mat=mat,
-                        interior=owner[0], pattern=owner[1], object=top, flags=flags,
-                        node=-1, lo=los[k], hi=his[k])
-            self.prims.append(prim)
-            pi = len(self.prims) - 1
-            if parent_node is not None:
-                node = self.new_node(OP_LEAF, flags, parent_node)
-                self.nodes[node]["prim"] = pi
-                self.nodes[node]["end"] = node + 1
-                prim["node"] = node
-            else:
-                self.add_item(ITEM_PRIM, pi, flags)
+            self.place(dict(kind=kind, p=params[k], hasx=0, ofw=eye, wfo=eye, mat=mat,
+                            interior=owner[0], pattern=owner[1], object=top, flags=flags,
+                            node=-1, lo=los[k], hi=his[k]), parent_node, flags)
 
     def add_item(self, kind, index, flags):
         self.items.append((kind, index, flags))
