@@ -102,7 +102,7 @@ def leaving(S, prim, ng, v):
     return leaving_prim(S.prim_i, np.int64(prim), ng, v)
 
 
-@internal
+@internal(inline='always')  # as a call, mirror-room rendered 3-6 % slower
 def leaving_prim(pi, prim, ng, v):
     """prim, where a ray leaving it along v cannot meet it again (any plane; a sphere left
     outward, being convex), else -1: the direct-item loops skip it for that ray."""
