@@ -102,7 +102,7 @@ def test_stats_say_whether_the_kernel_was_compiled_or_loaded(tmp_path):
 
 def test_the_template_dispatch_is_generated_from_the_registry():
     """renderer/kernel/dispatch.py is dispatch_source() for every kind: after a change to
-    renderer/shapes, `python -m renderer.specialise` rewrites it."""
+    renderer/shapes, `python -m renderer.regen` rewrites it."""
     assert (RENDERER / "kernel" / "dispatch.py").read_text() == specialise.dispatch_source()
 
 
