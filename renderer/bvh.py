@@ -2,18 +2,22 @@
 
 Node i's left child is i + 1 and its right child `a[i]`; a leaf has `n[i] > 0` items at
 `items[a[i]:a[i] + n[i]]`. The builder sweeps every split of the centroid order on each axis
-(exact SAH, numpy-vectorised per node). The traversal lives in the kernel; `node_slab` is
-its box test.
+(exact SAH): numpy-vectorised per node for a few items, compiled (`_build_compiled`, the same
+tree node for node, tested) for many, where the per-node Python cost dominated (the Stanford
+bunny's 69,451 triangles took 6 s). The traversal lives in the kernel; `node_slab` is its
+box test.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from renderer.config import SLAB_PAD, jit
+from renderer.config import SLAB_PAD, jit, jit_alloc
 
 LEAF_SIZE = 4          # a node with at most this many items is always a leaf
 TRAVERSAL_COST = 1.0   # SAH cost of visiting a node, relative to one primitive test
+COMPILED_FROM = 2048   # items from which the compiled builder runs (its compile, once per
+                       # cache, costs about what the Python one takes for this many)
 
 
 def _area(lo, hi):
@@ -24,6 +28,9 @@ def _area(lo, hi):
 def build(lo: np.ndarray, hi: np.ndarray):
     """Build over item boxes (n, 3) each; returns (node_lo, node_hi, a, n, axis, items)."""
     count = len(lo)
+    if count >= COMPILED_FROM:
+        lo, hi = np.ascontiguousarray(lo, np.float64), np.ascontiguousarray(hi, np.float64)
+        return _build_compiled(lo, hi, LEAF_SIZE, TRAVERSAL_COST)
     node_lo, node_hi, node_a, node_n, node_axis = [], [], [], [], []
     items_out: list[int] = []
     if count == 0:
@@ -83,6 +90,98 @@ def _best_split(lo, hi, cent, idx):
     if parent_area > 0 and TRAVERSAL_COST + cost / parent_area >= n:
         return None  # splitting does not pay: keep one leaf
     return axis, order[:cut], order[cut:]
+
+
+@jit_alloc
+def _build_compiled(lo, hi, leaf_size, traversal_cost):
+    """`build` compiled: the same sweeps, ties and order (stable sorts, the first minimum),
+    so the same tree, without a Python step per node."""
+    count = lo.shape[0]
+    cent = 0.5 * (lo + hi)
+    cap = 2 * count
+    node_lo, node_hi = np.empty((cap, 3)), np.empty((cap, 3))
+    node_a, node_n = np.zeros(cap, np.int32), np.zeros(cap, np.int32)
+    node_axis = np.zeros(cap, np.int32)
+    items_out = np.empty(count, np.int32)
+    buf = np.arange(count)                     # each node's items are a segment of buf
+    best_order = np.empty(count, np.int64)
+    l_lo, l_hi = np.empty((count, 3)), np.empty((count, 3))
+    r_lo, r_hi = np.empty((count, 3)), np.empty((count, 3))
+    st_s, st_e, st_p = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap, np.int64)
+    st_s[0], st_e[0], st_p[0] = 0, count, -1
+    sp, nodes, n_items = 1, 0, 0
+    while sp > 0:
+        sp -= 1
+        s0, e0, parent = st_s[sp], st_e[sp], st_p[sp]
+        me = nodes
+        nodes += 1
+        for k in range(3):
+            node_lo[me, k], node_hi[me, k] = np.inf, -np.inf
+        for j in range(s0, e0):
+            for k in range(3):
+                node_lo[me, k] = min(node_lo[me, k], lo[buf[j], k])
+                node_hi[me, k] = max(node_hi[me, k], hi[buf[j], k])
+        if parent >= 0:
+            node_a[parent] = me
+        n = e0 - s0
+        cut = -1
+        if n > leaf_size:
+            best, best_axis = np.inf, -1
+            for axis in range(3):
+                keys = np.empty(n)
+                for j in range(n):
+                    keys[j] = cent[buf[s0 + j], axis]
+                order = np.argsort(keys, kind="mergesort")
+                for j in range(n):
+                    it = buf[s0 + order[j]]
+                    for k in range(3):
+                        a, b = lo[it, k], hi[it, k]
+                        l_lo[j, k] = a if j == 0 else min(l_lo[j - 1, k], a)
+                        l_hi[j, k] = b if j == 0 else max(l_hi[j - 1, k], b)
+                for j in range(n - 1, -1, -1):
+                    it = buf[s0 + order[j]]
+                    for k in range(3):
+                        a, b = lo[it, k], hi[it, k]
+                        r_lo[j, k] = a if j == n - 1 else min(r_lo[j + 1, k], a)
+                        r_hi[j, k] = b if j == n - 1 else max(r_hi[j + 1, k], b)
+                jbest, cbest = -1, np.inf
+                for j in range(n - 1):  # j + 1 items on the left
+                    cost = (_box_area(l_lo, l_hi, j) * (j + 1)
+                            + _box_area(r_lo, r_hi, j + 1) * (n - j - 1))
+                    if cost < cbest or jbest < 0:
+                        jbest, cbest = j, cost
+                if cbest < best:
+                    best, best_axis, cut = cbest, axis, jbest + 1
+                    for j in range(n):
+                        best_order[j] = buf[s0 + order[j]]
+            parent_area = _box_area(node_lo, node_hi, me)
+            if parent_area > 0 and traversal_cost + best / parent_area >= n:
+                cut = -1
+            if cut > 0:
+                for j in range(n):
+                    buf[s0 + j] = best_order[j]
+                node_axis[me] = best_axis
+        if cut <= 0:
+            node_a[me] = n_items
+            node_n[me] = n
+            for j in range(s0, e0):
+                items_out[n_items] = buf[j]
+                n_items += 1
+            continue
+        st_s[sp], st_e[sp], st_p[sp] = s0 + cut, e0, me   # right, visited after the left
+        st_s[sp + 1], st_e[sp + 1], st_p[sp + 1] = s0, s0 + cut, -1
+        sp += 2
+    return (node_lo[:nodes].copy(), node_hi[:nodes].copy(), node_a[:nodes].copy(),
+            node_n[:nodes].copy(), node_axis[:nodes].copy(), items_out)
+
+
+@jit
+def _box_area(lo, hi, i):
+    """`_area` of row i: the half surface area of the box, with negative extents as zero."""
+    e0 = max(hi[i, 0] - lo[i, 0], 0.0)
+    e1 = max(hi[i, 1] - lo[i, 1], 0.0)
+    e2 = max(hi[i, 2] - lo[i, 2], 0.0)
+    return e0 * e1 + e1 * e2 + e2 * e0
 
 
 @jit

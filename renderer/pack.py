@@ -501,19 +501,18 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
         pk.walk(obj, np.eye(4), None, None, top, 0)
 
     # Items: bounded ones go into the BVH, the rest (`unbounded`) are tested one by one.
-    bounded, lo, hi, unbounded = [], [], [], []
+    box_lo, box_hi = np.empty((len(pk.items), 3)), np.empty((len(pk.items), 3))
     for i, (kind, index, _) in enumerate(pk.items):
-        if kind == 0:
+        if kind == ITEM_PRIM:
             p = pk.prims[index]
-            b = (p["lo"], p["hi"]) if p["lo"] is not None else INF3
+            box_lo[i], box_hi[i] = (p["lo"], p["hi"]) if p["lo"] is not None else INF3
         else:
-            b = pk.node_bounds(index, surface=True)
-        if np.all(np.isfinite(b[0])) and np.all(np.isfinite(b[1])) and np.all(b[0] <= b[1]):
-            bounded.append(i)
-            lo.append(b[0])
-            hi.append(b[1])
-        elif not (np.all(np.isfinite(b[0])) and np.all(b[0] > b[1])):
-            unbounded.append(i)  # (an empty intersection is dropped)
+            box_lo[i], box_hi[i] = pk.node_bounds(index, surface=True)
+    finite_lo = np.all(np.isfinite(box_lo), axis=1)
+    ok = finite_lo & np.all(np.isfinite(box_hi), axis=1) & np.all(box_lo <= box_hi, axis=1)
+    empty = finite_lo & np.all(box_lo > box_hi, axis=1)  # an empty intersection: dropped
+    bounded, unbounded = np.flatnonzero(ok).tolist(), np.flatnonzero(~ok & ~empty).tolist()
+    lo, hi = list(box_lo[ok]), list(box_hi[ok])
     if len(bounded) <= DIRECT_ITEMS:
         # The hierarchy would be one leaf: its single box decides little for a few items and
         # costs about a primitive test per ray, so they are tested one by one instead.
@@ -590,18 +589,23 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
 
     prim_f = np.zeros((len(pk.prims), N_PRIM_F))
     prim_i = np.zeros((len(pk.prims), 8), np.int32)
-    for i, p in enumerate(pk.prims):
-        prim_f[i, :18], prim_f[i, X_OFW:X_OFW + 12], prim_f[i, X_WFO:X_WFO + 12] = (
-            p["p"], p["ofw"], p["wfo"])
-        prim_i[i] = (p["kind"], p["hasx"], p["mat"], p["interior"], p["object"], p["flags"],
-                     p["pattern"], p["node"])
+    if pk.prims:  # column by column (a mesh makes many rows)
+        prims = pk.prims
+        prim_f[:, :18] = [p["p"] for p in prims]
+        prim_f[:, X_OFW:X_OFW + 12] = [p["ofw"] for p in prims]
+        prim_f[:, X_WFO:X_WFO + 12] = [p["wfo"] for p in prims]
+        prim_i[:] = [(p["kind"], p["hasx"], p["mat"], p["interior"], p["object"], p["flags"],
+                      p["pattern"], p["node"]) for p in prims]
         # Hit points carry errors relative to the primitive's own coordinates (a huge sphere
         # far below the origin), not only to the hit's: offsets scale with both.
-        if p["lo"] is not None:
-            prim_f[i, X_SCALE] = max(np.abs(p["lo"]).max(), np.abs(p["hi"]).max())
-        else:
-            scale = getattr(SHAPES[p["kind"]], "scale", None)
-            prim_f[i, X_SCALE] = scale(p["p"]) if scale else 0.0
+        bounded_p = [i for i, p in enumerate(prims) if p["lo"] is not None]
+        if bounded_p:
+            ends = np.abs([[prims[i]["lo"], prims[i]["hi"]] for i in bounded_p])
+            prim_f[bounded_p, X_SCALE] = ends.reshape(len(bounded_p), -1).max(axis=1)
+        for i, p in enumerate(prims):
+            if p["lo"] is None:
+                scale = getattr(SHAPES[p["kind"]], "scale", None)
+                prim_f[i, X_SCALE] = scale(p["p"]) if scale else 0.0
     pig_f = np.zeros((len(pk.pig_nodes), N_PIG_F))
     pig_i = np.zeros((len(pk.pig_nodes), 3), np.int32)
     for i, g in enumerate(pk.pig_nodes):

@@ -118,3 +118,30 @@ def test_kernels_compile_the_bvh_and_generic_item_paths_only_where_used():
     assert f["F_BVH"] and not f["F_GENERIC"]
     f = flags_for(P.pack(spheres_and_boxes(P.DIRECT_ITEMS), 64, 48, False))
     assert not f["F_BVH"] and f["F_GENERIC"]
+
+
+@pytest.mark.parametrize("kind", ["random", "ties", "grid"])
+def test_the_compiled_builder_gives_the_python_builders_tree(kind, monkeypatch):
+    """bvh._build_compiled runs from COMPILED_FROM items: the same sweeps, ties and order as
+    the numpy builder, so the same tree, array for array."""
+    from renderer import bvh
+    rng = np.random.default_rng(7)
+    n = 3000
+    if kind == "random":
+        c = rng.random((n, 3)) * 100
+        r = rng.random((n, 3)) * 2
+    elif kind == "ties":  # many equal centroids and boxes: the stable order decides
+        c = np.floor(rng.random((n, 3)) * 4)
+        r = np.full((n, 3), 0.5)
+    else:  # a regular grid, as mesh triangles of a plane tessellation would give
+        g = np.arange(n)
+        c = np.stack([g % 20, (g // 20) % 15, g // 300], axis=1).astype(float)
+        r = np.full((n, 3), 0.6)
+    lo, hi = c - r, c + r
+    compiled = bvh.build(lo, hi)
+    monkeypatch.setattr(bvh, "COMPILED_FROM", 10**9)
+    reference = bvh.build(lo, hi)
+    assert len(compiled) == len(reference) == 6
+    for a, b in zip(compiled, reference):
+        assert a.dtype == b.dtype and np.array_equal(a, b)
+    assert len(reference[0]) > 100  # a real tree, not one leaf
