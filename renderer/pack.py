@@ -110,8 +110,23 @@ def _rows(m4: np.ndarray) -> np.ndarray:
 
 
 
+EYE4 = np.eye(4)
+EYE_ROWS = np.ascontiguousarray(EYE4[:3, :4]).reshape(12)  # the identity's 3x4 rows
+EYE_ROWS.flags.writeable = False  # shared by every primitive and pattern without a transform
+
+
 def _is_identity(m) -> bool:
-    return bool(np.array_equal(m, np.eye(4)))
+    return bool(np.array_equal(m, EYE4))
+
+
+def _key(x):
+    """An IR value as a dictionary key: itself (frozen dataclasses compare by value, source
+    positions aside), or its identity where it cannot be hashed."""
+    try:
+        hash(x)
+        return x
+    except TypeError:
+        return id(x)
 
 
 def _box_corners(lo, hi):
@@ -146,7 +161,7 @@ class _Packer:
 
     # ---- materials and pigments
     def material(self, m: ir.Material) -> int:
-        key = id(m)
+        key = _key(m)  # equal materials share a row (a scene may repeat one per object)
         if key in self.mats:
             return self.mats[key]
         self.material_objects.append(m)
@@ -174,13 +189,13 @@ class _Packer:
         return self.mats[key]
 
     def pigment(self, p) -> int:
-        if id(p) in self.pig_ids:
-            return self.pig_ids[id(p)]
-        node = dict(kind=P_SOLID, color=np.zeros(5), a=0, b=0, x=_rows(np.eye(4)),
-                    dir=np.zeros(3))
+        key = _key(p)
+        if key in self.pig_ids:
+            return self.pig_ids[key]
+        node = dict(kind=P_SOLID, color=np.zeros(5), a=0, b=0, x=EYE_ROWS, dir=np.zeros(3))
         me = len(self.pig_nodes)
         self.pig_nodes.append(node)
-        self.pig_ids[id(p)] = me
+        self.pig_ids[key] = me
         if isinstance(p, ir.Solid):
             c = p.color
             node["color"] = np.array([c.r, c.g, c.b, c.filter, c.transmit])
@@ -258,7 +273,7 @@ class _Packer:
         """A new interior (POV-Ray gives each object with a material its own) and the
         pattern space of that material: the owner's full transform."""
         self.interiors.append(material.interior.ior)
-        self.patterns.append(_rows(np.linalg.inv(m)))
+        self.patterns.append(EYE_ROWS if _is_identity(m) else _rows(np.linalg.inv(m)))
         return len(self.interiors) - 1, len(self.patterns) - 1
 
     def new_node(self, op, flags, parent):
@@ -272,12 +287,14 @@ class _Packer:
         if hasattr(SHAPES[kind], "bake"):  # the transform goes into the parameters
             params, lo, hi = SHAPES[kind].bake(params, full)
             full = np.eye(4)
-        elif lo is not None:
+        identity = _is_identity(full)  # (most objects: no inverse, no bounds to move)
+        if lo is not None and not identity:
             lo, hi = _world_bounds(full, lo, hi)
-        if np.linalg.det(full[:3, :3]) == 0.0:
+        if not identity and np.linalg.det(full[:3, :3]) == 0.0:
             raise error_at(shape.pos, "singular transform (a scale of zero?)")
-        prim = dict(kind=kind, p=params, hasx=0 if _is_identity(full) else 1,
-                    ofw=_rows(np.linalg.inv(full)), wfo=_rows(full), mat=mat,
+        prim = dict(kind=kind, p=params, hasx=0 if identity else 1,
+                    ofw=EYE_ROWS if identity else _rows(np.linalg.inv(full)),
+                    wfo=EYE_ROWS if identity else _rows(full), mat=mat,
                     interior=owner[0], pattern=owner[1], object=top, flags=flags, node=-1,
                     lo=lo, hi=hi)
         self.place(prim, parent_node, flags)
@@ -308,9 +325,8 @@ class _Packer:
             params[:, 9:] = n[nfaces].reshape(-1, 9)
         corners = params[:, :9].reshape(-1, 3, 3)
         los, his = corners.min(axis=1), corners.max(axis=1)
-        eye = _rows(np.eye(4))
         for k in range(len(faces)):
-            self.place(dict(kind=kind, p=params[k], hasx=0, ofw=eye, wfo=eye, mat=mat,
+            self.place(dict(kind=kind, p=params[k], hasx=0, ofw=EYE_ROWS, wfo=EYE_ROWS, mat=mat,
                             interior=owner[0], pattern=owner[1], object=top, flags=flags,
                             node=-1, lo=los[k], hi=his[k]), parent_node, flags)
 
