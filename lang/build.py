@@ -1103,9 +1103,6 @@ class _Builder:
             name = self.string(ps["file"])
             path = Path(b.pos.file).parent / name if not b.pos.file.startswith("<") else Path(name)
             self.check_file(ps["file"].args[0].pos, "mesh", name, path)
-            if path.suffix.lower() not in meshfile.MESH_SUFFIXES:
-                self.fail(ps["file"].args[0].pos, f"mesh file '{name}': unknown format "
-                          f"(expected one of {', '.join(meshfile.MESH_SUFFIXES)})")
             try:  # read now, so that check rejects what render would
                 meshfile.load(str(path))
             except meshfile.MeshFileError as e:

@@ -44,19 +44,16 @@ def load(path: str) -> MeshData:
 @functools.lru_cache(maxsize=4)  # the builder, the packer and the translator read it once
 def _load(path: str, mtime_ns: int, size: int) -> MeshData:
     name = os.path.basename(path)
-    suffix = os.path.splitext(path)[1].lower()
+    reader = {".obj": _read_obj, ".ply": _read_ply}.get(os.path.splitext(path)[1].lower())
+    if reader is None:
+        raise MeshFileError(f"mesh file '{name}': unknown format (expected one of "
+                            f"{', '.join(MESH_SUFFIXES)})")
     try:
         with open(path, "rb") as f:
             data = f.read()
     except OSError as e:
         raise MeshFileError(f"cannot read mesh file '{name}': {e.strerror}") from None
-    if suffix == ".obj":
-        v, faces, n, nf = _read_obj(data, name)
-    elif suffix == ".ply":
-        v, faces, n, nf = _read_ply(data, name)
-    else:
-        raise MeshFileError(f"mesh file '{name}': unknown format (expected one of "
-                            f"{', '.join(MESH_SUFFIXES)})")
+    v, faces, n, nf = reader(data, name)
     if not np.all(np.isfinite(v)):
         k = int(np.argmax(~np.all(np.isfinite(v), axis=1)))
         raise MeshFileError(f"mesh file '{name}': vertex {k + 1} has a coordinate that is not "
@@ -239,7 +236,6 @@ def _read_ply(data: bytes, name: str):
                                         f"{int(tri[k][np.argmax(bad[k])])} is out of range "
                                         f"({len(verts)} vertices)")
             faces.append(tri)
-    reader.done()
     if verts is None or len(verts) == 0:
         raise MeshFileError(f"mesh file '{name}' has no vertices")
     f = np.concatenate(faces) if faces else np.zeros((0, 3), np.int64)
@@ -301,11 +297,9 @@ class _PlyAscii:
                 except ValueError:
                     raise MeshFileError(f"mesh file '{self.name}': {ename} {k}: '{pname}' "
                                         "is not a number") from None
-        return {c: (np.array(v) if props[[p[0] for p in props].index(c)][2] is None else v)
-                for c, v in cols.items()}
-
-    def done(self):
-        pass
+        # scalar columns as arrays (as the binary reader gives them), lists as they are
+        return {pname: np.array(cols[pname]) if it is None else cols[pname]
+                for pname, _, it in props}
 
 
 class _PlyBinary:
@@ -344,9 +338,6 @@ class _PlyBinary:
         self.pos += size
         return out
 
-    def done(self):
-        pass
-
 
 def triangles(mesh) -> tuple:
     """(vertices (n, 3), faces (m, 3), normals (k, 3) or None, normal faces (m, 3) or None)
@@ -366,10 +357,4 @@ def triangles(mesh) -> tuple:
     return m.vertices, m.faces, vertex_normals(m.vertices, m.faces), m.faces
 
 
-def describe(m: MeshData) -> str:
-    return (f"{len(m.vertices)} vertices, {len(m.faces)} triangles"
-            + (f", {m.dropped} degenerate dropped" if m.dropped else ""))
-
-
-__all__ = ["MESH_SUFFIXES", "MeshData", "MeshFileError", "describe", "load", "triangles",
-           "vertex_normals"]
+__all__ = ["MESH_SUFFIXES", "MeshData", "MeshFileError", "load", "triangles", "vertex_normals"]

@@ -542,7 +542,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     rest = []
     for i in unbounded:
         kind, index, _ = pk.items[i]
-        p = pk.prims[index] if kind == 0 else None
+        p = pk.prims[index] if kind == ITEM_PRIM else None
         if p is not None and not p["hasx"] and p["kind"] in DIRECT_KINDS:
             direct[p["kind"]].append(i)
         else:
@@ -558,7 +558,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     loc = np.array(scene.camera.location, float)
     seen = []
     for kind, index, _ in pk.items:
-        if kind == 0:
+        if kind == ITEM_PRIM:
             p = pk.prims[index]
             inside = _inside_prim(p, loc) != bool(p["flags"] & FLAG_INVERSE)
             owner = p["interior"]

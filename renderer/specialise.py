@@ -51,7 +51,6 @@ def kernel_sources() -> tuple[str, ...]:
     the package, and the renderer modules they import (`from renderer.X import ...`, `from
     renderer import X`) followed to a fixed point; never a hand-kept list, so a new module
     of the package or one the kernel reaches goes into the hash by itself."""
-    import ast
     found, todo = set(), [f"kernel/{name}" for name in package_files()]
     while todo:
         name = todo.pop()
@@ -59,19 +58,35 @@ def kernel_sources() -> tuple[str, ...]:
         if name in found or not path.is_file():
             continue
         found.add(name)
-        for node in ast.walk(ast.parse(path.read_text(), name)):
-            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-                if node.module.startswith("renderer."):
-                    sub = node.module.split(".", 1)[1]
-                    todo.append(_module_file(sub))
-                    if (_HERE / sub.replace(".", "/")).is_dir():  # names may be its modules
-                        todo.extend(_module_file(f"{sub}.{a.name}") for a in node.names)
-                elif node.module == "renderer":
-                    todo.extend(_module_file(a.name) for a in node.names)
-            elif isinstance(node, ast.Import):
-                todo.extend(_module_file(a.name.split(".", 1)[1])
-                            for a in node.names if a.name.startswith("renderer."))
+        for module, names in _imports(path.read_text()):
+            if module.startswith("renderer."):
+                sub = module.split(".", 1)[1]
+                todo.append(_module_file(sub))
+                if (_HERE / sub.replace(".", "/")).is_dir():  # names may be its modules
+                    todo.extend(_module_file(f"{sub}.{n}") for n in names)
+            elif module == "renderer":
+                todo.extend(_module_file(n) for n in names)
     return tuple(sorted(found))
+
+
+# `from X import a, b` (or a parenthesised list over lines) and `import X, Y`, at a line's
+# start: scanned as text, since parsing every source with ast took 0.1 s of each start-up
+# (tests/test_specialise.py checks the scan against ast).
+_FROM_IMPORT = re.compile(r"^[ \t]*from[ \t]+([\w.]+)[ \t]+import[ \t]+(\([^)]*\)|[^\n]*)", re.M)
+_PLAIN_IMPORT = re.compile(r"^[ \t]*import[ \t]+([\w., \t]+)", re.M)
+
+
+def _imports(text: str):
+    """(module, imported names) of every absolute import in a source text; relative ones are
+    within the package, whose files are all listed anyway."""
+    for m in _FROM_IMPORT.finditer(text):
+        names = re.sub(r"#[^\n]*", "", m.group(2)).strip("() \t\n")
+        yield m.group(1), [n.split()[0] for n in names.replace("\n", " ").split(",")
+                            if n.strip()]
+    for m in _PLAIN_IMPORT.finditer(text):
+        for n in m.group(1).split(","):
+            if n.strip():
+                yield n.split()[0], []
 
 
 def _module_file(dotted: str) -> str:

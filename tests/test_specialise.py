@@ -29,6 +29,22 @@ def test_kernel_sources_follow_every_renderer_import():
     assert "cli.py" not in found and "compare.py" not in found  # not the kernel's
 
 
+def test_the_import_scan_finds_what_ast_finds():
+    """kernel_sources scans imports as text (fast at start-up): on every renderer source it
+    must find each absolute import that ast finds, with its names."""
+    for path in sorted(RENDERER.rglob("*.py")):
+        text = path.read_text()
+        want = []
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, ast.ImportFrom) and node.level == 0:
+                want.append((node.module, [a.name for a in node.names]))
+            elif isinstance(node, ast.Import):
+                want.extend((a.name, []) for a in node.names)
+        got = list(specialise._imports(text))
+        for item in want:
+            assert item in got, (path.name, item)
+
+
 def test_kernel_sources_list_every_file_of_the_package(tmp_path, monkeypatch):
     package = {f"kernel/{p.name}" for p in (RENDERER / "kernel").glob("*.py")}
     assert {"kernel/__init__.py", "kernel/flags.py", "kernel/traverse.py"} <= package
