@@ -72,19 +72,19 @@ def run(args) -> int:
         return 2
     path = Path(args.file)
     print(f"watching {path} (Ctrl-C to stop)", file=sys.stderr, flush=True)
-    scene = _render(args)
-    files = watched_files(path, scene)
-    seen = _state(files)
+    files: set[Path] = set()
+    t = None
     while True:
-        time.sleep(POLL_S)
-        now = _state(files)
-        if now == seen:
-            continue
-        time.sleep(SETTLE_S)
-        t = time.perf_counter()
+        # The state is taken before the render reads the files: a save made while it runs
+        # (or between its write and the next poll) differs from it and renders again.
+        before = _state(files | watched_files(path))
         scene = _render(args, t)
         files = watched_files(path, scene)
-        seen = _state(files)
+        seen = {f: before[f] if f in before else _state({f})[f] for f in files}
+        while _state(files) == seen:
+            time.sleep(POLL_S)
+        time.sleep(SETTLE_S)
+        t = time.perf_counter()
 
 
 def _render(args, t0: float | None = None):

@@ -7,6 +7,7 @@ import sys
 import time
 
 import numpy as np
+import pytest
 
 from renderer.image import load_image
 from renderer.watch import watched_files
@@ -64,3 +65,40 @@ def test_watch_renders_again_on_every_change_and_survives_errors(tmp_path):
     assert proc.returncode == 143
     assert "w.scene:7:17:" in err and "Traceback" not in err
     assert err.count("wrote") >= 3
+
+
+def test_a_save_made_during_a_render_renders_again(tmp_path, monkeypatch):
+    """The files' state is taken before a render reads them: a save that lands while the
+    render runs (CI once lost one between the image's write and the next poll) is not
+    absorbed into the state the watch compares with."""
+    import argparse
+
+    import renderer.watch as watch
+
+    scene = tmp_path / "w.scene"
+    scene.write_text(SCENE)
+    (tmp_path / "mat.scene").write_text(MATERIAL)
+    calls = []
+
+    class Done(Exception):
+        pass
+
+    def fake_render(args, t0=None):
+        calls.append(t0)
+        if len(calls) == 1:  # the editor saves while the first render runs
+            (tmp_path / "mat.scene").write_text(MATERIAL.replace("0.5", "0.7"))
+            return None
+        raise Done
+
+    polls = []
+
+    def sleep(s):  # the watch would wait for a change forever: fail after 1000 polls
+        polls.append(s)
+        assert len(polls) < 1000, "the save made during the render was not seen"
+
+    monkeypatch.setattr(watch, "_render", fake_render)
+    monkeypatch.setattr(watch.time, "sleep", sleep)
+    monkeypatch.setattr("renderer.cli.validate_render_args", lambda args: None)
+    with pytest.raises(Done):
+        watch.run(argparse.Namespace(file=str(scene)))
+    assert len(calls) == 2
