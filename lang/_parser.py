@@ -13,6 +13,7 @@ from lark import Token, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 from lark.parsers.lalr_analysis import Shift
 
+from lang import descent
 from lang.errors import Diagnostic, SceneError, clip, quote, source_line
 from lang.ir import Pos
 from lang.syntax import Block, Expr, Param, Stmt
@@ -117,6 +118,10 @@ def parse_syntax(text: str, filename: str) -> list[Stmt]:
     After a syntax error the statement holding it is blanked out (newlines kept, so positions
     stay true) and the rest is parsed again, so independent mistakes are reported together.
     """
+    try:
+        return descent.parse(text, filename, MAX_NESTING)
+    except descent.Fallback:
+        pass  # lark reads it again and says what is wrong
     diagnostics: list[Diagnostic] = []
     current = text
     global _PUNCT
