@@ -72,6 +72,17 @@ def _children(e: Expr) -> tuple:
 
 def evaluate(expr: Expr, lookup):
     """The value of `expr`; `lookup(name, pos)` resolves names. Raises EvalError."""
+    # Most values in a large scene are literals: a number, a vector of numbers, `rgb` of
+    # one. They skip the general walk below (which gives the same value, and every error).
+    op = expr.op
+    if op == "number" or op == "vector":
+        value = _literal(expr)
+        if value is not None:
+            return value
+    elif op == "color" and expr.value[1].op in ("number", "vector"):
+        value = _literal(expr.value[1])
+        if value is not None:
+            return _color(expr.pos, expr.value[0], value)
     results: dict[int, object] = {}
     stack = [(expr, False)]
     while stack:
@@ -84,6 +95,22 @@ def evaluate(expr: Expr, lookup):
         args = [results.pop(id(k)) for k in kids]
         results[id(e)] = _apply(e, args, lookup)
     return results[id(expr)]
+
+
+def _literal(e: Expr):
+    """The value of a number or of a vector of numbers, or None (not one, or not finite)."""
+    if e.op == "number":
+        x = float(e.value)
+        return x if math.isfinite(x) else None
+    v = []
+    for k in e.value:
+        if k.op == "number":
+            v.append(float(k.value))
+        elif k.op == "neg" and k.value[0].op == "number":  # -x is -1 * x, exactly
+            v.append(-float(k.value[0].value))
+        else:
+            return None
+    return Vector(tuple(v)) if math.isfinite(sum(v)) else None
 
 
 def _finite(pos: Pos, x: float) -> float:
