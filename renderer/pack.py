@@ -26,6 +26,7 @@ from renderer import bvh
 from renderer.config import (EPSILON, MAX_DISTANCE, MAX_DISTANCE_SCENE, MAX_INTERIORS,
                              SHADOW_TOLERANCE)
 from renderer.shapes import BY_IR, CODE, K_PLANE, K_SPHERE, SHAPES
+from renderer.shapes.frames import EYE
 
 # CSG node operations.
 OP_UNION, OP_MERGE, OP_INTERSECTION, OP_DIFFERENCE, OP_LEAF = range(5)
@@ -110,7 +111,8 @@ def _rows(m4: np.ndarray) -> np.ndarray:
 
 
 
-EYE4 = np.eye(4)
+EYE4 = EYE  # the identity, shared (read-only): `is EYE4` spares products and comparisons
+EYE4.flags.writeable = False
 EYE_ROWS = np.ascontiguousarray(EYE4[:3, :4]).reshape(12)  # the identity's 3x4 rows
 EYE_ROWS.flags.writeable = False  # shared by every primitive and pattern without a transform
 
@@ -148,7 +150,7 @@ class _Packer:
         self.prims: list[dict] = []
         self.nodes: list[dict] = []
         self.items: list[tuple[int, int, int]] = []  # (kind 0 prim / 1 csg, index, flags)
-        self.mats: dict[int, int] = {}
+        self.mats: dict[tuple, int] = {}
         self.mat_rows: list[np.ndarray] = []
         self.interiors: list[float] = []
         self.patterns: list[np.ndarray] = []
@@ -158,15 +160,41 @@ class _Packer:
         self.textures: list[np.ndarray] = []
         self.tex_ids: dict[str, int] = {}
         self.material_objects: list = []  # keeps the id()s used as keys alive
+        self.canon_by_id: dict[int, int] = {}
+        self.canon_by_value: dict = {}
+        self.finish_rows: dict[tuple, list[float]] = {}
 
     # ---- materials and pigments
+    def canon(self, x) -> int:
+        """A number per distinct IR value (equal values, one number): each object is hashed
+        once, however many materials share it (a hash of a frozen dataclass recomputes every
+        part's hash, a scene's shared finish 100,000 times over)."""
+        i = self.canon_by_id.get(id(x))
+        if i is None:
+            i = self.canon_by_value.setdefault(_key(x), len(self.canon_by_value))
+            self.canon_by_id[id(x)] = i
+            self.material_objects.append(x)
+        return i
+
     def material(self, m: ir.Material) -> int:
-        key = _key(m)  # equal materials share a row (a scene may repeat one per object)
+        # Equal materials share a row (a scene may repeat one per object).
+        key = (self.canon(m.pigment), self.canon(m.finish), self.canon(m.interior))
         if key in self.mats:
             return self.mats[key]
         self.material_objects.append(m)
-        f, it = m.finish, m.interior
-        row = np.zeros(N_MAT)
+        base = self.finish_rows.get(key[1:])
+        if base is None:
+            base = self.finish_rows[key[1:]] = self.finish_row(m.finish, m.interior)
+        row = list(base)
+        row[M_OPAQUE] = 0.0 if _maybe_transparent(m.pigment) else 1.0
+        row[M_PIGMENT] = self.pigment(m.pigment)
+        self.mats[key] = len(self.mat_rows)
+        self.mat_rows.append(row)
+        return self.mats[key]
+
+    def finish_row(self, f: ir.Finish, it: ir.Interior) -> list[float]:
+        """A material row but for its pigment (which many materials change alone)."""
+        row = [0.0] * N_MAT  # (a list: numpy's item by item assignment costs 20x more)
         row[M_AMBIENT:M_AMBIENT + 3] = f.ambient
         row[M_EMISSION:M_EMISSION + 3] = f.emission
         row[M_DIFFUSE], row[M_BRILLIANCE] = f.diffuse, f.brilliance
@@ -182,14 +210,10 @@ class _Packer:
         row[M_IOR] = it.ior
         row[M_FADE_DIST], row[M_FADE_POWER] = it.fade_distance, it.fade_power
         row[M_FADE_COLOR:M_FADE_COLOR + 3] = it.fade_color
-        row[M_OPAQUE] = 0.0 if _maybe_transparent(m.pigment) else 1.0
-        self.mats[key] = len(self.mat_rows)
-        self.mat_rows.append(row)
-        row[M_PIGMENT] = self.pigment(m.pigment)
-        return self.mats[key]
+        return row
 
     def pigment(self, p) -> int:
-        key = _key(p)
+        key = self.canon(p)
         if key in self.pig_ids:
             return self.pig_ids[key]
         node = dict(kind=P_SOLID, color=np.zeros(5), a=0, b=0, x=EYE_ROWS, dir=np.zeros(3))
@@ -234,7 +258,7 @@ class _Packer:
 
     # ---- objects
     def walk(self, obj: ir.Object, parent_m, inherited, parent_node, top, flags):
-        m = parent_m @ _np(compose(obj.transforms))
+        m = parent_m @ _np(compose(obj.transforms)) if obj.transforms else parent_m
         if obj.material is not None:
             mat = self.material(obj.material)
             owner = self.owner(obj.material, m)
@@ -273,7 +297,8 @@ class _Packer:
         """A new interior (POV-Ray gives each object with a material its own) and the
         pattern space of that material: the owner's full transform."""
         self.interiors.append(material.interior.ior)
-        self.patterns.append(EYE_ROWS if _is_identity(m) else _rows(np.linalg.inv(m)))
+        self.patterns.append(EYE_ROWS if m is EYE4 or _is_identity(m) else
+                             _rows(np.linalg.inv(m)))
         return len(self.interiors) - 1, len(self.patterns) - 1
 
     def new_node(self, op, flags, parent):
@@ -283,11 +308,12 @@ class _Packer:
 
     def leaf(self, shape, m, mat, owner, parent_node, top, flags):
         kind, params, local_m, lo, hi = _primitive(shape)
-        full = m @ local_m
+        full = m if local_m is EYE4 else local_m if m is EYE4 else m @ local_m
         if hasattr(SHAPES[kind], "bake"):  # the transform goes into the parameters
             params, lo, hi = SHAPES[kind].bake(params, full)
-            full = np.eye(4)
-        identity = _is_identity(full)  # (most objects: no inverse, no bounds to move)
+            full = EYE4
+        # (most objects: no inverse, no bounds to move)
+        identity = full is EYE4 or _is_identity(full)
         if lo is not None and not identity:
             lo, hi = _world_bounds(full, lo, hi)
         if not identity and np.linalg.det(full[:3, :3]) == 0.0:
@@ -508,22 +534,41 @@ def _inside_node(pk: _Packer, n, p) -> bool:
     return v != bool(nd["flags"] & FLAG_INVERSE)
 
 
+# A primitive's inside lies within its bounds; the camera is tested against the bounds
+# first, grown by this much of their size for the rounding of transformed corners.
+BOUNDS_MARGIN_REL = 1e-9
+
+
+def _near_camera(pk: _Packer, box_lo, box_hi, p) -> np.ndarray:
+    """Per item: whether a primitive item's bounds (or no bounds) hold point p; the exact
+    inside test (a Python call per item) runs only there. Other items: True."""
+    prim = np.array([kind == ITEM_PRIM for kind, _, _ in pk.items], bool)
+    pad = BOUNDS_MARGIN_REL * (np.abs(box_lo) + np.abs(box_hi) + np.abs(p))
+    with np.errstate(invalid="ignore"):  # infinite bounds: inf - inf in the margin
+        pad = np.nan_to_num(pad, nan=np.inf)
+        held = np.all((box_lo - pad <= p) & (p <= box_hi + pad), axis=1)
+    unbounded = ~(np.all(np.isfinite(box_lo), axis=1) & np.all(np.isfinite(box_hi), axis=1))
+    return held | unbounded | ~prim
+
+
 # ------------------------------------------------------------------------------- pack()
 def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
          alpha: bool = False) -> Packed:
     width, height = image_size(scene.settings, width, height)
     pk = _Packer()
     for top, obj in enumerate(scene.objects):
-        pk.walk(obj, np.eye(4), None, None, top, 0)
+        pk.walk(obj, EYE4, None, None, top, 0)
 
     # Items: bounded ones go into the BVH, the rest (`unbounded`) are tested one by one.
-    box_lo, box_hi = np.empty((len(pk.items), 3)), np.empty((len(pk.items), 3))
-    for i, (kind, index, _) in enumerate(pk.items):
+    boxes = []
+    for kind, index, _ in pk.items:
         if kind == ITEM_PRIM:
             p = pk.prims[index]
-            box_lo[i], box_hi[i] = (p["lo"], p["hi"]) if p["lo"] is not None else INF3
+            boxes.append((p["lo"], p["hi"]) if p["lo"] is not None else INF3)
         else:
-            box_lo[i], box_hi[i] = pk.node_bounds(index, surface=True)
+            boxes.append(pk.node_bounds(index, surface=True))
+    boxes = np.array(boxes, float).reshape(-1, 2, 3)
+    box_lo, box_hi = boxes[:, 0], boxes[:, 1]
     finite_lo = np.all(np.isfinite(box_lo), axis=1)
     ok = finite_lo & np.all(np.isfinite(box_hi), axis=1) & np.all(box_lo <= box_hi, axis=1)
     empty = finite_lo & np.all(box_lo > box_hi, axis=1)  # an empty intersection: dropped
@@ -557,10 +602,12 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     init = np.zeros(MAX_INTERIORS + 1, np.int32)
     loc = np.array(scene.camera.location, float)
     seen = []
-    for kind, index, _ in pk.items:
+    near = _near_camera(pk, box_lo, box_hi, loc)
+    for i, (kind, index, _) in enumerate(pk.items):
         if kind == ITEM_PRIM:
             p = pk.prims[index]
-            inside = _inside_prim(p, loc) != bool(p["flags"] & FLAG_INVERSE)
+            solid_inside = near[i] and _inside_prim(p, loc)
+            inside = solid_inside != bool(p["flags"] & FLAG_INVERSE)
             owner = p["interior"]
         else:
             inside = _inside_node(pk, index, loc)
@@ -616,7 +663,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
         # far below the origin), not only to the hit's: offsets scale with both.
         bounded_p = [i for i, p in enumerate(prims) if p["lo"] is not None]
         if bounded_p:
-            ends = np.abs([[prims[i]["lo"], prims[i]["hi"]] for i in bounded_p])
+            ends = np.abs(np.array([(prims[i]["lo"], prims[i]["hi"]) for i in bounded_p]))
             prim_f[bounded_p, X_SCALE] = ends.reshape(len(bounded_p), -1).max(axis=1)
         for i, p in enumerate(prims):
             if p["lo"] is None:

@@ -1,0 +1,69 @@
+"""The packer's shortcuts for large scenes change nothing they pack: the camera's starting
+interiors found through the bounds prefilter equal the exact test on every item, and equal
+materials share one row while different ones do not."""
+
+import random
+
+import numpy as np
+import pytest
+
+import lang
+from renderer import pack as P
+
+SHAPES = [
+    "sphere {{ center <{x}, {y}, {z}> radius {r} }}",
+    "box {{ corner1 <{x} - {r}, {y} - {r}, {z} - {r}> corner2 <{x} + {r}, {y} + {r}, {z} + {r}> }}",
+    "cylinder {{ base <{x}, {y} - {r}, {z}> cap <{x}, {y} + {r}, {z}> radius {r} / 2 }}",
+    "cone {{ base <{x}, {y}, {z}> base_radius {r} cap <{x}, {y} + {r}, {z}> cap_radius 0 }}",
+    "torus {{ major {r} minor {r} / 3 translate <{x}, {y}, {z}> }}",
+    "sphere {{ center 0 radius 1 scale <{r}, {r} / 3, {r}> rotate <20, 30, 40> "
+    "translate <{x}, {y}, {z}> }}",
+]
+
+
+def random_scene(seed: int, n: int = 300) -> str:
+    rng = random.Random(seed)
+    lines = ["camera { location <0.1, 0.2, 0.3> look_at <0, 0, 1> }",
+             "light point { location <5, 5, -5> }"]
+    for i in range(n):
+        # Many objects around the camera, some holding it, some inverted, some exactly
+        # touching it (a sphere whose surface passes through the camera).
+        x, y, z = (round(rng.uniform(-2, 2), 3) for _ in range(3))
+        r = round(rng.uniform(0.2, 2.5), 3)
+        text = rng.choice(SHAPES).format(x=x, y=y, z=z, r=r)
+        if i % 17 == 0:
+            d = float(np.linalg.norm(np.array([x, y, z]) - (0.1, 0.2, 0.3)))
+            text = f"sphere {{ center <{x}, {y}, {z}> radius {d!r} }}"
+        if rng.random() < 0.2:
+            text = text[:-1] + "inverse }"
+        pig = f"rgbf <{rng.random():.3f}, 0.5, 0.5, {rng.choice([0, 0.5])}>"
+        lines.append(text[:-1] + f"material {{ pigment {pig} interior {{ ior 1.{i} }} }} }}")
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_camera_interiors_through_the_bounds_equal_the_exact_test(seed, monkeypatch):
+    scene = lang.parse_text(random_scene(seed), "t.scene")
+    fast = P.pack(scene).init_interiors.copy()
+    monkeypatch.setattr(P, "_near_camera",
+                        lambda pk, lo, hi, p: np.ones(len(pk.items), bool))
+    exact = P.pack(scene).init_interiors
+    assert fast[0] > 3  # the camera is inside several of them
+    assert np.array_equal(fast, exact)
+
+
+def test_equal_materials_share_a_row_and_different_ones_do_not():
+    text = ("material m { pigment rgb <1, 0, 0> finish { phong 0.5 } }\n"
+            "sphere { center <0, 0, 5> radius 1 material m }\n"
+            "sphere { center <2, 0, 5> radius 1 material { pigment rgb <1, 0, 0> "
+            "finish { phong 0.5 } } }\n"  # equal to m, written out
+            "sphere { center <4, 0, 5> radius 1 material { pigment rgb <1, 0, 0> "
+            "finish { phong 0.6 } } }\n"  # another finish
+            "sphere { center <6, 0, 5> radius 1 material { pigment rgb <0, 1, 0> "
+            "finish { phong 0.5 } } }\n")  # another pigment
+    pk = P.pack(lang.parse_text(text, "t.scene"))
+    mats = pk.prim_i[:, 2]
+    assert mats[0] == mats[1] and len({mats[0], mats[2], mats[3]}) == 3
+    assert len(pk.mat_f) == 3
+    assert pk.mat_f[mats[3], P.M_PIGMENT] != pk.mat_f[mats[0], P.M_PIGMENT]
+    assert pk.mat_f[mats[2], P.M_PHONG] == 0.6
