@@ -18,6 +18,9 @@ it one (the keywords the parser state accepts there), and a value followed by `-
 from __future__ import annotations
 
 import re
+from bisect import bisect_right
+from itertools import accumulate, repeat
+from operator import add, itemgetter, sub
 
 from lang.ir import Pos
 from lang.syntax import Block, Expr, Param, Stmt
@@ -28,20 +31,27 @@ class Fallback(Exception):
 
 
 # The grammar's terminals, in the order lark's lexer tries them (comments before '/', a
-# number before '.'), plus one catch-all: a character no terminal matches.
-_TOKEN = re.compile(r"""
-    (?P<ws>[ \t\f\r\n]+)
-  | (?P<comment>//[^\n]*|/\*[\s\S]*?\*/)
-  | (?P<n>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)
-  | (?P<w>[A-Za-z_][A-Za-z0-9_]*)
-  | (?P<s>"[^"\n]*")
-  | (?P<p>[{}<>()\[\],=+\-*/.])
-  | (?P<bad>.|\n)
-""", re.X)
+# number before '.'), each after the whitespace before it; the last alternative is a
+# character no terminal matches. One findall splits the whole text (in C: a loop over
+# matches in Python cost more than the parsing).
+_TOKEN = re.compile(r"""([ \t\f\r\n]*)(
+    //[^\n]*|/\*[\s\S]*?\*/
+  | (?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?
+  | [A-Za-z_][A-Za-z0-9_]*
+  | "[^"\n]*"
+  | [{}<>()\[\],=+\-*/.]
+  | \Z
+  | [\s\S]
+)""", re.X)
+# A token's kind from its first character: n number, w word, s string, or the punctuation
+# itself; '.', '/' and '"' need more (a number, a comment, a string or a lone quote).
+_KIND = {**{c: "n" for c in "0123456789"},
+         **{c: "w" for c in "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz_"},
+         **{c: c for c in "{}<>()[],=+-*"}}
+_BRACES = {"{": 1, "}": -1}
+_BRACKETS = {"(": 1, "<": 1, "[": 1, ")": -1, ">": -1, "]": -1}
 
-_OPEN = {"{": 1, "(": 2, "<": 2, "[": 2}
-_CLOSE = {"}": 1, ")": 2, ">": 2, "]": 2}
-
+_CONTINUES = frozenset("+-*/.")  # what may follow a number within the same value
 _COLOR_KW = frozenset(("rgb", "rgbf", "rgbt", "rgbft"))
 _BOOL = {"true": True, "on": True, "false": False, "off": False}
 _TRANSFORMS = frozenset(("translate", "rotate", "scale", "matrix"))
@@ -109,46 +119,44 @@ def parse(text: str, filename: str, max_nesting: int) -> list:
 
 class _Parser:
     def __init__(self, text: str, filename: str, max_nesting: int):
-        kinds, values, lines, cols = [], [], [], []
-        line, line_start = 1, 0
-        depth = [0, 0, 0]
-        for m in _TOKEN.finditer(text):
-            kind = m.lastgroup
-            start = m.start()
-            if kind == "ws" or kind == "comment":
-                s = m.group()
-                n = s.count("\n")
-                if n:
-                    line += n
-                    line_start = start + s.rindex("\n") + 1
-                continue
-            if kind == "bad":
+        pieces = _TOKEN.findall(text)
+        while pieces and not pieces[-1][1]:
+            pieces.pop()  # the end of the text
+        spaces, values = (list(x) for x in zip(*pieces)) if pieces else ([], [])
+        ends = list(accumulate(map(add, map(len, spaces), map(len, values))))
+        kinds = list(map(_KIND.get, map(itemgetter(0), values)))
+        comments = False
+        for i, kind in enumerate(kinds):
+            if kind is None:
+                v = values[i]
+                if v[0] == ".":
+                    kinds[i] = "n" if len(v) > 1 else "."
+                elif v[0] == '"' and len(v) > 1:
+                    kinds[i] = "s"
+                elif v[0] == "/":
+                    comments |= len(v) > 1
+                    kinds[i] = "comment" if len(v) > 1 else "/"
+                else:
+                    raise Fallback  # a character the language does not have
+        if comments:
+            keep = [i for i, kind in enumerate(kinds) if kind != "comment"]
+            kinds, values, ends = ([x[i] for i in keep] for x in (kinds, values, ends))
+        for depth in (_BRACES, _BRACKETS):  # too deep: lark's error
+            if max(accumulate(map(depth.get, kinds, repeat(0))), default=0) > max_nesting:
                 raise Fallback
-            s = m.group()
-            if kind == "p":
-                kind = s
-                if s in _OPEN:
-                    d = _OPEN[s]
-                    depth[d] += 1
-                    if depth[d] > max_nesting:
-                        raise Fallback
-                elif s in _CLOSE:
-                    depth[_CLOSE[s]] -= 1
-            kinds.append(kind)
-            values.append(s)
-            lines.append(line)
-            cols.append(start - line_start + 1)
+        self.starts = list(map(sub, ends, map(len, values)))
         kinds.append("$END")
         values.append("")
-        lines.append(line)
-        cols.append(0)
-        self.k, self.v, self.lines, self.cols = kinds, values, lines, cols
+        self.k, self.v = kinds, values
+        self.newlines = [m.start() for m in re.finditer("\n", text)]
         self.i = 0
         self.file = filename
 
     # ------------------------------------------------------------------ tokens
     def pos(self, i: int) -> Pos:
-        return Pos(self.file, self.lines[i], self.cols[i])
+        start = self.starts[i]
+        line = bisect_right(self.newlines, start)  # the newlines before it
+        return Pos(self.file, line + 1, start - (self.newlines[line - 1] if line else -1))
 
     def expect(self, kind: str) -> int:
         i = self.i
@@ -482,6 +490,14 @@ class _Parser:
         return self.expr()
 
     def expr(self) -> Expr:
+        # A lone number or negated number (most values of a large scene) skips the descent.
+        i, k = self.i, self.k
+        if k[i] == "n" and k[i + 1] not in _CONTINUES:
+            self.i = i + 1
+            return Expr("number", self.pos(i), self.v[i])
+        if k[i] == "-" and k[i + 1] == "n" and k[i + 2] not in _CONTINUES:
+            self.i = i + 2
+            return Expr("neg", self.pos(i), (Expr("number", self.pos(i + 1), self.v[i + 1]),))
         left = self.product()
         k = self.k
         while True:

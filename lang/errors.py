@@ -69,11 +69,12 @@ def excerpt(line: str, col: int, width: int = EXCERPT_WIDTH) -> tuple[str, int]:
     return head + line[start:end] + tail, at - start + len(head)
 
 
-@dataclass(frozen=True)
 class FilePos(Pos):
     """The position of a problem with a file as a whole, not a place in it (the scene file
     named on the command line does not exist): line and column 0, printed as the file's
     name alone, so a report reads `missing.scene: file not found`."""
+
+    __slots__ = ()
 
     def __str__(self) -> str:
         return self.file

@@ -9,13 +9,15 @@ Defaults live in `lang/defaults.py`, not here: the builder fills every field.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Union
+from typing import NamedTuple, Union
 
 Vec3 = tuple[float, float, float]
 
 
-@dataclass(frozen=True)
-class Pos:
+class Pos(NamedTuple):
+    """A source position. A named tuple, not a dataclass like the rest: a parse makes one per
+    token, and a tuple is made in a third of the time."""
+
     file: str
     line: int
     col: int
