@@ -1,15 +1,25 @@
-"""Parser/builder throughput: how fast does a large .scene file go through lang.parse_file?
+"""Getting a large scene in: how fast does a .scene file go through lang.parse_file, and the
+whole `whitted render` of it against POV-Ray?
 
-Generates a scene of N objects (spheres, boxes and cylinders in a grid, each with a named
-material, most with a transform, sizes from `let` values), writes it to a temporary file,
-times `lang.parse_file` on it (best of --repeat runs), then runs `whitted check` on it once
-as a separate process for a wall-clock figure that includes interpreter start-up and imports.
+Generates a scene of N objects, writes it to a temporary file, times `lang.parse_file` on it
+(best of --repeat runs), then runs `whitted check` on it once as a separate process for a
+wall-clock figure that includes interpreter start-up and imports, and its peak memory (its
+bytes per object: over the peak of the same command on the scene's first object alone).
+Two forms of scene (--form):
 
-    python bench/bench_parse.py                  # 100,000 objects
-    python bench/bench_parse.py --objects 20000  # smaller
-    python bench/bench_parse.py --profile        # also cProfile one parse: top functions
+  mixed    spheres, boxes and cylinders in a grid, each with a named material, most with a
+           transform, sizes from `let` values and expressions (the default)
+  spheres  one sphere a line, literal numbers, a material of its own each: what an exporter
+           writes, and the form of the scale targets ("100k spheres written out one per line")
 
-Nothing here renders; it measures the language front end only.
+With --render it also times the whole `whitted render` at 320x240 (warm kernel cache: one
+untimed run first; its parse, pack and render phases from --stats-json; peak memory) and
+`povray` on the scene's translation (`whitted pov`, done once, untimed), in turn, --runs
+times each, and prints the medians and their ratio.
+
+    python bench/bench_parse.py                           # 100,000 mixed objects
+    python bench/bench_parse.py --form spheres --render   # the scale target, against POV-Ray
+    python bench/bench_parse.py --objects 20000 --profile # also cProfile one parse
 """
 
 from __future__ import annotations
@@ -88,6 +98,84 @@ def generate(n: int, seed: int = 1) -> str:
     return "\n".join(out) + "\n"
 
 
+def generate_spheres(n: int, seed: int = 1) -> str:
+    """n spheres, one a line, with literal centres, radii and colours."""
+    rng = random.Random(seed)
+    out = [f"// bench_parse.py --form spheres: {n} spheres, seed {seed}",
+           "settings { image 320 240 }",
+           "camera { location <0, 40, -120> look_at <0, 0, 0> angle 60 }",
+           "light point { location <-50, 100, -80> }"]
+    for _ in range(n):
+        c = ", ".join(f"{rng.uniform(-50, 50):.3f}" for _ in range(3))
+        rgb = ", ".join(f"{rng.random():.3f}" for _ in range(3))
+        out.append(f"sphere {{ center <{c}> radius {rng.uniform(0.1, 0.5):.3f} "
+                   f"material {{ pigment rgb <{rgb}> }} }}")
+    return "\n".join(out) + "\n"
+
+
+_MEASURE = """
+import json, resource, subprocess, sys, time
+t0 = time.perf_counter()
+proc = subprocess.run(sys.argv[2:], cwd=sys.argv[1], capture_output=True, text=True)
+wall = time.perf_counter() - t0
+print(json.dumps([wall, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss,
+                  proc.returncode, proc.stderr[-2000:]]))
+"""
+
+
+def peak_rss_mb(cmd: list[str], cwd: Path | None = None) -> tuple[float, float, int]:
+    """(wall seconds, peak resident MB, exit status) of one command, run by a process of its
+    own that measures it (so that the peak is that command's alone)."""
+    import json
+    out = subprocess.run([sys.executable, "-c", _MEASURE, str(cwd or Path.cwd()), *cmd],
+                         capture_output=True, text=True, check=True)
+    wall, peak_kb, code, err = json.loads(out.stdout)
+    if code != 0:
+        sys.stderr.write(err)
+    return wall, peak_kb / 1024, code
+
+
+def render_comparison(path: Path, runs: int) -> int:
+    """Whole `whitted render` (320x240) against `povray` on the translation, in turn."""
+    import json
+    import statistics
+    tmp = path.parent
+    pov = tmp / "bench.pov"
+    proc = subprocess.run(whitted_command() + ["pov", str(path), "-o", str(pov)],
+                          capture_output=True, text=True)
+    if proc.returncode != 0:
+        sys.stderr.write(proc.stderr[-2000:])
+        return 1
+    ours = whitted_command() + ["render", str(path), "-o", str(tmp / "ours.png"),
+                                "--width", "320", "--height", "240",
+                                "--stats-json", str(tmp / "stats.json")]
+    theirs = ["povray", f"+I{pov.name}", "+Otheirs.png", "+W320", "+H240", "-D", "-P", "-V",
+              "+FN", "-A", "+WT2"]
+    subprocess.run(ours, capture_output=True)  # warm the kernel cache
+    walls: dict[str, list[float]] = {"whitted": [], "povray": []}
+    phases: dict[str, list[float]] = {}
+    peaks: dict[str, float] = {}
+    for _ in range(runs):
+        wall, peak, code = peak_rss_mb(ours)
+        if code != 0:
+            return 1
+        walls["whitted"].append(wall)
+        peaks["whitted"] = max(peaks.get("whitted", 0.0), peak)
+        for k, v in json.loads((tmp / "stats.json").read_text())["times"].items():
+            phases.setdefault(k, []).append(v)
+        wall, peak, code = peak_rss_mb(theirs, cwd=tmp)
+        if code != 0:
+            return 1
+        walls["povray"].append(wall)
+        peaks["povray"] = max(peaks.get("povray", 0.0), peak)
+    med = {k: statistics.median(v) for k, v in walls.items()}
+    print(f"whole process, 320x240, median of {runs} (in turn): whitted render "
+          f"{med['whitted']:.2f} s ({', '.join(f'{k} {statistics.median(v):.2f}' for k, v in phases.items())}), "
+          f"peak {peaks['whitted']:.0f} MB; povray {med['povray']:.2f} s, peak "
+          f"{peaks['povray']:.0f} MB; ratio whitted/povray {med['whitted'] / med['povray']:.2f}")
+    return 0
+
+
 def time_parse(path: Path, repeat: int) -> list[tuple[float, float]]:
     """(wall, cpu) seconds per run. CPU time is the steadier figure on a shared machine."""
     from lang import parse_file
@@ -114,12 +202,17 @@ def main(argv=None) -> int:
                     help="cProfile one more parse and print the top 10 functions by cumulative and by own time")
     ap.add_argument("--no-check", action="store_true", help="skip the `whitted check` subprocess run")
     ap.add_argument("--keep", metavar="FILE", help="also save the generated scene here")
+    ap.add_argument("--form", choices=("mixed", "spheres"), default="mixed",
+                    help="the generated scene (see above; default mixed)")
+    ap.add_argument("--render", action="store_true",
+                    help="also time the whole `whitted render` against `povray`")
+    ap.add_argument("--runs", type=int, default=3, help="runs of each with --render (default 3)")
     args = ap.parse_args(argv)
     if args.objects < 1 or args.repeat < 1:
         ap.error("--objects and --repeat must be at least 1")
 
     t0 = time.perf_counter()
-    text = generate(args.objects, args.seed)
+    text = (generate_spheres if args.form == "spheres" else generate)(args.objects, args.seed)
     gen_s = time.perf_counter() - t0
 
     with tempfile.TemporaryDirectory(prefix="bench_parse_") as tmp:
@@ -140,16 +233,18 @@ def main(argv=None) -> int:
               f"{args.objects / best_cpu:,.0f} objects per CPU second")
 
         if not args.no_check:
-            cmd = whitted_command() + ["check", str(path)]
-            t0 = time.perf_counter()
-            proc = subprocess.run(cmd, capture_output=True, text=True)
-            wall = time.perf_counter() - t0
-            status = "ok" if proc.returncode == 0 else f"exit {proc.returncode}"
+            one = Path(tmp) / "one.scene"
+            one.write_text((generate_spheres if args.form == "spheres" else generate)(1, args.seed))
+            _, base_mb, _ = peak_rss_mb(whitted_command() + ["check", str(one)])
+            wall, peak_mb, code = peak_rss_mb(whitted_command() + ["check", str(path)])
+            status = "ok" if code == 0 else f"exit {code}"
             print(f"whitted check (one process, wall clock): {wall:.2f} s, {status}, "
-                  f"{args.objects / wall:,.0f} objects/s")
-            if proc.returncode != 0:
-                sys.stderr.write(proc.stderr[-2000:])
+                  f"{args.objects / wall:,.0f} objects/s; peak {peak_mb:.0f} MB, "
+                  f"{(peak_mb - base_mb) * 1024 * 1024 / args.objects:,.0f} bytes an object")
+            if code != 0:
                 return 1
+        if args.render and render_comparison(path, args.runs) != 0:
+            return 1
 
         if args.profile:
             from lang import parse_file

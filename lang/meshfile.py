@@ -15,6 +15,7 @@ from __future__ import annotations
 import functools
 import os
 import re
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -100,11 +101,82 @@ def vertex_normals(v: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 # -------------------------------------------------------------------------------- OBJ
 def _read_obj(data: bytes, name: str):
+    fast = _read_obj_plain(data) if data.isascii() else None
+    if fast is not None:
+        return fast
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
         line = data[:e.start].count(b"\n") + 1
         raise MeshFileError(f"{name}:{line}: not a text OBJ file (invalid UTF-8)") from None
+    return _read_obj_lines(text, name)
+
+
+# The OBJ most scanners write: `v x y z` lines, then `f i j k` triangles of plain indices,
+# with comments, blank lines and groups, nothing else. Read with numpy over the bytes (line
+# kinds from each line's first byte, numbers by numpy's parser, whose float64 is correctly
+# rounded like Python's float()): a million triangles in a fraction of the line by line
+# reader's time. Anything else (polygons, slashes, negative indices, normals, a vertex after
+# a face, leading blanks, an index out of range, a line either reader might split
+# differently) goes to that reader, which reads every OBJ and gives every error.
+_SKIP_WORDS = (b"o", b"g", b"s", b"usemtl", b"mtllib")
+_MAX_SKIPPED = 10_000  # group and material lines checked one by one; more: the line reader
+
+
+def _read_obj_plain(data: bytes):
+    """(vertices, faces, None, None) of an ASCII OBJ of the plain kind, or None."""
+    if not data.endswith(b"\n"):
+        data += b"\n"
+    b = np.frombuffer(data, np.uint8)
+    if np.any((b == 11) | (b == 12) | ((b >= 28) & (b <= 30))):
+        return None  # line breaks of str.splitlines' that the line reader would split at
+    newline = b == 10
+    ends = np.flatnonzero(newline)                   # each line's newline
+    starts = np.concatenate([[0], ends[:-1] + 1])
+    space = (b == 32) | (b == 9) | (b == 13)
+    token = ~space & ~newline
+    token_start = token.copy()
+    token_start[1:] &= ~token[:-1]
+    at = np.flatnonzero(token_start)
+    tokens = np.searchsorted(at, ends) - np.searchsorted(at, starts)  # per line
+    first, second = b[starts], b[np.minimum(starts + 1, len(b) - 1)]
+    is_v = (first == ord("v")) & ((second == 32) | (second == 9))
+    is_f = (first == ord("f")) & ((second == 32) | (second == 9))
+    if np.any(space[starts] & (tokens > 0)):
+        return None  # a statement after blanks
+    other = ~(is_v | is_f | (tokens == 0) | (first == ord("#")))
+    others = np.flatnonzero(other)
+    if len(others) > _MAX_SKIPPED:
+        return None
+    for i in others:
+        if data[starts[i]:ends[i]].split(None, 1)[0] not in _SKIP_WORDS:
+            return None
+    n_v, n_f = int(is_v.sum()), int(is_f.sum())
+    if n_v == 0 or n_f == 0 or np.any(tokens[is_v] != 4) or np.any(tokens[is_f] != 4):
+        return None  # each v and f line: its letter and three numbers
+    if np.flatnonzero(is_v)[-1] > np.flatnonzero(is_f)[0]:
+        return None  # a vertex after a face: indices count the vertices read so far
+    kind = np.repeat((is_v + 2 * is_f).astype(np.uint8), ends - starts + 1)
+    kind[starts] = 0  # the letters
+    face_bytes = b[kind == 2]
+    if np.any((face_bytes > 57) | ((face_bytes < 48) & ~(space | newline)[kind == 2])):
+        return None  # not plain decimal indices
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy warns (and stops) at text it cannot read
+        try:
+            v = np.fromstring(b[kind == 1].tobytes(), sep=" ")
+            f = np.fromstring(face_bytes.tobytes(), dtype=np.int64, sep=" ")
+        except (ValueError, DeprecationWarning, OverflowError):
+            return None
+    if len(v) != 3 * n_v or len(f) != 3 * n_f:
+        return None
+    v, f = v.reshape(-1, 3), f.reshape(-1, 3) - 1
+    if f.min() < 0 or f.max() >= len(v):
+        return None
+    return v, f, None, None
+
+
+def _read_obj_lines(text: str, name: str):
     verts, norms = [], []
     faces, nfaces = [], []
     has_normals = True

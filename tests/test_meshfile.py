@@ -221,3 +221,60 @@ def test_a_real_model_agrees_with_povray_as_mesh2(tmp_path, name, camera):
     result = compare(pov.image.rgb, ours.rgb, ours.object_ids)
     assert result.passed, result.failures
     assert ours.rgb.max() > 0.2 and np.mean(ours.object_ids == 0) > 0.1  # the model is seen
+
+
+# The plain OBJ fast path (numpy over the bytes) reads what the line by line reader reads,
+# and leaves everything else to it: each text below gives the same arrays or the same error
+# both ways.
+PLAIN_CASES = {
+    "plain": "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\n",
+    "no final newline": "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3",
+    "crlf, tabs, comments, groups": "# a\r\nv\t0 0 0\r\nv 1\t0 0\r\nv 0 1 0 \r\n\r\n"
+                                    "o thing\r\ng a b\r\ns off\r\nusemtl m\r\nf 1 2 3\r\n",
+    "four coordinates": "v 0 0 0 1\nv 1 0 0 1\nv 0 1 0 1\nf 1 2 3\n",
+    "two coordinates": "v 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    "slashes": "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\n",
+    "a quad": "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n",
+    "negative": "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n",
+    "a vertex after a face": "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nv 0 0 1\nf 1 3 4\n",
+    "out of range": "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n",
+    "index zero": "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n",
+    "leading blank": "v 0 0 0\n v 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    "underscores": "v 1_0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    "not a number": "v x 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    "huge": "v 1e999 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    "form feed": "v 0 0 0\x0cv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    "unknown statement": "v 0 0 0\nv 1 0 0\nv 0 1 0\nbogus 1\nf 1 2 3\n",
+    "texture coordinates": "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1 2 3\n",
+    "a face index with a sign": "v 0 0 0\nv 1 0 0\nv 0 1 0\nf +1 2 3\n",
+}
+
+
+def _read_both(data: bytes):
+    def attempt(read):
+        try:
+            return [None if x is None else np.asarray(x) for x in read()]
+        except meshfile.MeshFileError as e:
+            return str(e)
+    return (attempt(lambda: meshfile._read_obj(data, "m.obj")),
+            attempt(lambda: meshfile._read_obj_lines(data.decode(), "m.obj")))
+
+
+@pytest.mark.parametrize("name", sorted(PLAIN_CASES))
+def test_the_plain_obj_reader_reads_what_the_line_reader_reads(name):
+    fast, lines = _read_both(PLAIN_CASES[name].encode())
+    if isinstance(lines, str):
+        assert fast == lines
+    else:
+        assert not isinstance(fast, str)
+        assert all((a is None and b is None) or np.array_equal(a, b)
+                   for a, b in zip(fast, lines))
+    assert meshfile._read_obj_plain(PLAIN_CASES["plain"].encode()) is not None  # it runs
+
+
+@needs_models
+@pytest.mark.parametrize("name", [n for n in sorted(MODELS) if n.endswith(".obj")])
+def test_the_plain_obj_reader_reads_the_models_like_the_line_reader(name):
+    data = (SHARED / name).read_bytes()
+    fast, lines = _read_both(data)
+    assert all((a is None and b is None) or np.array_equal(a, b) for a, b in zip(fast, lines))
