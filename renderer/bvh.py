@@ -1,11 +1,13 @@
 """A SAH bounding volume hierarchy over item bounds, flattened depth first.
 
 Node i's left child is i + 1 and its right child `a[i]`; a leaf has `n[i] > 0` items at
-`items[a[i]:a[i] + n[i]]`. The builder sweeps every split of the centroid order on each axis
-(exact SAH): numpy-vectorised per node for a few items, compiled (`_build_compiled`, the same
-tree node for node, tested) for many, where the per-node Python cost dominated (the Stanford
-bunny's 69,451 triangles took 6 s). The traversal lives in the kernel; `node_slab` is its
-box test.
+`items[a[i]:a[i] + n[i]]`. Up to BINNED_FROM items the builder sweeps every split of the
+centroid order on each axis (exact SAH): numpy-vectorised per node for a few items, compiled
+(`_build_compiled`, the same tree node for node, tested) for many, where the per-node Python
+cost dominated (the Stanford bunny's 69,451 triangles took 6 s). From BINNED_FROM items it
+costs only the splits between 32 slices of each node's centroid extent (`_build_binned`):
+linear work per node where the sweep sorts. The traversal lives in the kernel; `node_slab`
+is its box test.
 """
 
 from __future__ import annotations
@@ -18,6 +20,11 @@ LEAF_SIZE = 4          # a node with at most this many items is always a leaf
 TRAVERSAL_COST = 1.0   # SAH cost of visiting a node, relative to one primitive test
 COMPILED_FROM = 2048   # items from which the compiled builder runs (its compile, once per
                        # cache, costs about what the Python one takes for this many)
+BINNED_FROM = 32768    # items from which the binned build runs: measured on the Stanford
+                       # bunny, a 100k-triangle scan and a 1M-triangle sphere, its SAH cost
+                       # is within 0.3-0.6 % of the exact sweep's, built 5x faster (1M
+                       # triangles: 1.0 s against 5.2 s)
+BINS = 32              # bins a node's centroid extent is cut into, per axis
 
 
 def _area(lo, hi):
@@ -28,6 +35,9 @@ def _area(lo, hi):
 def build(lo: np.ndarray, hi: np.ndarray):
     """Build over item boxes (n, 3) each; returns (node_lo, node_hi, a, n, axis, items)."""
     count = len(lo)
+    if count >= BINNED_FROM:
+        lo, hi = np.ascontiguousarray(lo, np.float64), np.ascontiguousarray(hi, np.float64)
+        return _build_binned(lo, hi, LEAF_SIZE, TRAVERSAL_COST, BINS)
     if count >= COMPILED_FROM:
         lo, hi = np.ascontiguousarray(lo, np.float64), np.ascontiguousarray(hi, np.float64)
         return _build_compiled(lo, hi, LEAF_SIZE, TRAVERSAL_COST)
@@ -162,6 +172,118 @@ def _build_compiled(lo, hi, leaf_size, traversal_cost):
                     buf[s0 + j] = best_order[j]
                 node_axis[me] = best_axis
         if cut <= 0:
+            node_a[me] = n_items
+            node_n[me] = n
+            for j in range(s0, e0):
+                items_out[n_items] = buf[j]
+                n_items += 1
+            continue
+        st_s[sp], st_e[sp], st_p[sp] = s0 + cut, e0, me   # right, visited after the left
+        st_s[sp + 1], st_e[sp + 1], st_p[sp + 1] = s0, s0 + cut, -1
+        sp += 2
+    return (node_lo[:nodes].copy(), node_hi[:nodes].copy(), node_a[:nodes].copy(),
+            node_n[:nodes].copy(), node_axis[:nodes].copy(), items_out)
+
+
+@jit_alloc
+def _build_binned(lo, hi, leaf_size, traversal_cost, bins):
+    """A binned SAH build (Wald 2007; pbrt-v3 4.3.1): each node's items go into `bins`
+    equal slices of their centroids' extent on each axis, and only the splits between
+    slices are costed: linear work per node, O(n log n) in all, where the exact sweep sorts
+    every node's items on every axis. A node whose centroids coincide, or that no split
+    pays for, is a leaf (as the sweep makes one: halving equal boxes gains nothing)."""
+    count = lo.shape[0]
+    cent = 0.5 * (lo + hi)
+    cap = 2 * count
+    node_lo, node_hi = np.empty((cap, 3)), np.empty((cap, 3))
+    node_a, node_n = np.zeros(cap, np.int32), np.zeros(cap, np.int32)
+    node_axis = np.zeros(cap, np.int32)
+    items_out = np.empty(count, np.int32)
+    buf = np.arange(count)
+    b_n = np.zeros(bins, np.int64)
+    b_lo, b_hi = np.empty((bins, 3)), np.empty((bins, 3))
+    r_area, r_n = np.empty(bins), np.empty(bins, np.int64)
+    st_s, st_e, st_p = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap, np.int64)
+    st_s[0], st_e[0], st_p[0] = 0, count, -1
+    sp, nodes, n_items = 1, 0, 0
+    c_lo, c_hi = np.empty(3), np.empty(3)
+    while sp > 0:
+        sp -= 1
+        s0, e0, parent = st_s[sp], st_e[sp], st_p[sp]
+        me = nodes
+        nodes += 1
+        for k in range(3):
+            node_lo[me, k], node_hi[me, k] = np.inf, -np.inf
+            c_lo[k], c_hi[k] = np.inf, -np.inf
+        for j in range(s0, e0):
+            it = buf[j]
+            for k in range(3):
+                node_lo[me, k] = min(node_lo[me, k], lo[it, k])
+                node_hi[me, k] = max(node_hi[me, k], hi[it, k])
+                c_lo[k] = min(c_lo[k], cent[it, k])
+                c_hi[k] = max(c_hi[k], cent[it, k])
+        if parent >= 0:
+            node_a[parent] = me
+        n = e0 - s0
+        cut = -1
+        if n > leaf_size:
+            best, best_axis, best_bin = np.inf, -1, -1
+            for axis in range(3):
+                extent = c_hi[axis] - c_lo[axis]
+                if not extent > 0.0:
+                    continue
+                scale = bins / extent
+                for b in range(bins):
+                    b_n[b] = 0
+                    for k in range(3):
+                        b_lo[b, k], b_hi[b, k] = np.inf, -np.inf
+                for j in range(s0, e0):
+                    it = buf[j]
+                    b = min(int((cent[it, axis] - c_lo[axis]) * scale), bins - 1)
+                    b_n[b] += 1
+                    for k in range(3):
+                        b_lo[b, k] = min(b_lo[b, k], lo[it, k])
+                        b_hi[b, k] = max(b_hi[b, k], hi[it, k])
+                # Right-hand sweep: the boxes of bins b.. together.
+                x0, x1, x2, y0, y1, y2, m = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf, 0
+                for b in range(bins - 1, 0, -1):
+                    if b_n[b] > 0:
+                        x0, y0 = min(x0, b_lo[b, 0]), max(y0, b_hi[b, 0])
+                        x1, y1 = min(x1, b_lo[b, 1]), max(y1, b_hi[b, 1])
+                        x2, y2 = min(x2, b_lo[b, 2]), max(y2, b_hi[b, 2])
+                        m += b_n[b]
+                    r_n[b] = m
+                    e0_, e1_, e2_ = max(y0 - x0, 0.0), max(y1 - x1, 0.0), max(y2 - x2, 0.0)
+                    r_area[b] = e0_ * e1_ + e1_ * e2_ + e2_ * e0_ if m > 0 else 0.0
+                x0, x1, x2, y0, y1, y2, m = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf, 0
+                for b in range(bins - 1):  # split between bin b and b + 1
+                    if b_n[b] > 0:
+                        x0, y0 = min(x0, b_lo[b, 0]), max(y0, b_hi[b, 0])
+                        x1, y1 = min(x1, b_lo[b, 1]), max(y1, b_hi[b, 1])
+                        x2, y2 = min(x2, b_lo[b, 2]), max(y2, b_hi[b, 2])
+                        m += b_n[b]
+                    if m == 0 or r_n[b + 1] == 0:
+                        continue
+                    e0_, e1_, e2_ = max(y0 - x0, 0.0), max(y1 - x1, 0.0), max(y2 - x2, 0.0)
+                    cost = (e0_ * e1_ + e1_ * e2_ + e2_ * e0_) * m + r_area[b + 1] * r_n[b + 1]
+                    if cost < best:
+                        best, best_axis, best_bin = cost, axis, b
+            parent_area = _box_area(node_lo, node_hi, me)
+            if best_axis >= 0 and not (parent_area > 0
+                                       and traversal_cost + best / parent_area >= n):
+                # Partition the segment: bins up to best_bin to the left.
+                scale = bins / (c_hi[best_axis] - c_lo[best_axis])
+                i, j = s0, e0 - 1
+                while i <= j:
+                    b = min(int((cent[buf[i], best_axis] - c_lo[best_axis]) * scale), bins - 1)
+                    if b <= best_bin:
+                        i += 1
+                    else:
+                        buf[i], buf[j] = buf[j], buf[i]
+                        j -= 1
+                cut = i - s0
+                node_axis[me] = best_axis
+        if cut <= 0 or cut >= n:
             node_a[me] = n_items
             node_n[me] = n
             for j in range(s0, e0):

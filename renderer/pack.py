@@ -13,6 +13,7 @@ is needed.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from collections import namedtuple
 
 import numpy as np
@@ -145,11 +146,34 @@ INF3 = (np.full(3, -np.inf), np.full(3, np.inf))
 
 
 # --------------------------------------------------------------------------------- packer
+@dataclass
+class _Block:
+    """A top-level mesh's triangles, primitives start.. in order: their parameter rows and
+    bounds as arrays, what they share as one value each (no transform: baked in)."""
+
+    start: int
+    kind: int
+    params: np.ndarray  # (n, 18)
+    lo: np.ndarray      # (n, 3)
+    hi: np.ndarray
+    mat: int
+    interior: int
+    pattern: int
+    object: int
+    flags: int
+
+
 class _Packer:
     def __init__(self):
-        self.prims: list[dict] = []
+        # Primitives are numbered in the order placed. Those placed one by one are dicts here
+        # (by number); a top-level mesh's triangles are one block of arrays (_Block), made at
+        # once: a million of them cost a million dicts and Python steps otherwise.
+        self.prims: dict[int, dict] = {}
+        self.blocks: list[_Block] = []
+        self.n_prims = 0
         self.nodes: list[dict] = []
-        self.items: list[tuple[int, int, int]] = []  # (kind 0 prim / 1 csg, index, flags)
+        # Items in scene order: (kind 0 prim / 1 csg, index, flags), or a _Block's triangles.
+        self.items: list = []
         self.mats: dict[tuple, int] = {}
         self.mat_rows: list[np.ndarray] = []
         self.interiors: list[float] = []
@@ -327,8 +351,9 @@ class _Packer:
 
     def place(self, prim: dict, parent_node, flags) -> None:
         """Add a primitive: a leaf of the CSG node `parent_node`, or a top-level item."""
-        self.prims.append(prim)
-        pi = len(self.prims) - 1
+        pi = self.n_prims
+        self.prims[pi] = prim
+        self.n_prims += 1
         if parent_node is not None:
             node = self.new_node(OP_LEAF, flags, parent_node)
             self.nodes[node]["prim"] = pi
@@ -351,6 +376,13 @@ class _Packer:
             params[:, 9:] = n[nfaces].reshape(-1, 9)
         corners = params[:, :9].reshape(-1, 3, 3)
         los, his = corners.min(axis=1), corners.max(axis=1)
+        if parent_node is None:
+            block = _Block(self.n_prims, kind, params, los, his, mat, owner[0], owner[1], top,
+                           flags)
+            self.n_prims += len(faces)
+            self.blocks.append(block)
+            self.items.append(block)
+            return
         for k in range(len(faces)):
             self.place(dict(kind=kind, p=params[k], hasx=0, ofw=EYE_ROWS, wfo=EYE_ROWS, mat=mat,
                             interior=owner[0], pattern=owner[1], object=top, flags=flags,
@@ -358,6 +390,46 @@ class _Packer:
 
     def add_item(self, kind, index, flags):
         self.items.append((kind, index, flags))
+
+    def item_arrays(self):
+        """(kind, index, flags) of every item, as int arrays in scene order."""
+        parts = []
+        run: list = []
+        for it in self.items:
+            if isinstance(it, _Block):
+                if run:
+                    parts.append(np.array(run, np.int64).reshape(-1, 3))
+                    run = []
+                n = len(it.params)
+                parts.append(np.stack([np.full(n, ITEM_PRIM), np.arange(it.start, it.start + n),
+                                       np.full(n, it.flags)], axis=1))
+            else:
+                run.append(it)
+        if run or not parts:
+            parts.append(np.array(run, np.int64).reshape(-1, 3))
+        out = np.concatenate(parts)
+        return out[:, 0], out[:, 1], out[:, 2]
+
+    def item_boxes(self):
+        """(lo, hi) of every item (n, 3) each, in scene order: its surfaces' bounds, infinite
+        where it has none."""
+        parts = []
+        run: list = []
+        for it in self.items:
+            if isinstance(it, _Block):
+                if run:
+                    parts.append(np.array(run, float).reshape(-1, 2, 3))
+                    run = []
+                parts.append(np.stack([it.lo, it.hi], axis=1))
+            elif it[0] == ITEM_PRIM:
+                p = self.prims[it[1]]
+                run.append((p["lo"], p["hi"]) if p["lo"] is not None else INF3)
+            else:
+                run.append(self.node_bounds(it[1], surface=True))
+        if run or not parts:
+            parts.append(np.array(run, float).reshape(-1, 2, 3))
+        boxes = np.concatenate(parts)
+        return boxes[:, 0], boxes[:, 1]
 
     # ---- bounds
     def node_bounds(self, n, surface=False):
@@ -409,14 +481,15 @@ def _maybe_transparent(p) -> bool:
 
 
 # --------------------------------------------------------------------------- camera, lights
-def scene_scale(scene: ir.Scene, prims) -> float:
+def scene_scale(scene: ir.Scene, pk: _Packer) -> float:
     """How large the scene is: the diagonal of its finite primitives' bounds, or the camera's
     distance to what it looks at where that is larger (a scene of planes only)."""
     loc = np.array(scene.camera.location, float)
     look = (np.array(scene.camera.look_at, float) if scene.camera.look_at is not None
             else loc + np.array(scene.camera.direction, float))
     size = float(np.linalg.norm(look - loc))
-    boxes = [(p["lo"], p["hi"]) for p in prims if p["lo"] is not None]
+    boxes = [(p["lo"], p["hi"]) for p in pk.prims.values() if p["lo"] is not None]
+    boxes += [(b.lo.min(axis=0), b.hi.max(axis=0)) for b in pk.blocks]
     if boxes:
         lo = np.min([b[0] for b in boxes], axis=0)
         hi = np.max([b[1] for b in boxes], axis=0)
@@ -539,10 +612,10 @@ def _inside_node(pk: _Packer, n, p) -> bool:
 BOUNDS_MARGIN_REL = 1e-9
 
 
-def _near_camera(pk: _Packer, box_lo, box_hi, p) -> np.ndarray:
+def _near_camera(item_kind, box_lo, box_hi, p) -> np.ndarray:
     """Per item: whether a primitive item's bounds (or no bounds) hold point p; the exact
     inside test (a Python call per item) runs only there. Other items: True."""
-    prim = np.array([kind == ITEM_PRIM for kind, _, _ in pk.items], bool)
+    prim = item_kind == ITEM_PRIM
     pad = BOUNDS_MARGIN_REL * (np.abs(box_lo) + np.abs(box_hi) + np.abs(p))
     with np.errstate(invalid="ignore"):  # infinite bounds: inf - inf in the margin
         pad = np.nan_to_num(pad, nan=np.inf)
@@ -560,24 +633,17 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
         pk.walk(obj, EYE4, None, None, top, 0)
 
     # Items: bounded ones go into the BVH, the rest (`unbounded`) are tested one by one.
-    boxes = []
-    for kind, index, _ in pk.items:
-        if kind == ITEM_PRIM:
-            p = pk.prims[index]
-            boxes.append((p["lo"], p["hi"]) if p["lo"] is not None else INF3)
-        else:
-            boxes.append(pk.node_bounds(index, surface=True))
-    boxes = np.array(boxes, float).reshape(-1, 2, 3)
-    box_lo, box_hi = boxes[:, 0], boxes[:, 1]
+    item_kind, item_index, item_flags = pk.item_arrays()
+    box_lo, box_hi = pk.item_boxes()
     finite_lo = np.all(np.isfinite(box_lo), axis=1)
     ok = finite_lo & np.all(np.isfinite(box_hi), axis=1) & np.all(box_lo <= box_hi, axis=1)
     empty = finite_lo & np.all(box_lo > box_hi, axis=1)  # an empty intersection: dropped
     bounded, unbounded = np.flatnonzero(ok).tolist(), np.flatnonzero(~ok & ~empty).tolist()
-    lo, hi = list(box_lo[ok]), list(box_hi[ok])
+    lo, hi = box_lo[ok], box_hi[ok]
     if len(bounded) <= DIRECT_ITEMS:
         # The hierarchy would be one leaf: its single box decides little for a few items and
         # costs about a primitive test per ray, so they are tested one by one instead.
-        unbounded, bounded, lo, hi = unbounded + bounded, [], [], []
+        unbounded, bounded, lo, hi = unbounded + bounded, [], lo[:0], hi[:0]
     # The untransformed spheres and planes among the items outside the BVH get loops of their
     # own in the kernel, the kind known (no dispatch per item: 15 % of the classic scene's
     # time): direct_f holds their parameters (centre and radius; unit normal and offset),
@@ -586,32 +652,34 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     direct = {K_SPHERE: [], K_PLANE: []}
     rest = []
     for i in unbounded:
-        kind, index, _ = pk.items[i]
-        p = pk.prims[index] if kind == ITEM_PRIM else None
+        p = pk.prims.get(int(item_index[i])) if item_kind[i] == ITEM_PRIM else None
         if p is not None and not p["hasx"] and p["kind"] in DIRECT_KINDS:
             direct[p["kind"]].append(i)
         else:
             rest.append(i)
     unbounded = rest
     direct_items = direct[K_SPHERE] + direct[K_PLANE]
-    b_lo, b_hi, b_a, b_n, b_axis, b_items = bvh.build(np.array(lo).reshape(-1, 3),
-                                                      np.array(hi).reshape(-1, 3))
+    b_lo, b_hi, b_a, b_n, b_axis, b_items = bvh.build(lo, hi)
     bvh_items = np.array(bounded, np.int32)[b_items] if len(bounded) else np.zeros(0, np.int32)
 
     # The camera's interior list: every object containing the camera (docs/pov-semantics.md 1.4).
     init = np.zeros(MAX_INTERIORS + 1, np.int32)
     loc = np.array(scene.camera.location, float)
     seen = []
-    near = _near_camera(pk, box_lo, box_hi, loc)
-    for i, (kind, index, _) in enumerate(pk.items):
-        if kind == ITEM_PRIM:
-            p = pk.prims[index]
+    near = _near_camera(item_kind, box_lo, box_hi, loc)
+    at = 0
+    for it in pk.items:
+        i, at = at, at + (len(it.params) if isinstance(it, _Block) else 1)
+        if isinstance(it, _Block):  # triangles: no inside, but `inverse` puts one around them
+            inside, owner = bool(it.flags & FLAG_INVERSE), it.interior
+        elif it[0] == ITEM_PRIM:
+            p = pk.prims[it[1]]
             solid_inside = near[i] and _inside_prim(p, loc)
             inside = solid_inside != bool(p["flags"] & FLAG_INVERSE)
             owner = p["interior"]
         else:
-            inside = _inside_node(pk, index, loc)
-            owner = pk.prims[_first_leaf(pk, index)]["interior"]
+            inside = _inside_node(pk, it[1], loc)
+            owner = pk.prims[_first_leaf(pk, it[1])]["interior"]
         if inside and owner not in seen and len(seen) < MAX_INTERIORS:
             seen.append(owner)
     init[0] = len(seen)
@@ -638,7 +706,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     settings[S_WIDTH], settings[S_HEIGHT] = width, height
     settings[S_ALPHA] = 1.0 if alpha else 0.0
     settings[S_SKIP_CAMERA], settings[S_SKIP_SHADOW] = 0, FLAG_NO_SHADOW
-    size = scene_scale(scene, pk.prims)
+    size = scene_scale(scene, pk)
     settings[S_SHADOW_TOL] = SHADOW_TOLERANCE * min(1.0, size)
     settings[S_MAX_DIST] = MAX_DISTANCE * max(1.0, size / MAX_DISTANCE_SCENE)
 
@@ -650,25 +718,32 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     tex_data = (np.concatenate([t.reshape(-1) for t in pk.textures]).astype(np.float32)
                 if pk.textures else np.zeros(0, np.float32))
 
-    prim_f = np.zeros((len(pk.prims), N_PRIM_F))
-    prim_i = np.zeros((len(pk.prims), 8), np.int32)
-    if pk.prims:  # column by column (a mesh makes many rows)
-        prims = pk.prims
-        prim_f[:, :18] = [p["p"] for p in prims]
-        prim_f[:, X_OFW:X_OFW + 12] = [p["ofw"] for p in prims]
-        prim_f[:, X_WFO:X_WFO + 12] = [p["wfo"] for p in prims]
-        prim_i[:] = [(p["kind"], p["hasx"], p["mat"], p["interior"], p["object"], p["flags"],
-                      p["pattern"], p["node"]) for p in prims]
+    prim_f = np.zeros((pk.n_prims, N_PRIM_F))
+    prim_i = np.zeros((pk.n_prims, 8), np.int32)
+    if pk.prims:  # column by column
+        at, prims = list(pk.prims), list(pk.prims.values())
+        prim_f[at, :18] = [p["p"] for p in prims]
+        prim_f[at, X_OFW:X_OFW + 12] = [p["ofw"] for p in prims]
+        prim_f[at, X_WFO:X_WFO + 12] = [p["wfo"] for p in prims]
+        prim_i[at] = [(p["kind"], p["hasx"], p["mat"], p["interior"], p["object"], p["flags"],
+                       p["pattern"], p["node"]) for p in prims]
         # Hit points carry errors relative to the primitive's own coordinates (a huge sphere
         # far below the origin), not only to the hit's: offsets scale with both.
-        bounded_p = [i for i, p in enumerate(prims) if p["lo"] is not None]
+        bounded_p = [i for i, p in pk.prims.items() if p["lo"] is not None]
         if bounded_p:
-            ends = np.abs(np.array([(prims[i]["lo"], prims[i]["hi"]) for i in bounded_p]))
+            ends = np.abs(np.array([(pk.prims[i]["lo"], pk.prims[i]["hi"]) for i in bounded_p]))
             prim_f[bounded_p, X_SCALE] = ends.reshape(len(bounded_p), -1).max(axis=1)
-        for i, p in enumerate(prims):
+        for i, p in pk.prims.items():
             if p["lo"] is None:
                 scale = getattr(SHAPES[p["kind"]], "scale", None)
                 prim_f[i, X_SCALE] = scale(p["p"]) if scale else 0.0
+    for b in pk.blocks:
+        rows = slice(b.start, b.start + len(b.params))
+        prim_f[rows, :18] = b.params
+        prim_f[rows, X_OFW:X_OFW + 12] = EYE_ROWS
+        prim_f[rows, X_WFO:X_WFO + 12] = EYE_ROWS
+        prim_f[rows, X_SCALE] = np.maximum(np.abs(b.lo).max(axis=1), np.abs(b.hi).max(axis=1))
+        prim_i[rows] = (b.kind, 0, b.mat, b.interior, b.object, b.flags, b.pattern, -1)
     pig_f = np.zeros((len(pk.pig_nodes), N_PIG_F))
     pig_i = np.zeros((len(pk.pig_nodes), 3), np.int32)
     for i, g in enumerate(pk.pig_nodes):
@@ -686,14 +761,14 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
                                                & (mat_f[:, M_FADE_DIST] != 0.0)))
     return Packed(
         prim_f=prim_f, prim_i=prim_i,
-        item_i=np.array(pk.items, np.int32).reshape(-1, 3),
+        item_i=np.stack([item_kind, item_index, item_flags], axis=1).astype(np.int32),
         bvh_f=np.ascontiguousarray(np.hstack([b_lo, b_hi])),
         bvh_i=np.ascontiguousarray(np.stack([b_a, b_n, b_axis], axis=1).astype(np.int32)),
         bvh_items=np.ascontiguousarray(bvh_items, np.int32),
         unbounded=np.array(unbounded, np.int32),
-        direct_f=np.ascontiguousarray(
-            prim_f[[pk.items[i][1] for i in direct_items], :4].reshape(-1, 4)),
-        direct_i=np.array([pk.items[i][1:] for i in direct_items], np.int32).reshape(-1, 2),
+        direct_f=np.ascontiguousarray(prim_f[item_index[direct_items], :4].reshape(-1, 4)),
+        direct_i=np.stack([item_index[direct_items], item_flags[direct_items]],
+                          axis=1).astype(np.int32).reshape(-1, 2),
         direct_n=np.array([len(direct[K_SPHERE]), len(direct[K_PLANE])], np.int32),
         node_i=node_i,
         mat_f=mat_f, interior_ior=np.array(pk.interiors, np.float64),

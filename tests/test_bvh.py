@@ -145,3 +145,70 @@ def test_the_compiled_builder_gives_the_python_builders_tree(kind, monkeypatch):
     for a, b in zip(compiled, reference):
         assert a.dtype == b.dtype and np.array_equal(a, b)
     assert len(reference[0]) > 100  # a real tree, not one leaf
+
+
+def _check_tree(tree, lo, hi, leaf_max):
+    """Every item in exactly one leaf, every node's box holding its items' boxes, the
+    depth-first layout (left child next, right child after the left subtree)."""
+    node_lo, node_hi, a, n, axis, items = tree
+    assert sorted(items.tolist()) == list(range(len(lo)))
+    assert n.max() <= leaf_max
+    stack = [(0, None)]
+    seen = 0
+    while stack:
+        i, parent = stack.pop()
+        seen += 1
+        if parent is not None:
+            assert np.all(node_lo[parent] <= node_lo[i]) and np.all(node_hi[i] <= node_hi[parent])
+        if n[i] > 0:
+            its = items[a[i]:a[i] + n[i]]
+            assert np.all(node_lo[i] <= lo[its]) and np.all(hi[its] <= node_hi[i])
+        else:
+            assert a[i] > i + 1
+            stack += [(a[i], i), (i + 1, i)]
+    assert seen == len(node_lo)
+
+
+@pytest.mark.parametrize("kind", ["random", "ties", "grid", "one point"])
+def test_the_binned_builder_makes_a_sound_tree_as_good_as_the_sweep(kind):
+    """bvh._build_binned runs from BINNED_FROM items: a valid tree, and its SAH cost within
+    2 % of the exact sweep's (measured 0.3-0.6 % on real meshes) where centroids differ."""
+    from renderer import bvh
+    rng = np.random.default_rng(3)
+    n = 5000
+    if kind == "random":
+        c, r = rng.random((n, 3)) * 100, rng.random((n, 3)) * 2
+    elif kind == "ties":
+        c, r = np.floor(rng.random((n, 3)) * 4), np.full((n, 3), 0.5)
+    elif kind == "grid":
+        g = np.arange(n)
+        c = np.stack([g % 20, (g // 20) % 15, g // 300], axis=1).astype(float)
+        r = np.full((n, 3), 0.6)
+    else:  # every centroid the same: no binned split exists, one leaf
+        c, r = np.zeros((n, 3)), rng.random((n, 3)) + 0.1
+    lo, hi = np.ascontiguousarray(c - r), np.ascontiguousarray(c + r)
+    binned = bvh._build_binned(lo, hi, bvh.LEAF_SIZE, bvh.TRAVERSAL_COST, bvh.BINS)
+    _check_tree(binned, lo, hi, leaf_max=n if kind in ("ties", "one point") else 64)
+
+    def sah(tree):
+        node_lo, node_hi, a, cnt, axis, items = tree
+        area = bvh._area(node_lo, node_hi)
+        inner = cnt == 0
+        return (area[inner].sum() * bvh.TRAVERSAL_COST + (area[~inner] * cnt[~inner]).sum())
+
+    exact = bvh._build_compiled(lo, hi, bvh.LEAF_SIZE, bvh.TRAVERSAL_COST)
+    if kind != "one point":
+        assert sah(binned) <= 1.02 * sah(exact)
+
+
+def test_a_binned_hierarchy_renders_what_testing_every_item_renders(monkeypatch):
+    """The binned tree through the kernel's traversal: the same image, ids and counts as
+    the items tested one by one."""
+    from renderer import bvh
+    sc = spheres_and_boxes(60)
+    monkeypatch.setattr(bvh, "BINNED_FROM", 8)
+    binned = render(sc, kernel="all")
+    monkeypatch.setattr(P, "DIRECT_ITEMS", 10**9)  # no hierarchy at all
+    flat = render(sc, kernel="all")
+    assert np.array_equal(binned.rgb, flat.rgb)
+    assert np.array_equal(binned.object_ids, flat.object_ids)
