@@ -91,9 +91,11 @@ def vertex_normals(v: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Smooth unit normals per vertex: the sum of the normals of the triangles around it,
     each weighted by its area (a vertex on no triangle gets +y, never used)."""
     fn = np.cross(v[faces[:, 1]] - v[faces[:, 0]], v[faces[:, 2]] - v[faces[:, 0]])
-    acc = np.zeros_like(v)
-    for k in range(3):
-        np.add.at(acc, faces[:, k], fn)
+    # Corner k of every face, then k + 1: one bincount a component sums in the order
+    # np.add.at would, corner by corner (the same floats), several times faster.
+    corners = faces.T.reshape(-1)
+    acc = np.stack([np.bincount(corners, np.tile(fn[:, c], 3), minlength=len(v))
+                    for c in range(3)], axis=1)
     length = np.linalg.norm(acc, axis=1)
     acc[length == 0] = (0.0, 1.0, 0.0)
     return acc / np.where(length > 0, length, 1.0)[:, None]

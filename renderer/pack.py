@@ -375,7 +375,8 @@ class _Packer:
             n /= np.linalg.norm(n, axis=1, keepdims=True)
             params[:, 9:] = n[nfaces].reshape(-1, 9)
         corners = params[:, :9].reshape(-1, 3, 3)
-        los, his = corners.min(axis=1), corners.max(axis=1)
+        los = np.minimum(np.minimum(corners[:, 0], corners[:, 1]), corners[:, 2])
+        his = np.maximum(np.maximum(corners[:, 0], corners[:, 1]), corners[:, 2])
         if parent_node is None:
             block = _Block(self.n_prims, kind, params, los, his, mat, owner[0], owner[1], top,
                            flags)
@@ -612,6 +613,11 @@ def _inside_node(pk: _Packer, n, p) -> bool:
 BOUNDS_MARGIN_REL = 1e-9
 
 
+def _rows_all(m: np.ndarray) -> np.ndarray:
+    """m.all(axis=1) of an (n, 3) array, by columns (numpy reduces 3-wide rows slowly)."""
+    return m[:, 0] & m[:, 1] & m[:, 2]
+
+
 def _near_camera(item_kind, box_lo, box_hi, p) -> np.ndarray:
     """Per item: whether a primitive item's bounds (or no bounds) hold point p; the exact
     inside test (a Python call per item) runs only there. Other items: True."""
@@ -619,8 +625,8 @@ def _near_camera(item_kind, box_lo, box_hi, p) -> np.ndarray:
     pad = BOUNDS_MARGIN_REL * (np.abs(box_lo) + np.abs(box_hi) + np.abs(p))
     with np.errstate(invalid="ignore"):  # infinite bounds: inf - inf in the margin
         pad = np.nan_to_num(pad, nan=np.inf)
-        held = np.all((box_lo - pad <= p) & (p <= box_hi + pad), axis=1)
-    unbounded = ~(np.all(np.isfinite(box_lo), axis=1) & np.all(np.isfinite(box_hi), axis=1))
+        held = _rows_all((box_lo - pad <= p) & (p <= box_hi + pad))
+    unbounded = ~(_rows_all(np.isfinite(box_lo)) & _rows_all(np.isfinite(box_hi)))
     return held | unbounded | ~prim
 
 
@@ -635,9 +641,9 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     # Items: bounded ones go into the BVH, the rest (`unbounded`) are tested one by one.
     item_kind, item_index, item_flags = pk.item_arrays()
     box_lo, box_hi = pk.item_boxes()
-    finite_lo = np.all(np.isfinite(box_lo), axis=1)
-    ok = finite_lo & np.all(np.isfinite(box_hi), axis=1) & np.all(box_lo <= box_hi, axis=1)
-    empty = finite_lo & np.all(box_lo > box_hi, axis=1)  # an empty intersection: dropped
+    finite_lo = _rows_all(np.isfinite(box_lo))
+    ok = finite_lo & _rows_all(np.isfinite(box_hi)) & _rows_all(box_lo <= box_hi)
+    empty = finite_lo & _rows_all(box_lo > box_hi)  # an empty intersection: dropped
     bounded, unbounded = np.flatnonzero(ok).tolist(), np.flatnonzero(~ok & ~empty).tolist()
     lo, hi = box_lo[ok], box_hi[ok]
     if len(bounded) <= DIRECT_ITEMS:
@@ -742,7 +748,8 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
         prim_f[rows, :18] = b.params
         prim_f[rows, X_OFW:X_OFW + 12] = EYE_ROWS
         prim_f[rows, X_WFO:X_WFO + 12] = EYE_ROWS
-        prim_f[rows, X_SCALE] = np.maximum(np.abs(b.lo).max(axis=1), np.abs(b.hi).max(axis=1))
+        prim_f[rows, X_SCALE] = np.maximum.reduce([np.abs(b.lo[:, k]) for k in range(3)]
+                                                  + [np.abs(b.hi[:, k]) for k in range(3)])
         prim_i[rows] = (b.kind, 0, b.mat, b.interior, b.object, b.flags, b.pattern, -1)
     pig_f = np.zeros((len(pk.pig_nodes), N_PIG_F))
     pig_i = np.zeros((len(pk.pig_nodes), 3), np.int32)
