@@ -46,7 +46,7 @@ def test_camera_interiors_through_the_bounds_equal_the_exact_test(seed, monkeypa
     scene = lang.parse_text(random_scene(seed), "t.scene")
     fast = P.pack(scene).init_interiors.copy()
     monkeypatch.setattr(P, "_near_camera",
-                        lambda pk, lo, hi, p: np.ones(len(pk.items), bool))
+                        lambda item_kind, lo, hi, p: np.ones(len(item_kind), bool))
     exact = P.pack(scene).init_interiors
     assert fast[0] > 3  # the camera is inside several of them
     assert np.array_equal(fast, exact)
