@@ -51,6 +51,7 @@ _KIND = {**{c: "n" for c in "0123456789"},
 _BRACES = {"{": 1, "}": -1}
 _BRACKETS = {"(": 1, "<": 1, "[": 1, ")": -1, ">": -1, "]": -1}
 
+_new_tuple = tuple.__new__  # Pos without its Python-level __new__: one a token
 _CONTINUES = frozenset("+-*/.")  # what may follow a number within the same value
 _COLOR_KW = frozenset(("rgb", "rgbf", "rgbt", "rgbft"))
 _BOOL = {"true": True, "on": True, "false": False, "off": False}
@@ -144,19 +145,23 @@ class _Parser:
         for depth in (_BRACES, _BRACKETS):  # too deep: lark's error
             if max(accumulate(map(depth.get, kinds, repeat(0))), default=0) > max_nesting:
                 raise Fallback
-        self.starts = list(map(sub, ends, map(len, values)))
+        starts = list(map(sub, ends, map(len, values)))
+        # Line and column of every token, by C-level maps: the newlines before it, and its
+        # offset from the last of them (line_start[k] is the offset of line k's newline).
+        newlines = [m.start() for m in re.finditer("\n", text)]
+        before = list(map(bisect_right, repeat(newlines, len(starts)), starts))
+        line_start = [-1] + newlines
+        self.lines = list(map(add, before, repeat(1, len(before)))) + [0]
+        self.cols = list(map(sub, starts, map(line_start.__getitem__, before))) + [0]
         kinds.append("$END")
         values.append("")
         self.k, self.v = kinds, values
-        self.newlines = [m.start() for m in re.finditer("\n", text)]
         self.i = 0
         self.file = filename
 
     # ------------------------------------------------------------------ tokens
     def pos(self, i: int) -> Pos:
-        start = self.starts[i]
-        line = bisect_right(self.newlines, start)  # the newlines before it
-        return Pos(self.file, line + 1, start - (self.newlines[line - 1] if line else -1))
+        return _new_tuple(Pos, (self.file, self.lines[i], self.cols[i]))
 
     def expect(self, kind: str) -> int:
         i = self.i
