@@ -148,19 +148,28 @@ INF3 = (np.full(3, -np.inf), np.full(3, np.inf))
 # --------------------------------------------------------------------------------- packer
 @dataclass
 class _Block:
-    """A top-level mesh's triangles, primitives start.. in order: their parameter rows and
-    bounds as arrays, what they share as one value each (no transform: baked in)."""
+    """Top-level primitives of one kind without transforms (a mesh's triangles, a run of
+    plain spheres), numbered start.. in order: their rows as arrays, one entry a primitive
+    (or one value for all)."""
 
     start: int
     kind: int
     params: np.ndarray  # (n, 18)
     lo: np.ndarray      # (n, 3)
     hi: np.ndarray
-    mat: int
-    interior: int
-    pattern: int
-    object: int
-    flags: int
+    mat: np.ndarray | int
+    interior: np.ndarray | int
+    pattern: np.ndarray | int
+    object: np.ndarray | int
+    flags: np.ndarray | int
+
+    def column(self, name: str) -> np.ndarray:
+        return np.broadcast_to(np.asarray(getattr(self, name), np.int64), len(self.params))
+
+
+# Plain spheres (no transform, no inverse, not in CSG) in a run at least this long are
+# packed as one block (a run shorter keeps the per-object path, and the direct loops).
+SPHERE_BLOCK_FROM = 256
 
 
 class _Packer:
@@ -389,6 +398,30 @@ class _Packer:
                             interior=owner[0], pattern=owner[1], object=top, flags=flags,
                             node=-1, lo=los[k], hi=his[k]), parent_node, flags)
 
+    def spheres(self, run: list) -> None:
+        """Plain top-level spheres in scene order: a block when there are many, else one
+        by one (`walk`); the same rows either way."""
+        if len(run) < SPHERE_BLOCK_FROM:
+            for top, obj in run:
+                self.walk(obj, EYE4, None, None, top, 0)
+            return
+        n = len(run)
+        mat, interior, pattern, flags = (np.empty(n, np.int64) for _ in range(4))
+        for k, (top, obj) in enumerate(run):
+            material = obj.material if obj.material is not None else MATERIAL
+            mat[k] = self.material(material)
+            interior[k], pattern[k] = self.owner(material, EYE4)
+            flags[k] = FLAG_NO_SHADOW if obj.no_shadow else 0
+        params = np.zeros((n, 18))
+        params[:, :3] = [obj.shape.center for _, obj in run]
+        params[:, 3] = [obj.shape.radius for _, obj in run]
+        c, r = params[:, :3], params[:, 3:4]
+        block = _Block(self.n_prims, CODE["sphere"], params, c - r, c + r, mat, interior,
+                       pattern, np.array([top for top, _ in run]), flags)
+        self.n_prims += n
+        self.blocks.append(block)
+        self.items.append(block)
+
     def add_item(self, kind, index, flags):
         self.items.append((kind, index, flags))
 
@@ -403,7 +436,7 @@ class _Packer:
                     run = []
                 n = len(it.params)
                 parts.append(np.stack([np.full(n, ITEM_PRIM), np.arange(it.start, it.start + n),
-                                       np.full(n, it.flags)], axis=1))
+                                       it.column("flags")], axis=1))
             else:
                 run.append(it)
         if run or not parts:
@@ -635,8 +668,15 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
          alpha: bool = False) -> Packed:
     width, height = image_size(scene.settings, width, height)
     pk = _Packer()
+    run: list[tuple[int, ir.Object]] = []
     for top, obj in enumerate(scene.objects):
+        if isinstance(obj.shape, ir.Sphere) and not obj.transforms and not obj.inverse:
+            run.append((top, obj))
+            continue
+        pk.spheres(run)
+        run = []
         pk.walk(obj, EYE4, None, None, top, 0)
+    pk.spheres(run)
 
     # Items: bounded ones go into the BVH, the rest (`unbounded`) are tested one by one.
     item_kind, item_index, item_flags = pk.item_arrays()
@@ -676,8 +716,18 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     at = 0
     for it in pk.items:
         i, at = at, at + (len(it.params) if isinstance(it, _Block) else 1)
-        if isinstance(it, _Block):  # triangles: no inside, but `inverse` puts one around them
-            inside, owner = bool(it.flags & FLAG_INVERSE), it.interior
+        if isinstance(it, _Block):
+            # (triangles have no inside, but `inverse` puts one around them)
+            inside = (it.column("flags") & FLAG_INVERSE) != 0
+            if getattr(SHAPES[it.kind], "SOLID", True):
+                for k in np.flatnonzero(near[i:i + len(it.params)]):
+                    inside[k] ^= _inside_prim(dict(kind=it.kind, p=it.params[k], ofw=EYE_ROWS),
+                                              loc)
+            owners = it.column("interior")
+            for owner in owners[inside].tolist():
+                if owner not in seen and len(seen) < MAX_INTERIORS:
+                    seen.append(owner)
+            continue
         elif it[0] == ITEM_PRIM:
             p = pk.prims[it[1]]
             solid_inside = near[i] and _inside_prim(p, loc)
@@ -750,7 +800,10 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
         prim_f[rows, X_WFO:X_WFO + 12] = EYE_ROWS
         prim_f[rows, X_SCALE] = np.maximum.reduce([np.abs(b.lo[:, k]) for k in range(3)]
                                                   + [np.abs(b.hi[:, k]) for k in range(3)])
-        prim_i[rows] = (b.kind, 0, b.mat, b.interior, b.object, b.flags, b.pattern, -1)
+        prim_i[rows] = np.stack([np.full(len(b.params), b.kind), np.zeros(len(b.params)),
+                                 b.column("mat"), b.column("interior"), b.column("object"),
+                                 b.column("flags"), b.column("pattern"),
+                                 np.full(len(b.params), -1)], axis=1)
     pig_f = np.zeros((len(pk.pig_nodes), N_PIG_F))
     pig_i = np.zeros((len(pk.pig_nodes), 3), np.int32)
     for i, g in enumerate(pk.pig_nodes):

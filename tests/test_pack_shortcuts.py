@@ -67,3 +67,28 @@ def test_equal_materials_share_a_row_and_different_ones_do_not():
     assert len(pk.mat_f) == 3
     assert pk.mat_f[mats[3], P.M_PIGMENT] != pk.mat_f[mats[0], P.M_PIGMENT]
     assert pk.mat_f[mats[2], P.M_PHONG] == 0.6
+
+
+def test_a_run_of_plain_spheres_packs_as_one_block_into_the_same_arrays(monkeypatch):
+    """Many top-level spheres without transforms are packed as one block of arrays: every
+    array equals the object-by-object packing (camera inside some of them, no_shadow on
+    some, a material of their own or none, other objects before and after the run)."""
+    rng = random.Random(5)
+    lines = ["camera { location <0.1, 0.2, 0.3> look_at <0, 0, 1> }",
+             "light point { location <5, 5, -5> }",
+             "box { corner1 -1 corner2 1 translate <0, 0, 9> }"]
+    for i in range(700):
+        x, y, z = (round(rng.uniform(-3, 3), 3) for _ in range(3))
+        r = round(rng.uniform(0.1, 3), 3)
+        mat = "" if i % 7 == 0 else f"material {{ pigment rgb <{rng.random():.2f}, 0.5, 0.5> }}"
+        flag = "no_shadow" if i % 11 == 0 else ""
+        lines.append(f"sphere {{ center <{x}, {y}, {z}> radius {r} {mat} {flag} }}")
+    lines.append("sphere { center 0 radius 1 inverse }")
+    scene = lang.parse_text("\n".join(lines) + "\n", "t.scene")
+    blocked = P.pack(scene)
+    monkeypatch.setattr(P, "SPHERE_BLOCK_FROM", 10**9)
+    one_by_one = P.pack(scene)
+    assert blocked.init_interiors[0] > 3
+    for name in one_by_one._fields if hasattr(one_by_one, "_fields") else vars(one_by_one):
+        a, b = getattr(blocked, name), getattr(one_by_one, name)
+        assert np.array_equal(a, b), name
