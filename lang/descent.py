@@ -145,14 +145,11 @@ class _Parser:
         for depth in (_BRACES, _BRACKETS):  # too deep: lark's error
             if max(accumulate(map(depth.get, kinds, repeat(0))), default=0) > max_nesting:
                 raise Fallback
-        starts = list(map(sub, ends, map(len, values)))
-        # Line and column of every token, by C-level maps: the newlines before it, and its
-        # offset from the last of them (line_start[k] is the offset of line k's newline).
-        newlines = [m.start() for m in re.finditer("\n", text)]
-        before = list(map(bisect_right, repeat(newlines, len(starts)), starts))
-        line_start = [-1] + newlines
-        self.lines = list(map(add, before, repeat(1, len(before)))) + [0]
-        self.cols = list(map(sub, starts, map(line_start.__getitem__, before))) + [0]
+        self.starts = list(map(sub, ends, map(len, values)))
+        del ends
+        self.starts.append(len(text))
+        # The offset of each newline, -1 first: line k (from 1) starts after line_end[k - 1].
+        self.line_end = [-1] + [m.start() for m in re.finditer("\n", text)]
         kinds.append("$END")
         values.append("")
         self.k, self.v = kinds, values
@@ -161,7 +158,10 @@ class _Parser:
 
     # ------------------------------------------------------------------ tokens
     def pos(self, i: int) -> Pos:
-        return _new_tuple(Pos, (self.file, self.lines[i], self.cols[i]))
+        # Made when asked (a position a token would cost more memory than the tree).
+        start = self.starts[i]
+        line = bisect_right(self.line_end, start - 1)  # lines that end before it, plus one
+        return _new_tuple(Pos, (self.file, line, start - self.line_end[line - 1]))
 
     def expect(self, kind: str) -> int:
         i = self.i
@@ -503,6 +503,17 @@ class _Parser:
         if k[i] == "-" and k[i + 1] == "n" and k[i + 2] not in _CONTINUES:
             self.i = i + 2
             return Expr("neg", self.pos(i), (Expr("number", self.pos(i + 1), self.v[i + 1]),))
+        if k[i] == "<" or (k[i] == "w" and self.v[i] in _COLOR_KW and k[i + 1] == "<"):
+            # A vector, or `rgb` of one: when nothing follows that continues the value, it
+            # is the whole value (what the descent below would return, a few calls sooner).
+            at = self.i
+            value = self.atom() if k[i] == "<" else None
+            if value is None:
+                self.i = i + 1
+                value = Expr("color", self.pos(i), (self.v[i], self.atom()))
+            if k[self.i] not in _CONTINUES:
+                return value
+            self.i = at  # `<...> * 2`, `rgb <...>.x`: the general rules decide
         left = self.product()
         k = self.k
         while True:
