@@ -25,6 +25,8 @@ BINNED_FROM = 32768    # items from which the binned build runs: measured on the
                        # is within 0.3-0.6 % of the exact sweep's, built 5x faster (1M
                        # triangles: 1.0 s against 5.2 s)
 BINS = 32              # bins a node's centroid extent is cut into, per axis
+BUILD_THREADS = 2      # threads the binned build uses at most (the machine's cores)
+TASK_SIZE = 8192       # below this many items a binned build stays on one thread
 
 
 def _area(lo, hi):
@@ -37,7 +39,7 @@ def build(lo: np.ndarray, hi: np.ndarray):
     count = len(lo)
     if count >= BINNED_FROM:
         lo, hi = np.ascontiguousarray(lo, np.float64), np.ascontiguousarray(hi, np.float64)
-        return _build_binned(lo, hi, LEAF_SIZE, TRAVERSAL_COST, BINS)
+        return build_binned(lo, hi)
     if count >= COMPILED_FROM:
         lo, hi = np.ascontiguousarray(lo, np.float64), np.ascontiguousarray(hi, np.float64)
         return _build_compiled(lo, hi, LEAF_SIZE, TRAVERSAL_COST)
@@ -192,109 +194,231 @@ def _build_binned(lo, hi, leaf_size, traversal_cost, bins):
     slices are costed: linear work per node, O(n log n) in all, where the exact sweep sorts
     every node's items on every axis. A node whose centroids coincide, or that no split
     pays for, is a leaf (as the sweep makes one: halving equal boxes gains nothing)."""
-    count = lo.shape[0]
     cent = 0.5 * (lo + hi)
+    buf = np.arange(lo.shape[0])
+    return _binned_segment(lo, hi, cent, buf, 0, lo.shape[0], leaf_size, traversal_cost, bins)
+
+
+@jit_alloc
+def _binned_segment(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, bins):
+    """The binned build of the items buf[s0:e0] (reordered in place), depth first, nodes
+    and item positions numbered from 0."""
+    count = e0 - s0
     cap = 2 * count
     node_lo, node_hi = np.empty((cap, 3)), np.empty((cap, 3))
     node_a, node_n = np.zeros(cap, np.int32), np.zeros(cap, np.int32)
     node_axis = np.zeros(cap, np.int32)
     items_out = np.empty(count, np.int32)
-    buf = np.arange(count)
-    b_n = np.zeros(bins, np.int64)
-    b_lo, b_hi = np.empty((bins, 3)), np.empty((bins, 3))
-    r_area, r_n = np.empty(bins), np.empty(bins, np.int64)
+    scratch = _binned_scratch(bins)
     st_s, st_e, st_p = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap, np.int64)
-    st_s[0], st_e[0], st_p[0] = 0, count, -1
+    st_s[0], st_e[0], st_p[0] = s0, e0, -1
     sp, nodes, n_items = 1, 0, 0
-    c_lo, c_hi = np.empty(3), np.empty(3)
     while sp > 0:
         sp -= 1
-        s0, e0, parent = st_s[sp], st_e[sp], st_p[sp]
+        a0, b0, parent = st_s[sp], st_e[sp], st_p[sp]
         me = nodes
         nodes += 1
-        for k in range(3):
-            node_lo[me, k], node_hi[me, k] = np.inf, -np.inf
-            c_lo[k], c_hi[k] = np.inf, -np.inf
-        for j in range(s0, e0):
-            it = buf[j]
-            for k in range(3):
-                node_lo[me, k] = min(node_lo[me, k], lo[it, k])
-                node_hi[me, k] = max(node_hi[me, k], hi[it, k])
-                c_lo[k] = min(c_lo[k], cent[it, k])
-                c_hi[k] = max(c_hi[k], cent[it, k])
         if parent >= 0:
             node_a[parent] = me
-        n = e0 - s0
-        cut = -1
-        if n > leaf_size:
-            best, best_axis, best_bin = np.inf, -1, -1
-            for axis in range(3):
-                extent = c_hi[axis] - c_lo[axis]
-                if not extent > 0.0:
-                    continue
-                scale = bins / extent
-                for b in range(bins):
-                    b_n[b] = 0
-                    for k in range(3):
-                        b_lo[b, k], b_hi[b, k] = np.inf, -np.inf
-                for j in range(s0, e0):
-                    it = buf[j]
-                    b = min(int((cent[it, axis] - c_lo[axis]) * scale), bins - 1)
-                    b_n[b] += 1
-                    for k in range(3):
-                        b_lo[b, k] = min(b_lo[b, k], lo[it, k])
-                        b_hi[b, k] = max(b_hi[b, k], hi[it, k])
-                # Right-hand sweep: the boxes of bins b.. together.
-                x0, x1, x2, y0, y1, y2, m = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf, 0
-                for b in range(bins - 1, 0, -1):
-                    if b_n[b] > 0:
-                        x0, y0 = min(x0, b_lo[b, 0]), max(y0, b_hi[b, 0])
-                        x1, y1 = min(x1, b_lo[b, 1]), max(y1, b_hi[b, 1])
-                        x2, y2 = min(x2, b_lo[b, 2]), max(y2, b_hi[b, 2])
-                        m += b_n[b]
-                    r_n[b] = m
-                    e0_, e1_, e2_ = max(y0 - x0, 0.0), max(y1 - x1, 0.0), max(y2 - x2, 0.0)
-                    r_area[b] = e0_ * e1_ + e1_ * e2_ + e2_ * e0_ if m > 0 else 0.0
-                x0, x1, x2, y0, y1, y2, m = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf, 0
-                for b in range(bins - 1):  # split between bin b and b + 1
-                    if b_n[b] > 0:
-                        x0, y0 = min(x0, b_lo[b, 0]), max(y0, b_hi[b, 0])
-                        x1, y1 = min(x1, b_lo[b, 1]), max(y1, b_hi[b, 1])
-                        x2, y2 = min(x2, b_lo[b, 2]), max(y2, b_hi[b, 2])
-                        m += b_n[b]
-                    if m == 0 or r_n[b + 1] == 0:
-                        continue
-                    e0_, e1_, e2_ = max(y0 - x0, 0.0), max(y1 - x1, 0.0), max(y2 - x2, 0.0)
-                    cost = (e0_ * e1_ + e1_ * e2_ + e2_ * e0_) * m + r_area[b + 1] * r_n[b + 1]
-                    if cost < best:
-                        best, best_axis, best_bin = cost, axis, b
-            parent_area = _box_area(node_lo, node_hi, me)
-            if best_axis >= 0 and not (parent_area > 0
-                                       and traversal_cost + best / parent_area >= n):
-                # Partition the segment: bins up to best_bin to the left.
-                scale = bins / (c_hi[best_axis] - c_lo[best_axis])
-                i, j = s0, e0 - 1
-                while i <= j:
-                    b = min(int((cent[buf[i], best_axis] - c_lo[best_axis]) * scale), bins - 1)
-                    if b <= best_bin:
-                        i += 1
-                    else:
-                        buf[i], buf[j] = buf[j], buf[i]
-                        j -= 1
-                cut = i - s0
-                node_axis[me] = best_axis
-        if cut <= 0 or cut >= n:
+        cut, axis = _binned_split(lo, hi, cent, buf, a0, b0, leaf_size, traversal_cost, bins,
+                                  node_lo, node_hi, me, scratch)
+        if cut <= 0:
             node_a[me] = n_items
-            node_n[me] = n
-            for j in range(s0, e0):
+            node_n[me] = b0 - a0
+            for j in range(a0, b0):
                 items_out[n_items] = buf[j]
                 n_items += 1
             continue
-        st_s[sp], st_e[sp], st_p[sp] = s0 + cut, e0, me   # right, visited after the left
-        st_s[sp + 1], st_e[sp + 1], st_p[sp + 1] = s0, s0 + cut, -1
+        node_axis[me] = axis
+        st_s[sp], st_e[sp], st_p[sp] = a0 + cut, b0, me   # right, visited after the left
+        st_s[sp + 1], st_e[sp + 1], st_p[sp + 1] = a0, a0 + cut, -1
         sp += 2
     return (node_lo[:nodes].copy(), node_hi[:nodes].copy(), node_a[:nodes].copy(),
             node_n[:nodes].copy(), node_axis[:nodes].copy(), items_out)
+
+
+@jit_alloc
+def _binned_scratch(bins):
+    return (np.zeros(bins, np.int64), np.empty((bins, 3)), np.empty((bins, 3)),
+            np.empty(bins), np.empty(bins, np.int64), np.empty(3), np.empty(3))
+
+
+@jit
+def _binned_split(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, bins, node_lo,
+                  node_hi, me, scratch):
+    """Node `me` over buf[s0:e0]: its bounds into node_lo/node_hi[me], and the best binned
+    split: (items going left, axis), buf[s0:e0] partitioned accordingly; (-1, -1) for a
+    leaf."""
+    b_n, b_lo, b_hi, r_area, r_n, c_lo, c_hi = scratch
+    for k in range(3):
+        node_lo[me, k], node_hi[me, k] = np.inf, -np.inf
+        c_lo[k], c_hi[k] = np.inf, -np.inf
+    for j in range(s0, e0):
+        it = buf[j]
+        for k in range(3):
+            node_lo[me, k] = min(node_lo[me, k], lo[it, k])
+            node_hi[me, k] = max(node_hi[me, k], hi[it, k])
+            c_lo[k] = min(c_lo[k], cent[it, k])
+            c_hi[k] = max(c_hi[k], cent[it, k])
+    n = e0 - s0
+    if n <= leaf_size:
+        return -1, -1
+    best, best_axis, best_bin = np.inf, -1, -1
+    for axis in range(3):
+        extent = c_hi[axis] - c_lo[axis]
+        if not extent > 0.0:
+            continue
+        scale = bins / extent
+        for b in range(bins):
+            b_n[b] = 0
+            for k in range(3):
+                b_lo[b, k], b_hi[b, k] = np.inf, -np.inf
+        for j in range(s0, e0):
+            it = buf[j]
+            b = min(int((cent[it, axis] - c_lo[axis]) * scale), bins - 1)
+            b_n[b] += 1
+            for k in range(3):
+                b_lo[b, k] = min(b_lo[b, k], lo[it, k])
+                b_hi[b, k] = max(b_hi[b, k], hi[it, k])
+        # Right-hand sweep: the boxes of bins b.. together.
+        x0, x1, x2, y0, y1, y2, m = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf, 0
+        for b in range(bins - 1, 0, -1):
+            if b_n[b] > 0:
+                x0, y0 = min(x0, b_lo[b, 0]), max(y0, b_hi[b, 0])
+                x1, y1 = min(x1, b_lo[b, 1]), max(y1, b_hi[b, 1])
+                x2, y2 = min(x2, b_lo[b, 2]), max(y2, b_hi[b, 2])
+                m += b_n[b]
+            r_n[b] = m
+            e0_, e1_, e2_ = max(y0 - x0, 0.0), max(y1 - x1, 0.0), max(y2 - x2, 0.0)
+            r_area[b] = e0_ * e1_ + e1_ * e2_ + e2_ * e0_ if m > 0 else 0.0
+        x0, x1, x2, y0, y1, y2, m = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf, 0
+        for b in range(bins - 1):  # split between bin b and b + 1
+            if b_n[b] > 0:
+                x0, y0 = min(x0, b_lo[b, 0]), max(y0, b_hi[b, 0])
+                x1, y1 = min(x1, b_lo[b, 1]), max(y1, b_hi[b, 1])
+                x2, y2 = min(x2, b_lo[b, 2]), max(y2, b_hi[b, 2])
+                m += b_n[b]
+            if m == 0 or r_n[b + 1] == 0:
+                continue
+            e0_, e1_, e2_ = max(y0 - x0, 0.0), max(y1 - x1, 0.0), max(y2 - x2, 0.0)
+            cost = (e0_ * e1_ + e1_ * e2_ + e2_ * e0_) * m + r_area[b + 1] * r_n[b + 1]
+            if cost < best:
+                best, best_axis, best_bin = cost, axis, b
+    parent_area = _box_area(node_lo, node_hi, me)
+    if best_axis < 0 or (parent_area > 0 and traversal_cost + best / parent_area >= n):
+        return -1, -1
+    # Partition the segment: bins up to best_bin to the left.
+    scale = bins / (c_hi[best_axis] - c_lo[best_axis])
+    i, j = s0, e0 - 1
+    while i <= j:
+        b = min(int((cent[buf[i], best_axis] - c_lo[best_axis]) * scale), bins - 1)
+        if b <= best_bin:
+            i += 1
+        else:
+            buf[i], buf[j] = buf[j], buf[i]
+            j -= 1
+    cut = i - s0
+    if cut <= 0 or cut >= n:
+        return -1, -1
+    return cut, best_axis
+
+
+@jit_alloc
+def _binned_top(lo, hi, cent, buf, leaf_size, traversal_cost, bins, task_size):
+    """The top of the binned build, the same decisions as _binned_segment, until a node
+    has at most `task_size` items: those become tasks (subtrees built on their own, in
+    parallel). Returns per top node, depth first: bounds, right child, axis, and its kind
+    (0 split, 1 leaf, 2 task) with its segment of buf."""
+    count = lo.shape[0]
+    cap = 2 * count + 1  # (splits may peel off a few items at a time: no tighter bound)
+    node_lo, node_hi = np.empty((cap, 3)), np.empty((cap, 3))
+    node_a, node_axis = np.zeros(cap, np.int64), np.zeros(cap, np.int64)
+    kind, seg_s, seg_e = np.zeros(cap, np.int64), np.zeros(cap, np.int64), np.zeros(cap, np.int64)
+    scratch = _binned_scratch(bins)
+    st_s, st_e, st_p = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap, np.int64)
+    st_s[0], st_e[0], st_p[0] = 0, count, -1
+    sp, nodes = 1, 0
+    while sp > 0:
+        sp -= 1
+        a0, b0, parent = st_s[sp], st_e[sp], st_p[sp]
+        me = nodes
+        nodes += 1
+        if parent >= 0:
+            node_a[parent] = me
+        seg_s[me], seg_e[me] = a0, b0
+        if b0 - a0 <= task_size:
+            kind[me] = 2
+            continue
+        cut, axis = _binned_split(lo, hi, cent, buf, a0, b0, leaf_size, traversal_cost, bins,
+                                  node_lo, node_hi, me, scratch)
+        if cut <= 0:
+            kind[me] = 1
+            continue
+        node_axis[me] = axis
+        st_s[sp], st_e[sp], st_p[sp] = a0 + cut, b0, me
+        st_s[sp + 1], st_e[sp + 1], st_p[sp + 1] = a0, a0 + cut, -1
+        sp += 2
+    return (node_lo[:nodes], node_hi[:nodes], node_a[:nodes], node_axis[:nodes],
+            kind[:nodes], seg_s[:nodes], seg_e[:nodes])
+
+
+def build_binned(lo, hi, threads: int | None = None):
+    """`_build_binned`'s tree, node for node, with the subtrees below the top few levels
+    built on `threads` threads at once (the builders release the GIL; tested equal)."""
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+    threads = threads or min(os.cpu_count() or 1, BUILD_THREADS)
+    count = len(lo)
+    if threads <= 1 or count < 4 * TASK_SIZE:
+        return _build_binned(lo, hi, LEAF_SIZE, TRAVERSAL_COST, BINS)
+    cent = 0.5 * (lo + hi)
+    buf = np.arange(count)
+    t_lo, t_hi, t_a, t_axis, kind, seg_s, seg_e = _binned_top(
+        lo, hi, cent, buf, LEAF_SIZE, TRAVERSAL_COST, BINS, max(count // (4 * threads), 1))
+    tasks = np.flatnonzero(kind == 2)
+    with ThreadPoolExecutor(threads) as pool:
+        # Largest first, so that no thread is left with a big one at the end.
+        order = tasks[np.argsort(seg_s[tasks] - seg_e[tasks], kind="stable")]
+        built = dict(zip(order.tolist(), pool.map(
+            lambda t: _binned_segment(lo, hi, cent, buf, seg_s[t], seg_e[t], LEAF_SIZE,
+                                      TRAVERSAL_COST, BINS), order.tolist())))
+    # Stitch, depth first: each top node, or a task's subtree with its numbers shifted.
+    parts_lo, parts_hi, parts_a, parts_n, parts_axis, parts_items = [], [], [], [], [], []
+    base = n_items = 0
+    where = np.zeros(len(kind), np.int64)  # each top node's final number
+    right_of = {}  # final number of a split node -> top index of its right child
+    for t in range(len(kind)):  # top nodes are in depth-first order already
+        where[t] = base
+        if kind[t] == 2:
+            s_lo, s_hi, s_a, s_n, s_axis, s_items = built[t]
+            parts_lo.append(s_lo)
+            parts_hi.append(s_hi)
+            parts_a.append(np.where(s_n > 0, s_a + n_items, s_a + base).astype(np.int32))
+            parts_n.append(s_n)
+            parts_axis.append(s_axis)
+            parts_items.append(s_items)
+            base += len(s_lo)
+            n_items += len(s_items)
+            continue
+        parts_lo.append(t_lo[t:t + 1])
+        parts_hi.append(t_hi[t:t + 1])
+        parts_axis.append(t_axis[t:t + 1].astype(np.int32))
+        if kind[t] == 1:  # a leaf at the top (its segment as the build left it)
+            items = buf[seg_s[t]:seg_e[t]].astype(np.int32)
+            parts_a.append(np.array([n_items], np.int32))
+            parts_n.append(np.array([len(items)], np.int32))
+            parts_items.append(items)
+            n_items += len(items)
+        else:
+            right_of[base] = t_a[t]
+            parts_a.append(np.zeros(1, np.int32))  # set below, once its right child has one
+            parts_n.append(np.zeros(1, np.int32))
+        base += 1
+    node_a = np.concatenate(parts_a)
+    for node, right in right_of.items():
+        node_a[node] = where[right]
+    return (np.concatenate(parts_lo), np.concatenate(parts_hi), node_a,
+            np.concatenate(parts_n), np.concatenate(parts_axis), np.concatenate(parts_items))
 
 
 @jit

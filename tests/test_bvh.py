@@ -212,3 +212,29 @@ def test_a_binned_hierarchy_renders_what_testing_every_item_renders(monkeypatch)
     flat = render(sc, kernel="all")
     assert np.array_equal(binned.rgb, flat.rgb)
     assert np.array_equal(binned.object_ids, flat.object_ids)
+
+
+@pytest.mark.parametrize("kind", ["random", "ties", "one point", "clusters"])
+def test_the_threaded_binned_build_gives_the_one_thread_tree(kind, monkeypatch):
+    """bvh.build_binned builds the subtrees under the top levels on several threads and
+    stitches them: the same tree as _build_binned on one, array for array (small tasks here,
+    so that there are many, and leaves among the top nodes)."""
+    from renderer import bvh
+    rng = np.random.default_rng(11)
+    n = 6000
+    if kind == "random":
+        c, r = rng.random((n, 3)) * 100, rng.random((n, 3)) * 2
+    elif kind == "ties":
+        c, r = np.floor(rng.random((n, 3)) * 3), np.full((n, 3), 0.5)
+    elif kind == "one point":
+        c, r = np.zeros((n, 3)), rng.random((n, 3)) + 0.1
+    else:  # dense clusters far apart: unbalanced splits peel small groups off
+        c = rng.normal(0, 0.01, (n, 3)) + 1000.0 * rng.integers(0, 5, (n, 1)) ** 3
+        r = np.full((n, 3), 0.01)
+    lo, hi = np.ascontiguousarray(c - r), np.ascontiguousarray(c + r)
+    monkeypatch.setattr(bvh, "TASK_SIZE", 50)
+    one = bvh._build_binned(lo, hi, bvh.LEAF_SIZE, bvh.TRAVERSAL_COST, bvh.BINS)
+    for threads in (2, 3):
+        many = bvh.build_binned(lo, hi, threads=threads)
+        for a, b in zip(one, many):
+            assert np.array_equal(a, b)
