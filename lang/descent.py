@@ -18,6 +18,7 @@ it one (the keywords the parser state accepts there), and a value followed by `-
 from __future__ import annotations
 
 import re
+from array import array
 from bisect import bisect_right
 from itertools import accumulate, repeat
 from operator import add, itemgetter, sub
@@ -124,7 +125,9 @@ class _Parser:
         while pieces and not pieces[-1][1]:
             pieces.pop()  # the end of the text
         spaces, values = (list(x) for x in zip(*pieces)) if pieces else ([], [])
+        del pieces
         ends = list(accumulate(map(add, map(len, spaces), map(len, values))))
+        del spaces
         kinds = list(map(_KIND.get, map(itemgetter(0), values)))
         comments = False
         for i, kind in enumerate(kinds):
@@ -145,7 +148,8 @@ class _Parser:
         for depth in (_BRACES, _BRACKETS):  # too deep: lark's error
             if max(accumulate(map(depth.get, kinds, repeat(0))), default=0) > max_nesting:
                 raise Fallback
-        self.starts = list(map(sub, ends, map(len, values)))
+        # (An array, not a list: a list's int objects would cost 28 bytes a token more.)
+        self.starts = array("q", map(sub, ends, map(len, values)))
         del ends
         self.starts.append(len(text))
         # The offset of each newline, -1 first: line k (from 1) starts after line_end[k - 1].

@@ -33,7 +33,7 @@ def _pos() -> Pos:
     return field(default=NOWHERE, compare=False, repr=False)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Color:
     """Linear RGB with POV-Ray's filter (tinted pass-through) and transmit (untinted)."""
 
@@ -49,13 +49,13 @@ class Color:
 
 
 # ---------------------------------------------------------------------------------- transforms
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Translate:
     v: Vec3
     pos: Pos = _pos()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Rotate:
     """Degrees about x, then y, then z (POV-Ray's order)."""
 
@@ -63,13 +63,13 @@ class Rotate:
     pos: Pos = _pos()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Scale:
     v: Vec3
     pos: Pos = _pos()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Matrix:
     """POV-Ray's row-major 4x3 matrix: p' = (x, y, z, 1) * M; the last row is the translation."""
 
@@ -81,13 +81,13 @@ Transform = Union[Translate, Rotate, Scale, Matrix]
 
 
 # ------------------------------------------------------------------------------------ pigments
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Solid:
     color: Color
     pos: Pos = _pos()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Checker:
     """POV-Ray's checker: cell parity of floor(x)+floor(y)+floor(z); even cells get `even`."""
 
@@ -97,7 +97,7 @@ class Checker:
     pos: Pos = _pos()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Gradient:
     """Ramp along a unit `direction`; `color_map` is sorted (value, colour) entries in [0, 1]."""
 
@@ -107,7 +107,7 @@ class Gradient:
     pos: Pos = _pos()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class ImageMap:
     """Planar image map onto the unit square of the x-y plane, top row at y = 1."""
 
@@ -122,7 +122,7 @@ Pigment = Union[Solid, Checker, Gradient, ImageMap]
 
 
 # ------------------------------------------------------------------------------------ finishes
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Reflection:
     """POV-Ray's reflection block: min/max colours, falloff exponent, exact Fresnel on request."""
 
@@ -133,7 +133,7 @@ class Reflection:
     pos: Pos = _pos()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Finish:
     ambient: Vec3
     emission: Vec3
@@ -149,7 +149,7 @@ class Finish:
     pos: Pos = _pos()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Interior:
     ior: float
     fade_distance: float
@@ -158,7 +158,7 @@ class Interior:
     pos: Pos = _pos()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Material:
     pigment: Pigment
     finish: Finish
@@ -168,14 +168,14 @@ class Material:
 
 
 # ---------------------------------------------------------------------------------- primitives
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Sphere:
     center: Vec3
     radius: float
     pos: Pos = _pos()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Plane:
     """The surface dot(normal, p) = offset with a unit normal; inside is dot(normal, p) < offset."""
 
@@ -184,14 +184,14 @@ class Plane:
     pos: Pos = _pos()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Box:
     corner1: Vec3
     corner2: Vec3
     pos: Pos = _pos()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Cylinder:
     base: Vec3
     cap: Vec3
@@ -200,7 +200,7 @@ class Cylinder:
     pos: Pos = _pos()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Cone:
     base: Vec3
     base_radius: float
@@ -210,7 +210,7 @@ class Cone:
     pos: Pos = _pos()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Disc:
     """Flat disc with a unit normal; inside (for CSG) is the half-space behind the normal."""
 
@@ -221,7 +221,7 @@ class Disc:
     pos: Pos = _pos()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Torus:
     """In the x-z plane around the y axis, centred at the origin (POV-Ray's placement)."""
 
@@ -230,7 +230,7 @@ class Torus:
     pos: Pos = _pos()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Triangle:
     a: Vec3
     b: Vec3
@@ -238,7 +238,7 @@ class Triangle:
     pos: Pos = _pos()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class SmoothTriangle:
     a: Vec3
     b: Vec3
@@ -249,7 +249,7 @@ class SmoothTriangle:
     pos: Pos = _pos()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Mesh:
     """Inline triangles (`vertices`, `faces`, optional per-vertex unit `normals`), or a `file`
     (OBJ or PLY; its resolved path: `lang.meshfile.triangles` reads it, once). `flat`: no
@@ -267,7 +267,7 @@ class Mesh:
 CSG_OPS = ("group", "union", "intersection", "difference", "merge")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Csg:
     """`group` and `union` keep every surface; `merge` drops inner ones; `difference` is the
     first child minus the rest; `intersection` keeps what is inside all children."""
@@ -295,7 +295,7 @@ _KIND_OF = {Sphere: "sphere", Plane: "plane", Box: "box", Cylinder: "cylinder", 
             SmoothTriangle: "smooth_triangle", Mesh: "mesh"}
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Object:
     """A shape placed in the scene.
 
@@ -314,7 +314,7 @@ class Object:
 
 
 # ------------------------------------------------------------------------- camera and lights
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Camera:
     """POV-Ray's camera. `right` None means x * width/height of the rendered image (POV-Ray's own
     default is 1.33 x; the translator always writes it out). `angle` None keeps `direction`.
@@ -336,7 +336,7 @@ class Camera:
 LIGHT_KINDS = ("point", "spot", "parallel", "area")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Light:
     """A light source. `spot` uses point_at/radius/falloff/tightness (degrees); `parallel` shines
     along point_at - location everywhere; `area` is a point light whose shadows are sampled over
@@ -365,7 +365,7 @@ class Light:
 AA_METHODS = ("none", "grid", "pov", "adaptive")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Antialias:
     """`grid`: n x n samples per pixel, box-averaged. `pov`: POV-Ray's method 1 weighting,
     (centre + n x n grid) / (n*n + 1). `adaptive`: POV-Ray's method 2, corner samples recursively
@@ -378,7 +378,7 @@ class Antialias:
     pos: Pos = _pos()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Settings:
     width: int
     height: int
@@ -390,7 +390,7 @@ class Settings:
     pos: Pos = _pos()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Scene:
     settings: Settings
     camera: Camera

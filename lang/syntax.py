@@ -8,7 +8,7 @@ from typing import Any
 from lang.ir import Pos
 
 
-@dataclass
+@dataclass(slots=True)
 class Expr:
     """An unevaluated expression: op is number, vector, color, color_word, component, call,
     ref, bool, string, word, add, sub, mul, div or neg; `value` holds the token text or the
@@ -20,7 +20,7 @@ class Expr:
     value: Any
 
 
-@dataclass
+@dataclass(slots=True)
 class Param:
     """`keyword value...` inside a block; transforms are Params named by their operation."""
 
@@ -29,7 +29,7 @@ class Param:
     args: list
 
 
-@dataclass
+@dataclass(slots=True)
 class Block:
     """`kind { items }`; `name` is a light's kind, a referenced or base material, a used
     object, or "{" for a pigment written in braces (POV-Ray's `pigment { color Red }`);
@@ -43,7 +43,7 @@ class Block:
     args: list = field(default_factory=list)
 
 
-@dataclass
+@dataclass(slots=True)
 class Stmt:
     """A top-level statement that is not a block: include, let, material_def, object_def."""
 
