@@ -112,6 +112,19 @@ def _lark() -> lark.Lark:
 MAX_SYNTAX_ERRORS = 20
 
 
+class StreamStopped(Exception):
+    """stream_syntax met what only lark can report: parse the whole text with parse_syntax."""
+
+
+def stream_syntax(text: str, filename: str):
+    """The statements of a text without errors, one at a time as the fast path reads them;
+    StreamStopped where it cannot go on (a syntax error, or a text only lark reads)."""
+    try:
+        yield from descent.statements(text, filename, MAX_NESTING)
+    except descent.Fallback:
+        raise StreamStopped from None
+
+
 def parse_syntax(text: str, filename: str) -> list[Stmt]:
     """Parse scene text into statements; raise SceneError on syntax errors.
 

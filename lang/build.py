@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from lang import defaults, meshfile
-from lang._parser import MAX_NESTING, parse_syntax
+from lang._parser import MAX_NESTING, StreamStopped, parse_syntax, stream_syntax
 from lang.colors import COLORS
 from lang.errors import Diagnostic, FilePos, SceneError, clip, quote
 from lang.evaluate import (BUILTINS, EvalError, Poisoned, Vector, as_color, color_problem,
@@ -219,15 +219,28 @@ def build_scene(text: str, filename: str = "<string>") -> Scene:
     enabled = gc.isenabled()
     gc.disable()
     try:
-        return _Builder(filename).build(text)
+        try:
+            # The main file is built statement by statement as it is read, its syntax tree
+            # let go of as it goes (a large scene's tree would double the peak memory)...
+            return _Builder(filename, stream=True).build(text)
+        except _Restart:
+            # ...unless reading stops: then it is parsed whole first, as any file is, and its
+            # syntax errors are all that is reported.
+            return _Builder(filename).build(text)
     finally:
         if enabled:
             gc.enable()
 
 
+class _Restart(Exception):
+    """The main file's stream stopped: build again from a whole parse."""
+
+
 class _Builder:
-    def __init__(self, filename: str):
+    def __init__(self, filename: str, stream: bool = False):
         self.filename = filename
+        self.stream = stream
+        self.main = None  # the main file's statements, while they stream
         self.sources: dict[str, str] = {}
         self.diagnostics: list[Diagnostic] = []
         self.env: dict[str, _Binding] = {}
@@ -280,6 +293,12 @@ class _Builder:
         try:
             self.run(text)
         except _Stop:
+            if self.main is not None:  # the rest must read, or its syntax errors come first
+                try:
+                    for _ in self.main:
+                        pass
+                except StreamStopped:
+                    raise _Restart from None
             raise SceneError(self.diagnostics, stopped=True) from None
         if self.diagnostics:
             raise SceneError(self.diagnostics)
@@ -296,13 +315,21 @@ class _Builder:
         frames, not recursion, so a chain of includes of any length is no deeper here."""
         filename = self.filename
         here = None if filename.startswith("<") else Path(filename).resolve()
-        statements = self.parse(text, filename)
-        if statements is None:
-            return
+        if self.stream:
+            self.sources[filename] = text
+            statements = self.main = stream_syntax(text, filename)
+        else:
+            statements = self.parse(text, filename)
+            if statements is None:
+                return
         frames = [_Frame(iter(statements), filename, here)]
+        del statements
         while frames:
             frame = frames[-1]
-            stmt = next(frame.statements, None)
+            try:
+                stmt = next(frame.statements, None)
+            except StreamStopped:
+                raise _Restart from None
             if stmt is None:
                 frames.pop()
                 continue

@@ -113,8 +113,16 @@ _WORDS = {"method": frozenset(("none", "grid", "pov", "adaptive")),
 
 def parse(text: str, filename: str, max_nesting: int) -> list:
     """The statements of `text`, or Fallback."""
+    return list(statements(text, filename, max_nesting))
+
+
+def statements(text: str, filename: str, max_nesting: int):
+    """The statements of `text` one at a time, as they are read (so that a large file's
+    syntax tree need not exist all at once); Fallback where reading stops."""
     try:
-        return _Parser(text, filename, max_nesting).start()
+        parser = _Parser(text, filename, max_nesting)
+        while parser.k[parser.i] != "$END":
+            yield parser.statement()
     except (RecursionError, IndexError):  # far too deep, or past the end: lark decides
         raise Fallback from None
 
@@ -187,13 +195,6 @@ class _Parser:
         return i
 
     # ------------------------------------------------------------------ statements
-    def start(self) -> list:
-        out = []
-        k = self.k
-        while k[self.i] != "$END":
-            out.append(self.statement())
-        return out
-
     def statement(self):
         i = self.i
         w = self.word()

@@ -375,12 +375,13 @@ def test_a_file_included_exponentially_often_stops_within_seconds(tmp_path, leaf
 def test_a_file_included_many_times_is_parsed_once(tmp_path, monkeypatch):
     import lang.build
     calls = []
-    real = lang.build.parse_syntax
-    monkeypatch.setattr(lang.build, "parse_syntax",
-                        lambda text, name: calls.append(name) or real(text, name))
+    for parse in ("parse_syntax", "stream_syntax"):  # (the main file streams)
+        real = getattr(lang.build, parse)
+        monkeypatch.setattr(lang.build, parse, lambda text, name, real=real:
+                            calls.append(name) or real(text, name))
     scene = lang.parse_file(_diamond(tmp_path / "d", 8, SPHERE))
     assert len(scene.objects) == 2 ** 8  # including a file again still places its objects
-    assert len(calls) == 9
+    assert len(calls) == 9 and len(set(calls)) == 9
 
 
 def test_errors_are_capped_with_a_count_of_the_rest():

@@ -183,3 +183,41 @@ def test_the_fast_path_knows_every_keyword_of_the_grammar():
     words = {t.pattern.value for t in _lark().terminals
              if t.pattern.type == "str" and t.pattern.value.isidentifier()}
     assert words <= descent.KEYWORDS
+
+
+# The main file is built as it streams from the fast path; where the stream stops the file is
+# parsed whole and built again, so what a person sees is what a whole parse gives.
+def _whole(text: str):
+    from lang.build import _Builder
+    try:
+        return _Builder("t.scene").build(text)
+    except SceneError as e:
+        return str(e)
+
+
+def _streamed(text: str):
+    from lang.build import build_scene
+    try:
+        return build_scene(text, "t.scene")
+    except SceneError as e:
+        return str(e)
+
+
+@pytest.mark.parametrize("path", [p for p in SCENES if "examples" in p.parts][:8],
+                         ids=lambda p: p.name)
+def test_a_streamed_build_gives_the_whole_parse_s_scene(path):
+    from lang.build import _Builder, build_scene
+    text = path.read_text(encoding="utf-8")
+    assert build_scene(text, str(path)) == _Builder(str(path)).build(text)
+
+
+def test_only_the_syntax_error_is_reported_after_errors_of_meaning():
+    from lang.build import MAX_ERRORS
+    sphere = "sphere { center <0, 0, 0> radius nope }\n"
+    for count in (1, MAX_ERRORS + 5):  # below the cap, and past it (the build stops early)
+        text = sphere * count + "sphere { radius 1 ; }\n"
+        out = _streamed(text)
+        assert out == _whole(text)
+        assert "';'" in out and "nope" not in out
+    text = sphere * 3  # no syntax error: the errors of meaning, as before
+    assert _streamed(text) == _whole(text) and "nope" in _streamed(text)
