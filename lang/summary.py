@@ -4,14 +4,16 @@ from __future__ import annotations
 
 from collections import Counter
 
+from lang import meshfile
 from lang.features import walk_objects
 from lang.ir import Mesh, Scene, shape_kind
 
 
 def summarize(scene: Scene) -> str:
     kinds = Counter(shape_kind(o.shape) for o in walk_objects(scene.objects))
-    triangles = sum(len(o.shape.faces) for o in walk_objects(scene.objects)
-                    if isinstance(o.shape, Mesh))
+    triangles = sum(len(meshfile.load(o.shape.file).faces) if o.shape.file is not None
+                    else len(o.shape.faces)
+                    for o in walk_objects(scene.objects) if isinstance(o.shape, Mesh))
     lights = Counter(light.kind for light in scene.lights)
     materials = {id(o.material) for o in walk_objects(scene.objects) if o.material is not None}
     s = scene.settings

@@ -278,3 +278,13 @@ def test_the_plain_obj_reader_reads_the_models_like_the_line_reader(name):
     data = (SHARED / name).read_bytes()
     fast, lines = _read_both(data)
     assert all((a is None and b is None) or np.array_equal(a, b) for a, b in zip(fast, lines))
+
+
+def test_check_counts_a_file_mesh_s_triangles(tmp_path):
+    (tmp_path / "quad.obj").write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n")
+    (tmp_path / "s.scene").write_text('mesh { file "quad.obj" }\n'
+                                      "mesh { vertices { <0, 0, 0>, <1, 0, 0>, <0, 1, 0> } "
+                                      "faces { <0, 1, 2> } }\n")
+    from lang.summary import summarize
+    text = summarize(lang.parse_file(tmp_path / "s.scene"))
+    assert "2 mesh, 3 mesh triangles" in text  # the file's two and the inline one
