@@ -287,4 +287,4 @@ def test_check_counts_a_file_mesh_s_triangles(tmp_path):
                                       "faces { <0, 1, 2> } }\n")
     from lang.summary import summarize
     text = summarize(lang.parse_file(tmp_path / "s.scene"))
-    assert "2 mesh, 3 mesh triangles" in text  # the file's two and the inline one
+    assert "2 (2 mesh), 3 mesh triangles" in text  # the file's two and the inline one
