@@ -238,3 +238,40 @@ def test_the_threaded_binned_build_gives_the_one_thread_tree(kind, monkeypatch):
         many = bvh.build_binned(lo, hi, threads=threads)
         for a, b in zip(one, many):
             assert np.array_equal(a, b)
+
+
+def _grid_patch_scene(width: int, cells: int, cell_px: int) -> tuple:
+    """A flat mesh patch whose vertices, edges and diagonals lie on pixel centres of an
+    orthographic view (each cell `cell_px` pixels, split along alternating diagonals)."""
+    import lang
+    p = 2.0 / width
+    xs = [-1 + (0.5 + cell_px * k) * p for k in range(cells + 1)]
+    verts = [(x, y, 0.0) for y in xs for x in xs]
+    faces = []
+    for j in range(cells):
+        for i in range(cells):
+            a = j * (cells + 1) + i
+            b, c, d = a + 1, a + cells + 2, a + cells + 1
+            faces += [(a, b, c), (a, c, d)] if (i + j) % 2 == 0 else [(a, b, d), (b, c, d)]
+    text = (f"settings {{ image {width} {width} }}\n"
+            "camera { orthographic location <0, 0, -5> look_at <0, 0, 0> right <2, 0, 0> "
+            "up <0, 2, 0> }\nlight point { location <0, 0, -5> }\n"
+            "mesh { vertices { " + ", ".join("<%r, %r, %r>" % v for v in verts) + " } faces { "
+            + ", ".join("<%d, %d, %d>" % f for f in faces) + " } }\n")
+    centres = -1 + (np.arange(width) + 0.5) * p
+    x, y = np.meshgrid(centres, -centres)  # image rows run top to bottom
+    lo, hi = xs[0] + p / 4, xs[-1] - p / 4
+    return lang.parse_text(text, "patch.scene"), (x > lo) & (x < hi) & (y > lo) & (y < hi)
+
+
+@pytest.mark.parametrize("hierarchy", ["exact", "binned"])
+def test_rays_at_a_mesh_s_shared_edges_and_vertices_never_miss(hierarchy, monkeypatch):
+    """Camera rays through every shared vertex, edge and diagonal of a 392-triangle patch,
+    through the BVH and the watertight triangle test: every pixel inside the patch hits."""
+    from renderer import bvh
+    if hierarchy == "binned":
+        monkeypatch.setattr(bvh, "BINNED_FROM", 8)
+    sc, inside = _grid_patch_scene(64, 14, 4)
+    img = render(sc, kernel="all")
+    assert inside.sum() > 3000
+    assert np.all(img.object_ids[inside] >= 0)
