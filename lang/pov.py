@@ -106,6 +106,23 @@ def vec(v: Iterable[float]) -> str:
     return "<" + ", ".join(num(c) for c in v) + ">"
 
 
+def vecs(rows: np.ndarray) -> list[str]:
+    """`vec` of every row of an (n, 3) array, the same text, for a million rows in a second
+    (repr and format mapped in C; num's rules applied to the strings)."""
+    rows = np.asarray(rows, np.float64)
+    if not np.all(np.isfinite(rows)):
+        return [vec(r) for r in rows.tolist()]  # num raises at the first one
+    texts = [t[:-2] if t.endswith(".0") else t for t in map(repr, rows.ravel().tolist())]
+    texts = ["0" if t == "-0" else t for t in texts]
+    return list(map("<{}, {}, {}>".format, texts[0::3], texts[1::3], texts[2::3]))
+
+
+def index_triples(rows: np.ndarray) -> list[str]:
+    """`<a, b, c>` of every row of an (n, 3) integer array."""
+    flat = np.asarray(rows).ravel().tolist()
+    return list(map("<{}, {}, {}>".format, flat[0::3], flat[1::3], flat[2::3]))
+
+
 def rgb(v: Iterable[float]) -> str:
     return "rgb " + vec(v)
 
@@ -494,14 +511,13 @@ class _Writer:
                                 "vertices; written flat, without its normals")
             m = dataclasses.replace(m, normals=())
         v, faces, normals, nfaces = meshfile.triangles(m)
-        body = _counted("vertex_vectors", [vec(x) for x in v.tolist()])
+        body = _counted("vertex_vectors", vecs(v))
         if normals is not None:
-            body += _counted("normal_vectors", [vec(n) for n in normals.tolist()])
-        body += _counted("face_indices", [f"<{a}, {b}, {c}>" for a, b, c in faces.tolist()])
+            body += _counted("normal_vectors", vecs(normals))
+        body += _counted("face_indices", index_triples(faces))
         if normals is not None and not (len(normals) == len(v) and np.array_equal(nfaces, faces)):
             # Otherwise POV-Ray indexes the normals by the face indices.
-            body += _counted("normal_indices", [f"<{a}, {b}, {c}>"
-                                                for a, b, c in nfaces.tolist()])
+            body += _counted("normal_indices", index_triples(nfaces))
         return body
 
 

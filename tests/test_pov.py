@@ -561,3 +561,19 @@ def test_povray_command_without_povray(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("PATH", str(tmp_path))
     assert main(["povray", str(src), "-o", str(tmp_path / "a.png")]) == 1
     assert "apt-get install -y povray" in capsys.readouterr().err
+
+
+def test_mesh_rows_are_written_as_vec_writes_each():
+    """pov.vecs (a mesh's vertices and normals at once) gives vec's text for every row:
+    shortest round trip, '1' for 1.0, '0' for both zeros; a non-finite value still raises."""
+    import numpy as np
+    from lang.pov import index_triples, vec, vecs
+    rng = np.random.default_rng(0)
+    rows = np.concatenate([rng.normal(0, 1, (500, 3)), rng.normal(0, 1e20, (50, 3)),
+                           rng.normal(0, 1e-20, (50, 3)), rng.integers(-5, 5, (50, 3)),
+                           [[0.0, -0.0, 1.0], [5e-324, 1.7976931348623157e308, -1e100]]])
+    assert vecs(rows) == [vec(r) for r in rows.tolist()]
+    faces = rng.integers(0, 10**6, (100, 3))
+    assert index_triples(faces) == [f"<{a}, {b}, {c}>" for a, b, c in faces.tolist()]
+    with pytest.raises(ValueError):
+        vecs(np.array([[1.0, np.inf, 0.0]]))
