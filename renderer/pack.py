@@ -848,7 +848,6 @@ def _first_leaf(pk, node):
 def max_csg_leaves(S: Packed) -> int:
     """The largest number of leaves under one CSG root (sizes the kernels' scratch)."""
     best = 0
-    for kind, r, _ in S.item_i:
-        if kind == ITEM_CSG:
-            best = max(best, int(np.sum(S.node_i[r:S.node_i[r, N_END], N_PRIM] >= 0)))
+    for r in S.item_i[S.item_i[:, 0] == ITEM_CSG, 1].tolist():  # (not a loop over every item)
+        best = max(best, int(np.sum(S.node_i[r:S.node_i[r, N_END], N_PRIM] >= 0)))
     return best

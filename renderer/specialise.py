@@ -113,13 +113,13 @@ def cache_dir() -> Path:
 
 def flags_for(S: P.Packed) -> dict[str, bool]:
     """The flags a packed scene needs: exact, from the arrays themselves."""
-    kinds = set(int(k) for k in S.prim_i[:, P.I_KIND])
+    kinds = set(np.unique(S.prim_i[:, P.I_KIND]).tolist())  # (a million rows: no Python loop)
     m = S.mat_f
     transparent = m[:, P.M_OPAQUE] == 0.0
     lk = set(int(k) for k in S.light_i[:, P.LI_KIND])
     lf = S.light_f
     area = S.light_i[:, P.LI_KIND] == P.L_AREA
-    pk = set(int(k) for k in S.pig_i[:, 0])
+    pk = set(np.unique(S.pig_i[:, 0]).tolist())
     f = {flag: code in kinds for code, flag in enumerate(SHAPE_FLAGS)}
     f.update({
         "F_CSG": bool(np.any(S.item_i[:, 0] == P.ITEM_CSG)),
