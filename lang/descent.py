@@ -53,6 +53,8 @@ _BRACES = {"{": 1, "}": -1}
 _BRACKETS = {"(": 1, "<": 1, "[": 1, ")": -1, ">": -1, "]": -1}
 
 _new_tuple = tuple.__new__  # Pos without its Python-level __new__: one a token
+_SUMS = {"+": "add", "-": "sub"}
+_PRODUCTS = {"*": "mul", "/": "div"}
 _CONTINUES = frozenset("+-*/.")  # what may follow a number within the same value
 _COLOR_KW = frozenset(("rgb", "rgbf", "rgbt", "rgbft"))
 _BOOL = {"true": True, "on": True, "false": False, "off": False}
@@ -511,40 +513,27 @@ class _Parser:
         if k[i] == "<" or (k[i] == "w" and self.v[i] in _COLOR_KW and k[i + 1] == "<"):
             # A vector, or `rgb` of one: when nothing follows that continues the value, it
             # is the whole value (what the descent below would return, a few calls sooner).
-            at = self.i
-            value = self.atom() if k[i] == "<" else None
-            if value is None:
+            if k[i] == "<":
+                value = self.atom()
+            else:
                 self.i = i + 1
                 value = Expr("color", self.pos(i), (self.v[i], self.atom()))
             if k[self.i] not in _CONTINUES:
                 return value
-            self.i = at  # `<...> * 2`, `rgb <...>.x`: the general rules decide
-        left = self.product()
-        k = self.k
-        while True:
-            op = k[self.i]
-            if op == "+":
-                self.i += 1
-                left = Expr("add", left.pos, (left, self.product()))
-            elif op == "-":
-                self.i += 1
-                left = Expr("sub", left.pos, (left, self.product()))
-            else:
-                return left
+            self.i = i  # `<...> * 2`, `rgb <...>.x`: the general rules decide
+        return self.binary(self.product, _SUMS)
 
     def product(self) -> Expr:
-        left = self.unary()
+        return self.binary(self.unary, _PRODUCTS)
+
+    def binary(self, operand, ops: dict) -> Expr:
+        """operand (op operand)*, left-associative; each Expr at its left operand's place."""
+        left = operand()
         k = self.k
-        while True:
-            op = k[self.i]
-            if op == "*":
-                self.i += 1
-                left = Expr("mul", left.pos, (left, self.unary()))
-            elif op == "/":
-                self.i += 1
-                left = Expr("div", left.pos, (left, self.unary()))
-            else:
-                return left
+        while (op := ops.get(k[self.i])) is not None:
+            self.i += 1
+            left = Expr(op, left.pos, (left, operand()))
+        return left
 
     def unary(self) -> Expr:
         i = self.i

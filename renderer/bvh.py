@@ -108,83 +108,9 @@ def _best_split(lo, hi, cent, idx):
 def _build_compiled(lo, hi, leaf_size, traversal_cost):
     """`build` compiled: the same sweeps, ties and order (stable sorts, the first minimum),
     so the same tree, without a Python step per node."""
-    count = lo.shape[0]
     cent = 0.5 * (lo + hi)
-    cap = 2 * count
-    node_lo, node_hi = np.empty((cap, 3)), np.empty((cap, 3))
-    node_a, node_n = np.zeros(cap, np.int32), np.zeros(cap, np.int32)
-    node_axis = np.zeros(cap, np.int32)
-    items_out = np.empty(count, np.int32)
-    buf = np.arange(count)                     # each node's items are a segment of buf
-    best_order = np.empty(count, np.int64)
-    l_lo, l_hi = np.empty((count, 3)), np.empty((count, 3))
-    r_lo, r_hi = np.empty((count, 3)), np.empty((count, 3))
-    st_s, st_e, st_p = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap, np.int64)
-    st_s[0], st_e[0], st_p[0] = 0, count, -1
-    sp, nodes, n_items = 1, 0, 0
-    while sp > 0:
-        sp -= 1
-        s0, e0, parent = st_s[sp], st_e[sp], st_p[sp]
-        me = nodes
-        nodes += 1
-        for k in range(3):
-            node_lo[me, k], node_hi[me, k] = np.inf, -np.inf
-        for j in range(s0, e0):
-            for k in range(3):
-                node_lo[me, k] = min(node_lo[me, k], lo[buf[j], k])
-                node_hi[me, k] = max(node_hi[me, k], hi[buf[j], k])
-        if parent >= 0:
-            node_a[parent] = me
-        n = e0 - s0
-        cut = -1
-        if n > leaf_size:
-            best, best_axis = np.inf, -1
-            for axis in range(3):
-                keys = np.empty(n)
-                for j in range(n):
-                    keys[j] = cent[buf[s0 + j], axis]
-                order = np.argsort(keys, kind="mergesort")
-                for j in range(n):
-                    it = buf[s0 + order[j]]
-                    for k in range(3):
-                        a, b = lo[it, k], hi[it, k]
-                        l_lo[j, k] = a if j == 0 else min(l_lo[j - 1, k], a)
-                        l_hi[j, k] = b if j == 0 else max(l_hi[j - 1, k], b)
-                for j in range(n - 1, -1, -1):
-                    it = buf[s0 + order[j]]
-                    for k in range(3):
-                        a, b = lo[it, k], hi[it, k]
-                        r_lo[j, k] = a if j == n - 1 else min(r_lo[j + 1, k], a)
-                        r_hi[j, k] = b if j == n - 1 else max(r_hi[j + 1, k], b)
-                jbest, cbest = -1, np.inf
-                for j in range(n - 1):  # j + 1 items on the left
-                    cost = (_box_area(l_lo, l_hi, j) * (j + 1)
-                            + _box_area(r_lo, r_hi, j + 1) * (n - j - 1))
-                    if cost < cbest or jbest < 0:
-                        jbest, cbest = j, cost
-                if cbest < best:
-                    best, best_axis, cut = cbest, axis, jbest + 1
-                    for j in range(n):
-                        best_order[j] = buf[s0 + order[j]]
-            parent_area = _box_area(node_lo, node_hi, me)
-            if parent_area > 0 and traversal_cost + best / parent_area >= n:
-                cut = -1
-            if cut > 0:
-                for j in range(n):
-                    buf[s0 + j] = best_order[j]
-                node_axis[me] = best_axis
-        if cut <= 0:
-            node_a[me] = n_items
-            node_n[me] = n
-            for j in range(s0, e0):
-                items_out[n_items] = buf[j]
-                n_items += 1
-            continue
-        st_s[sp], st_e[sp], st_p[sp] = s0 + cut, e0, me   # right, visited after the left
-        st_s[sp + 1], st_e[sp + 1], st_p[sp + 1] = s0, s0 + cut, -1
-        sp += 2
-    return (node_lo[:nodes].copy(), node_hi[:nodes].copy(), node_a[:nodes].copy(),
-            node_n[:nodes].copy(), node_axis[:nodes].copy(), items_out)
+    buf = np.arange(lo.shape[0])
+    return _build_segment(lo, hi, cent, buf, 0, lo.shape[0], leaf_size, traversal_cost, 0)
 
 
 @jit_alloc
@@ -196,20 +122,21 @@ def _build_binned(lo, hi, leaf_size, traversal_cost, bins):
     pays for, is a leaf (as the sweep makes one: halving equal boxes gains nothing)."""
     cent = 0.5 * (lo + hi)
     buf = np.arange(lo.shape[0])
-    return _binned_segment(lo, hi, cent, buf, 0, lo.shape[0], leaf_size, traversal_cost, bins)
+    return _build_segment(lo, hi, cent, buf, 0, lo.shape[0], leaf_size, traversal_cost, bins)
 
 
 @jit_alloc
-def _binned_segment(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, bins):
-    """The binned build of the items buf[s0:e0] (reordered in place), depth first, nodes
-    and item positions numbered from 0."""
+def _build_segment(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, bins):
+    """The hierarchy over the items buf[s0:e0] (reordered in place), depth first, nodes and
+    item positions numbered from 0; each node split by the exact sweep (bins 0) or binned."""
     count = e0 - s0
     cap = 2 * count
     node_lo, node_hi = np.empty((cap, 3)), np.empty((cap, 3))
     node_a, node_n = np.zeros(cap, np.int32), np.zeros(cap, np.int32)
     node_axis = np.zeros(cap, np.int32)
     items_out = np.empty(count, np.int32)
-    scratch = _binned_scratch(bins)
+    scratch = _binned_scratch(max(bins, 1))
+    sweep = _sweep_scratch(count if bins == 0 else 0)
     st_s, st_e, st_p = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap, np.int64)
     st_s[0], st_e[0], st_p[0] = s0, e0, -1
     sp, nodes, n_items = 1, 0, 0
@@ -220,8 +147,12 @@ def _binned_segment(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, bins):
         nodes += 1
         if parent >= 0:
             node_a[parent] = me
-        cut, axis = _binned_split(lo, hi, cent, buf, a0, b0, leaf_size, traversal_cost, bins,
-                                  node_lo, node_hi, me, scratch)
+        if bins == 0:
+            cut, axis = _sweep_split(lo, hi, cent, buf, a0, b0, leaf_size, traversal_cost,
+                                     node_lo, node_hi, me, sweep)
+        else:
+            cut, axis = _binned_split(lo, hi, cent, buf, a0, b0, leaf_size, traversal_cost,
+                                      bins, node_lo, node_hi, me, scratch)
         if cut <= 0:
             node_a[me] = n_items
             node_n[me] = b0 - a0
@@ -230,11 +161,84 @@ def _binned_segment(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, bins):
                 n_items += 1
             continue
         node_axis[me] = axis
-        st_s[sp], st_e[sp], st_p[sp] = a0 + cut, b0, me   # right, visited after the left
-        st_s[sp + 1], st_e[sp + 1], st_p[sp + 1] = a0, a0 + cut, -1
-        sp += 2
+        sp = _push_children(st_s, st_e, st_p, sp, a0, a0 + cut, b0, me)
     return (node_lo[:nodes].copy(), node_hi[:nodes].copy(), node_a[:nodes].copy(),
             node_n[:nodes].copy(), node_axis[:nodes].copy(), items_out)
+
+
+@jit
+def _push_children(st_s, st_e, st_p, sp, s0, cut, e0, me):
+    """Push node me's children [s0, cut) and [cut, e0): the right one first, so that the
+    left is visited (and numbered) next, the right after the whole left subtree."""
+    st_s[sp], st_e[sp], st_p[sp] = cut, e0, me
+    st_s[sp + 1], st_e[sp + 1], st_p[sp + 1] = s0, cut, -1
+    return sp + 2
+
+
+@jit_alloc
+def _sweep_scratch(count):
+    return (np.empty(count, np.int64), np.empty((count, 3)), np.empty((count, 3)),
+            np.empty((count, 3)), np.empty((count, 3)))
+
+
+@jit
+def _node_bounds(lo, hi, buf, s0, e0, node_lo, node_hi, me):
+    for k in range(3):
+        node_lo[me, k], node_hi[me, k] = np.inf, -np.inf
+    for j in range(s0, e0):
+        for k in range(3):
+            node_lo[me, k] = min(node_lo[me, k], lo[buf[j], k])
+            node_hi[me, k] = max(node_hi[me, k], hi[buf[j], k])
+
+
+@jit_alloc
+def _sweep_split(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, node_lo, node_hi, me,
+                 sweep):
+    """Node `me` over buf[s0:e0]: its bounds, and the exact SAH split (every cut of the
+    centroid order on each axis): (items going left, axis), buf[s0:e0] put in that axis's
+    order; (-1, -1) for a leaf."""
+    best_order, l_lo, l_hi, r_lo, r_hi = sweep
+    _node_bounds(lo, hi, buf, s0, e0, node_lo, node_hi, me)
+    n = e0 - s0
+    if n <= leaf_size:
+        return -1, -1
+    cut = -1
+    best, best_axis = np.inf, -1
+    for axis in range(3):
+        keys = np.empty(n)
+        for j in range(n):
+            keys[j] = cent[buf[s0 + j], axis]
+        order = np.argsort(keys, kind="mergesort")
+        for j in range(n):
+            it = buf[s0 + order[j]]
+            for k in range(3):
+                a, b = lo[it, k], hi[it, k]
+                l_lo[j, k] = a if j == 0 else min(l_lo[j - 1, k], a)
+                l_hi[j, k] = b if j == 0 else max(l_hi[j - 1, k], b)
+        for j in range(n - 1, -1, -1):
+            it = buf[s0 + order[j]]
+            for k in range(3):
+                a, b = lo[it, k], hi[it, k]
+                r_lo[j, k] = a if j == n - 1 else min(r_lo[j + 1, k], a)
+                r_hi[j, k] = b if j == n - 1 else max(r_hi[j + 1, k], b)
+        jbest, cbest = -1, np.inf
+        for j in range(n - 1):  # j + 1 items on the left
+            cost = (_box_area(l_lo, l_hi, j) * (j + 1)
+                    + _box_area(r_lo, r_hi, j + 1) * (n - j - 1))
+            if cost < cbest or jbest < 0:
+                jbest, cbest = j, cost
+        if cbest < best:
+            best, best_axis, cut = cbest, axis, jbest + 1
+            for j in range(n):
+                best_order[j] = buf[s0 + order[j]]
+    parent_area = _box_area(node_lo, node_hi, me)
+    if parent_area > 0 and traversal_cost + best / parent_area >= n:
+        return -1, -1
+    if cut <= 0:
+        return -1, -1
+    for j in range(n):
+        buf[s0 + j] = best_order[j]
+    return cut, best_axis
 
 
 @jit_alloc
@@ -325,7 +329,7 @@ def _binned_split(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, bins, no
 
 @jit_alloc
 def _binned_top(lo, hi, cent, buf, leaf_size, traversal_cost, bins, task_size):
-    """The top of the binned build, the same decisions as _binned_segment, until a node
+    """The top of the binned build, the same decisions as _build_segment, until a node
     has at most `task_size` items: those become tasks (subtrees built on their own, in
     parallel). Returns per top node, depth first: bounds, right child, axis, and its kind
     (0 split, 1 leaf, 2 task) with its segment of buf."""
@@ -355,9 +359,7 @@ def _binned_top(lo, hi, cent, buf, leaf_size, traversal_cost, bins, task_size):
             kind[me] = 1
             continue
         node_axis[me] = axis
-        st_s[sp], st_e[sp], st_p[sp] = a0 + cut, b0, me
-        st_s[sp + 1], st_e[sp + 1], st_p[sp + 1] = a0, a0 + cut, -1
-        sp += 2
+        sp = _push_children(st_s, st_e, st_p, sp, a0, a0 + cut, b0, me)
     return (node_lo[:nodes], node_hi[:nodes], node_a[:nodes], node_axis[:nodes],
             kind[:nodes], seg_s[:nodes], seg_e[:nodes])
 
@@ -380,8 +382,8 @@ def build_binned(lo, hi, threads: int | None = None):
         # Largest first, so that no thread is left with a big one at the end.
         order = tasks[np.argsort(seg_s[tasks] - seg_e[tasks], kind="stable")]
         built = dict(zip(order.tolist(), pool.map(
-            lambda t: _binned_segment(lo, hi, cent, buf, seg_s[t], seg_e[t], LEAF_SIZE,
-                                      TRAVERSAL_COST, BINS), order.tolist())))
+            lambda t: _build_segment(lo, hi, cent, buf, seg_s[t], seg_e[t], LEAF_SIZE,
+                                     TRAVERSAL_COST, BINS), order.tolist())))
     # Stitch, depth first: each top node, or a task's subtree with its numbers shifted.
     parts_lo, parts_hi, parts_a, parts_n, parts_axis, parts_items = [], [], [], [], [], []
     base = n_items = 0

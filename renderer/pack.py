@@ -27,6 +27,7 @@ from renderer import bvh
 from renderer.config import (EPSILON, MAX_DISTANCE, MAX_DISTANCE_SCENE, MAX_INTERIORS,
                              SHADOW_TOLERANCE)
 from renderer.shapes import BY_IR, CODE, K_PLANE, K_SPHERE, SHAPES
+from renderer.shapes import sphere
 from renderer.shapes.frames import EYE
 
 # CSG node operations.
@@ -192,7 +193,7 @@ class _Packer:
         self.cmap: list[list[float]] = []
         self.textures: list[np.ndarray] = []
         self.tex_ids: dict[str, int] = {}
-        self.material_objects: list = []  # keeps the id()s used as keys alive
+        self.material_objects: list = []  # keeps the id()s canon_by_id holds alive
         self.canon_by_id: dict[int, int] = {}
         self.canon_by_value: dict = {}
         self.finish_rows: dict[tuple, list[float]] = {}
@@ -214,7 +215,6 @@ class _Packer:
         key = (self.canon(m.pigment), self.canon(m.finish), self.canon(m.interior))
         if key in self.mats:
             return self.mats[key]
-        self.material_objects.append(m)
         base = self.finish_rows.get(key[1:])
         if base is None:
             base = self.finish_rows[key[1:]] = self.finish_row(m.finish, m.interior)
@@ -412,12 +412,10 @@ class _Packer:
             mat[k] = self.material(material)
             interior[k], pattern[k] = self.owner(material, EYE4)
             flags[k] = FLAG_NO_SHADOW if obj.no_shadow else 0
-        params = np.zeros((n, 18))
-        params[:, :3] = [obj.shape.center for _, obj in run]
-        params[:, 3] = [obj.shape.radius for _, obj in run]
-        c, r = params[:, :3], params[:, 3:4]
-        block = _Block(self.n_prims, CODE["sphere"], params, c - r, c + r, mat, interior,
-                       pattern, np.array([top for top, _ in run]), flags)
+        params, lo, hi = sphere.pack_rows(np.array([obj.shape.center for _, obj in run], float),
+                                          np.array([obj.shape.radius for _, obj in run], float))
+        block = _Block(self.n_prims, CODE["sphere"], params, lo, hi, mat, interior, pattern,
+                       np.array([top for top, _ in run]), flags)
         self.n_prims += n
         self.blocks.append(block)
         self.items.append(block)
@@ -652,15 +650,12 @@ def _rows_all(m: np.ndarray) -> np.ndarray:
 
 
 def _near_camera(item_kind, box_lo, box_hi, p) -> np.ndarray:
-    """Per item: whether a primitive item's bounds (or no bounds) hold point p; the exact
-    inside test (a Python call per item) runs only there. Other items: True."""
-    prim = item_kind == ITEM_PRIM
+    """Per item: whether a primitive item's bounds hold point p; the exact inside test (a
+    Python call per item) runs only there. Other items: True. (An infinite bound makes its
+    margin infinite too: that axis holds every point.)"""
     pad = BOUNDS_MARGIN_REL * (np.abs(box_lo) + np.abs(box_hi) + np.abs(p))
-    with np.errstate(invalid="ignore"):  # infinite bounds: inf - inf in the margin
-        pad = np.nan_to_num(pad, nan=np.inf)
-        held = _rows_all((box_lo - pad <= p) & (p <= box_hi + pad))
-    unbounded = ~(_rows_all(np.isfinite(box_lo)) & _rows_all(np.isfinite(box_hi)))
-    return held | unbounded | ~prim
+    held = _rows_all((box_lo - pad <= p) & (p <= box_hi + pad))
+    return held | (item_kind != ITEM_PRIM)
 
 
 # ------------------------------------------------------------------------------- pack()

@@ -120,24 +120,32 @@ def test_kernels_compile_the_bvh_and_generic_item_paths_only_where_used():
     assert not f["F_BVH"] and f["F_GENERIC"]
 
 
+def item_boxes(kind: str, n: int, seed: int):
+    """(lo, hi) of n item boxes: random, with many ties, on a grid (as a tessellated plane's
+    triangles), all at one point, or in dense clusters far apart."""
+    rng = np.random.default_rng(seed)
+    if kind == "random":
+        c, r = rng.random((n, 3)) * 100, rng.random((n, 3)) * 2
+    elif kind == "ties":  # many equal centroids and boxes: the stable order decides
+        c, r = np.floor(rng.random((n, 3)) * 4), np.full((n, 3), 0.5)
+    elif kind == "grid":
+        g = np.arange(n)
+        c = np.stack([g % 20, (g // 20) % 15, g // 300], axis=1).astype(float)
+        r = np.full((n, 3), 0.6)
+    elif kind == "one point":
+        c, r = np.zeros((n, 3)), rng.random((n, 3)) + 0.1
+    else:  # clusters: unbalanced splits peel small groups off
+        c = rng.normal(0, 0.01, (n, 3)) + 1000.0 * rng.integers(0, 5, (n, 1)) ** 3
+        r = np.full((n, 3), 0.01)
+    return np.ascontiguousarray(c - r), np.ascontiguousarray(c + r)
+
+
 @pytest.mark.parametrize("kind", ["random", "ties", "grid"])
 def test_the_compiled_builder_gives_the_python_builders_tree(kind, monkeypatch):
     """bvh._build_compiled runs from COMPILED_FROM items: the same sweeps, ties and order as
     the numpy builder, so the same tree, array for array."""
     from renderer import bvh
-    rng = np.random.default_rng(7)
-    n = 3000
-    if kind == "random":
-        c = rng.random((n, 3)) * 100
-        r = rng.random((n, 3)) * 2
-    elif kind == "ties":  # many equal centroids and boxes: the stable order decides
-        c = np.floor(rng.random((n, 3)) * 4)
-        r = np.full((n, 3), 0.5)
-    else:  # a regular grid, as mesh triangles of a plane tessellation would give
-        g = np.arange(n)
-        c = np.stack([g % 20, (g // 20) % 15, g // 300], axis=1).astype(float)
-        r = np.full((n, 3), 0.6)
-    lo, hi = c - r, c + r
+    lo, hi = item_boxes(kind, 3000, 7)
     compiled = bvh.build(lo, hi)
     monkeypatch.setattr(bvh, "COMPILED_FROM", 10**9)
     reference = bvh.build(lo, hi)
@@ -174,19 +182,8 @@ def test_the_binned_builder_makes_a_sound_tree_as_good_as_the_sweep(kind):
     """bvh._build_binned runs from BINNED_FROM items: a valid tree, and its SAH cost within
     2 % of the exact sweep's (measured 0.3-0.6 % on real meshes) where centroids differ."""
     from renderer import bvh
-    rng = np.random.default_rng(3)
     n = 5000
-    if kind == "random":
-        c, r = rng.random((n, 3)) * 100, rng.random((n, 3)) * 2
-    elif kind == "ties":
-        c, r = np.floor(rng.random((n, 3)) * 4), np.full((n, 3), 0.5)
-    elif kind == "grid":
-        g = np.arange(n)
-        c = np.stack([g % 20, (g // 20) % 15, g // 300], axis=1).astype(float)
-        r = np.full((n, 3), 0.6)
-    else:  # every centroid the same: no binned split exists, one leaf
-        c, r = np.zeros((n, 3)), rng.random((n, 3)) + 0.1
-    lo, hi = np.ascontiguousarray(c - r), np.ascontiguousarray(c + r)
+    lo, hi = item_boxes(kind, n, 3)  # "one point": no binned split exists, one leaf
     binned = bvh._build_binned(lo, hi, bvh.LEAF_SIZE, bvh.TRAVERSAL_COST, bvh.BINS)
     _check_tree(binned, lo, hi, leaf_max=n if kind in ("ties", "one point") else 64)
 
@@ -220,18 +217,7 @@ def test_the_threaded_binned_build_gives_the_one_thread_tree(kind, monkeypatch):
     stitches them: the same tree as _build_binned on one, array for array (small tasks here,
     so that there are many, and leaves among the top nodes)."""
     from renderer import bvh
-    rng = np.random.default_rng(11)
-    n = 6000
-    if kind == "random":
-        c, r = rng.random((n, 3)) * 100, rng.random((n, 3)) * 2
-    elif kind == "ties":
-        c, r = np.floor(rng.random((n, 3)) * 3), np.full((n, 3), 0.5)
-    elif kind == "one point":
-        c, r = np.zeros((n, 3)), rng.random((n, 3)) + 0.1
-    else:  # dense clusters far apart: unbalanced splits peel small groups off
-        c = rng.normal(0, 0.01, (n, 3)) + 1000.0 * rng.integers(0, 5, (n, 1)) ** 3
-        r = np.full((n, 3), 0.01)
-    lo, hi = np.ascontiguousarray(c - r), np.ascontiguousarray(c + r)
+    lo, hi = item_boxes(kind, 6000, 11)
     monkeypatch.setattr(bvh, "TASK_SIZE", 50)
     one = bvh._build_binned(lo, hi, bvh.LEAF_SIZE, bvh.TRAVERSAL_COST, bvh.BINS)
     for threads in (2, 3):

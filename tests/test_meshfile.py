@@ -269,7 +269,14 @@ def test_the_plain_obj_reader_reads_what_the_line_reader_reads(name):
         assert not isinstance(fast, str)
         assert all((a is None and b is None) or np.array_equal(a, b)
                    for a, b in zip(fast, lines))
-    assert meshfile._read_obj_plain(PLAIN_CASES["plain"].encode()) is not None  # it runs
+
+
+def test_the_plain_obj_reader_takes_plain_files():
+    """(The cases above would pass with every file sent to the line reader.)"""
+    for name in ("plain", "no final newline", "crlf, tabs, comments, groups"):
+        assert meshfile._read_obj_plain(PLAIN_CASES[name].encode()) is not None, name
+    for name in ("slashes", "a quad", "negative", "a vertex after a face", "leading blank"):
+        assert meshfile._read_obj_plain(PLAIN_CASES[name].encode()) is None, name
 
 
 @needs_models

@@ -89,6 +89,6 @@ def test_a_run_of_plain_spheres_packs_as_one_block_into_the_same_arrays(monkeypa
     monkeypatch.setattr(P, "SPHERE_BLOCK_FROM", 10**9)
     one_by_one = P.pack(scene)
     assert blocked.init_interiors[0] > 3
-    for name in one_by_one._fields if hasattr(one_by_one, "_fields") else vars(one_by_one):
+    for name in one_by_one._fields:
         a, b = getattr(blocked, name), getattr(one_by_one, name)
         assert np.array_equal(a, b), name

@@ -8,7 +8,7 @@ import numpy as np
 
 from lang import ir
 from renderer.config import jit
-from renderer.shapes.frames import EYE, params
+from renderer.shapes.frames import EYE, N_PARAMS
 from renderer.vec import dot, madd, sub
 
 NAME, IR = "sphere", ir.Sphere
@@ -17,8 +17,17 @@ INF = math.inf
 
 def pack(shape: ir.Sphere):
     """(parameters, object_from_canonical, canonical bounds lo, hi)."""
-    c, r = np.array(shape.center, float), shape.radius
-    return params(*c, r), EYE, c - r, c + r
+    rows, lo, hi = pack_rows(np.array([shape.center], float), np.array([shape.radius], float))
+    return rows[0], EYE, lo[0], hi[0]
+
+
+def pack_rows(centres: np.ndarray, radii: np.ndarray):
+    """`pack` of many spheres at once, in world coordinates: (parameter rows (n, 18), bounds
+    lo, hi (n, 3))."""
+    rows = np.zeros((len(radii), N_PARAMS))
+    rows[:, :3], rows[:, 3] = centres, radii
+    r = radii[:, None]
+    return rows, centres - r, centres + r
 
 
 @jit
