@@ -57,8 +57,9 @@ jit_alloc_internal = functools.partial(numba.njit, **_NO_WRAPPERS, **JIT_FLAGS)
 OFFSET_REL = 1e-10
 # The torus hit comes from a quartic whose roots are good to ~1e-10 relative near tangency.
 TORUS_OFFSET_REL = 1e-7
-# CSG classifies a hit by probing each side of it this far (relative, as above): larger than
-# the hit error, so coincident faces of different operands are resolved consistently.
+# CSG tests whether a surface point lies on an operand (POV-Ray counts it as inside) by probing
+# this far to each side of it (relative, as above): larger than the hit error, so coincident
+# faces of different operands are found at every pixel.
 CSG_PROBE_REL = 1e-7
 # POV-Ray's SHADOW_TOLERANCE: occluders within this distance of the light are ignored. An
 # absolute length, right for scenes of unit size and larger (where whitted keeps it, so it

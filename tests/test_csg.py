@@ -79,12 +79,30 @@ CASES = {
 }
 
 
+def skin_crossings(org, d):
+    """Where a ray crosses the faces that the subtracted box of CASES["coincident"] shares
+    with the first box (y = 0, y = 1, z = 0, z = 1 over 0.5 <= x <= 1): POV-Ray's rule keeps a
+    skin there (the subtracted face lies on the first box, which holds its own surface)."""
+    ts = []
+    for axis, other in ((1, 2), (2, 1)):
+        for c in (0.0, 1.0):
+            if abs(d[axis]) > 1e-12:
+                t = (c - org[axis]) / d[axis]
+                p = org + t * d
+                if t > 0 and 0.5 < p[0] < 1.0 and 0.0 < p[other] < 1.0:
+                    ts.append(t)
+    return sorted(ts)
+
+
 @pytest.mark.parametrize("name", list(CASES))
 def test_intervals_agree_with_point_classification(name):
+    """Every kept hit is a boundary of the tree's point classification, and each interval
+    between hits is all inside or all outside; the coincident case's skins are the kept hits
+    on the shared faces, exactly where the ray crosses them."""
     o = CASES[name]
     S = pack(scene([o]))
     rng = random.Random(1234)
-    n_hits = 0
+    n_hits = n_skins = 0
     for _ in range(150):
         org = np.array([rng.uniform(-3, 3) for _ in range(3)])
         tgt = np.array([rng.uniform(-1, 1) for _ in range(3)])
@@ -95,6 +113,12 @@ def test_intervals_agree_with_point_classification(name):
         ts = kept_hits(S, tuple(org), tuple(d))
         if any(b - a < 1e-6 for a, b in zip(ts, ts[1:])):
             continue  # an edge or vertex graze: two coincident hits
+        if name == "coincident":
+            skins = skin_crossings(org, d)
+            on = [t for t in ts if min((abs(t - u) for u in skins), default=1.0) < 1e-9]
+            assert len(on) == len(skins), (org, d, ts, skins)
+            ts = [t for t in ts if t not in on]
+            n_skins += len(on)
         bounds = [0.0] + ts + [ts[-1] + 10.0 if ts else 10.0]
         states = []
         for a, b in zip(bounds, bounds[1:]):
@@ -108,6 +132,7 @@ def test_intervals_agree_with_point_classification(name):
             assert s0 != s1, (name, org, d, ts, states)  # every kept hit is a boundary
         n_hits += len(ts)
     assert n_hits > 50
+    assert n_skins > 20 or name != "coincident"
 
 
 W_, H_ = 48, 36

@@ -9,7 +9,7 @@ from renderer.config import CSG_PROBE_REL
 from renderer.pack import (FLAG_INVERSE, I_KIND, I_NODE, N_END, N_FLAGS, N_OP, N_PARENT, N_PRIM,
                            OP_DIFFERENCE, OP_INTERSECTION, OP_LEAF, OP_MERGE, X_SCALE)
 from renderer.stats import C_HITS, C_TESTS
-from renderer.vec import dot, madd, max_abs
+from renderer.vec import madd, max_abs
 
 from .flags import internal
 from .primitives import prim_hits, prim_inside, prim_normals
@@ -19,13 +19,17 @@ INF = math.inf
 
 
 @internal
-def node_inside(S, k, P, val):
-    """Inside test of the CSG subtree at node k (with inverse flags), bottom-up over its
-    pre-order range; `val` is scratch indexed by node."""
+def node_inside(S, k, P, n, h, val):
+    """Inside test of the CSG subtree at node k (with inverse flags) at a point P of a
+    surface with normal n, bottom-up over its pre-order range; `val` is scratch indexed by
+    node. As in POV-Ray, a primitive's inside is closed (its surface counts as inside it, and
+    so as outside its inverse): P is inside a primitive if a point h to either side of P
+    along n is."""
     for j in range(S.node_i[k, N_END] - 1, k - 1, -1):
         op = S.node_i[j, N_OP]
         if op == OP_LEAF:
-            v = prim_inside(S, S.node_i[j, N_PRIM], P)
+            prim = S.node_i[j, N_PRIM]
+            v = prim_inside(S, prim, madd(P, n, h)) or prim_inside(S, prim, madd(P, n, -h))
         else:
             c = j + 1
             first = True
@@ -48,40 +52,29 @@ def node_inside(S, k, P, val):
 
 @internal
 def csg_keep(S, root, prim, o, d, t, val):
-    """POV-Ray's CSG rule for one operand hit, robust on coincident faces: the other operands
-    are classified at a point probed just off the surface, on the side that matters."""
+    """POV-Ray's CSG rule for one operand hit, with its boundary rule: a merge keeps the hit
+    if no other operand holds it, an intersection if all others do, a difference if the first
+    does and no subtracted one does, where a surface point is held by a primitive it lies on
+    (node_inside). So a face of a subtracted operand that lies on a face of the first stays
+    as a skin, as in POV-Ray, and coincident faces are decided the same way at every pixel."""
     P = madd(o, d, t)
-    ng, _ = prim_normals(S, prim, P)
-    probe = CSG_PROBE_REL * (1.0 + max(max_abs(P), S.prim_f[prim, X_SCALE]))
+    n, _ = prim_normals(S, prim, P)
+    h = CSG_PROBE_REL * (1.0 + max(max_abs(P), S.prim_f[prim, X_SCALE]))
     child = S.prim_i[prim, I_NODE]
-    s = -1.0 if dot(ng, d) > 0.0 else 1.0  # side (along d) where the operand is inside
-    if S.node_i[child, N_FLAGS] & FLAG_INVERSE:
-        s = -s
     while child != root:
         node = S.node_i[child, N_PARENT]
         op = S.node_i[node, N_OP]
-        if op == OP_MERGE:
-            q = madd(P, d, -s * probe)  # just outside this operand: nobody else may be there
-            k = node + 1
-            while k < S.node_i[node, N_END]:
-                if k != child and node_inside(S, k, q, val):
-                    return False
-                k = S.node_i[k, N_END]
-        elif op == OP_INTERSECTION or op == OP_DIFFERENCE:
-            if op == OP_DIFFERENCE and child != node + 1:
-                s = -s  # a subtracted operand bounds the result with its outside
-            q = madd(P, d, s * probe)
+        if op == OP_MERGE or op == OP_INTERSECTION or op == OP_DIFFERENCE:
             k = node + 1
             while k < S.node_i[node, N_END]:
                 if k != child:
-                    inside = node_inside(S, k, q, val)
-                    if op == OP_DIFFERENCE and k != node + 1:
-                        inside = not inside
-                    if not inside:
-                        return False
+                    inside = node_inside(S, k, P, n, h, val)
+                    if op == OP_MERGE:
+                        if inside:
+                            return False
+                    elif inside != (op == OP_INTERSECTION or k == node + 1):
+                        return False  # a subtracted operand must not hold it, the others must
                 k = S.node_i[k, N_END]
-        if S.node_i[node, N_FLAGS] & FLAG_INVERSE:
-            s = -s
         child = node
     return True
 
