@@ -686,9 +686,11 @@ OBJECT_PARAMS = {
     "triangle": [("corners", "V3")],
     "smooth_triangle": [("corners", "V3"), ("normals", "V3")],
     "mesh": [("vertices", "VL"), ("faces", "FL"), ("normals", "VL"), ("file", "S")],
+    "prism": [("height1", "N"), ("height2", "N"), ("points", "PL"), ("conic_sweep", "F"),
+              ("open", "F")],
 }
 REQUIRED = {"sphere": 2, "plane": 1, "box": 2, "cylinder": 3, "cone": 4, "disc": 3,
-            "torus": 2, "triangle": 1, "smooth_triangle": 2, "mesh": 2}
+            "torus": 2, "triangle": 1, "smooth_triangle": 2, "mesh": 2, "prism": 3}
 CSG_OPS = ["group", "union", "intersection", "difference", "merge"]
 SETTINGS_ITEMS = [("image", "I2"), ("width", "I"), ("height", "I"), ("antialias", "AA"),
                   ("max_trace_level", "I"), ("adc_bailout", "N"), ("background", "C"),
@@ -880,6 +882,14 @@ class SceneGen:
         if code == "VL":
             n = rng.choice([0, 1, 3, 4, 8, 30])
             return "{ " + ", ".join(self.vector(depth) for _ in range(n)) + " }"
+        if code == "PL":  # prism points: mostly closed outlines of <x, z>
+            n = rng.choice([0, 2, 3, 4, 7, 12])
+            pts = [f"<{self.number()}, {self.number()}>" for _ in range(n)]
+            if pts and rng.random() > self.hostility:
+                pts.append(pts[0])
+            if rng.random() < self.hostility:
+                pts.append(self.vector(depth))
+            return "{ " + ", ".join(pts) + " }"
         if code == "FL":
             n = rng.choice([0, 1, 2, 5, 20])
             hi = rng.choice([3, 4, 8, 30])

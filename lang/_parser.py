@@ -168,7 +168,7 @@ def parse_syntax(text: str, filename: str) -> list[Stmt]:
 
 _STATEMENT_WORDS = frozenset(
     "include let settings camera light material object use sphere plane box cylinder cone "
-    "disc torus triangle smooth_triangle mesh group union intersection difference merge".split())
+    "disc torus triangle smooth_triangle mesh prism group union intersection difference merge".split())
 
 
 def _offset_of(e: UnexpectedInput, text: str) -> int:
@@ -388,6 +388,15 @@ _POV_WORDS = {
               "example 'pigment rgbf <1, 1, 1, 0.5>'",
     "transmit": "'transmit' is part of a colour in whitted: write 'rgbt <r, g, b, t>', for "
                 "example 'pigment rgbt <1, 1, 1, 0.5>'",
+    "linear_sweep": "whitted's prism is POV-Ray's linear_sweep linear_spline, which it needs "
+                    "no word for: 'prism { height1 0 height2 1 points { <x, z>, ... } }' "
+                    "(conic_sweep for the conic one)",
+    "linear_spline": "whitted's prism is POV-Ray's linear_sweep linear_spline, which it needs "
+                     "no word for: 'prism { height1 0 height2 1 points { <x, z>, ... } }' "
+                     "(conic_sweep for the conic one)",
+    **{w: f"whitted's prism has straight edges only (POV-Ray's linear_spline): "
+          f"'{w}' is not supported; give the outline as points" for w in
+       ("quadratic_spline", "cubic_spline", "bezier_spline")},
     "global_settings": "POV-Ray's 'global_settings' is 'settings { ... }' in whitted "
                        "(max_trace_level, adc_bailout, ambient_light; also image, antialias "
                        "and background)",
@@ -456,7 +465,7 @@ def _pov_character(text: str, at: int) -> str | None:
 # `#word arg = value`: the directive, its argument (a name, a path), and what follows '='.
 _DIRECTIVE = re.compile(r"#[ \t]*([A-Za-z_]\w*)[ \t]*([^\s;=]*)[ \t]*(=?)[ \t]*([A-Za-z_]\w*)?")
 _OBJECT_WORDS = frozenset(
-    "sphere plane box cylinder cone disc torus triangle smooth_triangle mesh group union "
+    "sphere plane box cylinder cone disc torus triangle smooth_triangle mesh prism group union "
     "intersection difference merge".split())
 
 
@@ -562,7 +571,7 @@ _PARAM_RULES = frozenset(
     ("settings_item antialias_item camera_item light_item gradient_item image_map_item "
      "finish_item reflection_item interior_item flag sphere_item plane_item box_item "
      "cylinder_item cone_item disc_item torus_item triangle_item smooth_triangle_item "
-     "mesh_item").split())
+     "mesh_item prism_item").split())
 
 
 def _shape(f, data, children, meta):
@@ -650,6 +659,7 @@ class _ToSyntax(lark.Transformer):
     triangle = _block("triangle")
     smooth_triangle = _block("smooth_triangle")
     mesh = _block("mesh")
+    prism = _block("prism")
     del _block
 
     def light(self, meta, children):
@@ -717,7 +727,7 @@ class _ToSyntax(lark.Transformer):
     settings_item = antialias_item = camera_item = light_item = gradient_item = _param
     image_map_item = finish_item = reflection_item = interior_item = flag = _param
     sphere_item = plane_item = box_item = cylinder_item = cone_item = disc_item = _param
-    torus_item = triangle_item = smooth_triangle_item = mesh_item = _param
+    torus_item = triangle_item = smooth_triangle_item = mesh_item = prism_item = _param
 
     # expressions
     def number(self, meta, children):

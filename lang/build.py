@@ -22,6 +22,7 @@ from lang.ir import (Antialias, Box, Camera, Checker, Color, Cone, Csg, Cylinder
                      Finish, Gradient, ImageMap, Interior, Light, Material, Matrix, Mesh,
                      Object, Plane, Pos, Reflection, Rotate, Scale, Scene, Settings,
                      SmoothTriangle, Solid, Sphere, Torus, Translate, Triangle)
+from lang.ir import PRISM_SAME_POINT, Prism
 from lang.orient import face_camera
 from lang.syntax import Block, Expr, Param, Stmt
 from lang.transform import LOG_MAX_SCALE, LOG_MIN_SCALE, describe_factor, log_add, log_bounds
@@ -31,7 +32,7 @@ from lang.transform import LOG_MAX_SCALE, LOG_MIN_SCALE, describe_factor, log_ad
 DEGENERATE_REL = 1e-12
 
 SHAPE_KINDS = ("sphere", "plane", "box", "cylinder", "cone", "disc", "torus", "triangle",
-               "smooth_triangle", "mesh")
+               "smooth_triangle", "mesh", "prism")
 CSG_KINDS = ("group", "union", "intersection", "difference", "merge")
 OBJECT_KINDS = SHAPE_KINDS + CSG_KINDS + ("use",)
 TRANSFORMS = ("translate", "rotate", "scale", "matrix")
@@ -1160,6 +1161,45 @@ class _Builder:
             if len(normals) != len(verts):
                 self.fail(ps["normals"].pos, f"a mesh needs one normal per vertex: {len(verts)} vertices, {len(normals)} normals")
         return Mesh(verts, tuple(faces), () if flat else normals, flat=flat, pos=b.pos)
+
+    def shape_prism(self, b: Block) -> Prism:
+        ps = self.params(b, ("height1", "height2", "points", "conic_sweep", "open"))
+        self.require(b, ps, ("height1", "height2", "points"))
+        h1, h2 = self.number(ps["height1"]), self.number(ps["height2"])
+        if h1 == h2:
+            self.fail(ps["height2"].pos, f"prism has zero height: 'height1' equals 'height2' ({_num(h1)})")
+        points = []
+        for e in ps["points"].args:
+            v = self.eval(e)
+            if not isinstance(v, Vector) or len(v.v) != 2:
+                got = f"{len(v.v)} numbers" if isinstance(v, Vector) else type_name(v)
+                self.fail(e.pos, f"a prism point is a vector <x, z> of two numbers, got {got}")
+            points.append(v.v)
+        if len(points) < 3:
+            self.fail(ps["points"].pos, f"a prism needs at least three points, got {len(points)}")
+        first, closed, i = points[0], False, 1
+        while i < len(points):  # POV-Ray's reading: a point equal to the outline's first closes it
+            closed = False
+            if (abs(points[i][0] - first[0]) < PRISM_SAME_POINT
+                    and abs(points[i][1] - first[1]) < PRISM_SAME_POINT):
+                i += 1
+                if i < len(points):
+                    first = points[i]
+                closed = True
+            i += 1
+        if not closed:
+            self.fail(ps["points"].args[-1].pos,
+                      f"the prism's outline is not closed: end it with its first point "
+                      f"<{_num(first[0])}, {_num(first[1])}> again")
+        p0 = points[0]
+        far = max(points, key=lambda p: math.hypot(p[0] - p0[0], p[1] - p0[1]))
+        u = (far[0] - p0[0], far[1] - p0[1])
+        if all(abs(u[0] * (p[1] - p0[1]) - u[1] * (p[0] - p0[0]))
+               <= DEGENERATE_REL * math.hypot(*u) * max(math.hypot(*u), 1e-300) for p in points):
+            self.fail(ps["points"].pos, "degenerate prism: its points are collinear")
+        conic = self.flag(ps["conic_sweep"]) if "conic_sweep" in ps else False
+        return Prism(min(h1, h2), max(h1, h2), tuple(points), conic,
+                     self.flag(ps["open"]) if "open" in ps else False, pos=b.pos)
 
     # ------------------------------------------------------------------ transforms
     def transform(self, p: Param):

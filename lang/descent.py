@@ -60,7 +60,7 @@ _COLOR_KW = frozenset(("rgb", "rgbf", "rgbt", "rgbft"))
 _BOOL = {"true": True, "on": True, "false": False, "off": False}
 _TRANSFORMS = frozenset(("translate", "rotate", "scale", "matrix"))
 _SHAPES = frozenset(("sphere", "plane", "box", "cylinder", "cone", "disc", "torus", "triangle",
-                     "smooth_triangle", "mesh"))
+                     "smooth_triangle", "mesh", "prism"))
 _CSG = frozenset(("group", "union", "intersection", "difference", "merge"))
 _LIGHT_KINDS = frozenset(("point", "spot", "parallel", "area"))
 
@@ -92,6 +92,7 @@ _PARAMS = {
     "smooth_triangle": {"corners": E3, "normals": E3},
     "mesh": {"vertices": "list", "faces": "list", "normals": "list", "file": "string",
              "flat": B},
+    "prism": {"height1": E, "height2": E, "points": "list", "conic_sweep": B, "open": B},
     "flag": {"inverse": B, "no_shadow": B},
 }
 for _kind in _CSG:

@@ -7,7 +7,7 @@ from lang.ir import (Checker, Csg, Gradient, ImageMap, Material, Mesh, Scene, So
 
 # Every feature name the language can report, grouped for `whitted check`.
 PRIMITIVE_FEATURES = ("sphere", "plane", "box", "cylinder", "cone", "disc", "torus",
-                      "triangle", "smooth_triangle", "mesh", "mesh_file")
+                      "triangle", "smooth_triangle", "mesh", "mesh_file", "prism")
 LIGHT_FEATURES = ("light_point", "light_spot", "light_parallel", "light_area",
                   "area_jitter", "shadowless", "light_fade")
 SHADING_FEATURES = ("emission", "phong", "specular", "metallic", "brilliance",

@@ -4,7 +4,7 @@ with exact float text, so parsing the output gives an equal IR."""
 from __future__ import annotations
 
 from lang.ir import (Box, Checker, Color, Cone, Csg, Cylinder, Disc, Gradient, ImageMap,
-                     Material, Matrix, Mesh, Object, Plane, Rotate, Scale, Scene, Solid,
+                     Material, Matrix, Mesh, Object, Plane, Prism, Rotate, Scale, Scene, Solid,
                      SmoothTriangle, Sphere, Torus, Translate, Triangle, shape_kind)
 
 INDENT = "  "
@@ -180,6 +180,10 @@ def _shape_params(shape) -> list[str]:
     if isinstance(shape, SmoothTriangle):
         return [f"corners {vec(shape.a)}, {vec(shape.b)}, {vec(shape.c)}",
                 f"normals {vec(shape.na)}, {vec(shape.nb)}, {vec(shape.nc)}"]
+    if isinstance(shape, Prism):
+        return ([f"height1 {num(shape.height1)}", f"height2 {num(shape.height2)}",
+                 "points { " + ", ".join(vec(p) for p in shape.points) + " }"]
+                + (["conic_sweep"] if shape.conic else []) + (["open"] if shape.open else []))
     assert isinstance(shape, Mesh)
     flat = ["flat"] if shape.flat else []
     if shape.file is not None:

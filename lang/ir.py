@@ -264,6 +264,46 @@ class Mesh:
     pos: Pos = _pos()
 
 
+@dataclass(frozen=True, slots=True)
+class Prism:
+    """POV-Ray's prism with straight edges (linear_spline): an outline of <x, z> points swept
+    along y from height1 to height2 (height1 < height2), or with `conic` scaled by y on the
+    way (conic_sweep: the outline at height y is the points times y). The points are one or
+    more closed sub-outlines, each ending with its first point again; inside is decided by
+    the even-odd rule over all their edges (`prism_edges`), so an outline within another is a
+    hole. `open`: no caps."""
+
+    height1: float
+    height2: float
+    points: tuple[tuple[float, float], ...]
+    conic: bool = False
+    open: bool = False
+    pos: Pos = _pos()
+
+
+# Two prism points within this of each other are the same point when an outline's closing is
+# looked for: POV-Ray's own test (EPSILON in its Parse_Prism), kept absolute so that both
+# renderers read the same outlines from the same numbers.
+PRISM_SAME_POINT = 1e-10
+
+
+def prism_edges(points) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+    """The edges of a prism's outlines as POV-Ray reads them (Compute_Prism): each point to
+    the next, except from a point that closes its sub-outline to the next one's start."""
+    edges = []
+    first = points[0]
+    i = 0
+    while i < len(points) - 1:
+        a, b = points[i], points[i + 1]
+        edges.append((a, b))
+        if abs(b[0] - first[0]) < PRISM_SAME_POINT and abs(b[1] - first[1]) < PRISM_SAME_POINT:
+            i += 1  # b closes this outline: the next one starts after it
+            if i + 1 < len(points):
+                first = points[i + 1]
+        i += 1
+    return edges
+
+
 CSG_OPS = ("group", "union", "intersection", "difference", "merge")
 
 
@@ -277,10 +317,11 @@ class Csg:
     pos: Pos = _pos()
 
 
-Shape = Union[Sphere, Plane, Box, Cylinder, Cone, Disc, Torus, Triangle, SmoothTriangle, Mesh, Csg]
+Shape = Union[Sphere, Plane, Box, Cylinder, Cone, Disc, Torus, Triangle, SmoothTriangle, Mesh, Prism,
+              Csg]
 
 PRIMITIVE_KINDS = ("sphere", "plane", "box", "cylinder", "cone", "disc", "torus",
-                   "triangle", "smooth_triangle", "mesh")
+                   "triangle", "smooth_triangle", "mesh", "prism")
 
 
 def shape_kind(shape: Shape) -> str:
@@ -292,7 +333,7 @@ def shape_kind(shape: Shape) -> str:
 
 _KIND_OF = {Sphere: "sphere", Plane: "plane", Box: "box", Cylinder: "cylinder", Cone: "cone",
             Disc: "disc", Torus: "torus", Triangle: "triangle",
-            SmoothTriangle: "smooth_triangle", Mesh: "mesh"}
+            SmoothTriangle: "smooth_triangle", Mesh: "mesh", Prism: "prism"}
 
 
 @dataclass(frozen=True, slots=True)

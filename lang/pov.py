@@ -24,7 +24,7 @@ from lang.defaults import CAMERA_LOOK_AT, CAMERA_UP, MATERIAL
 from lang.errors import Diagnostic, SceneError
 from lang.imagesize import image_size
 from lang.ir import (Box, Camera, Checker, Color, Cone, Csg, Cylinder, Disc, Finish, Gradient,
-                     ImageMap, Interior, Light, Material, Matrix, Mesh, Object, Pigment, Plane,
+                     ImageMap, Interior, Light, Material, Matrix, Mesh, Object, Pigment, Plane, Prism,
                      Pos, Rotate, Scale, Scene, SmoothTriangle, Solid, Sphere, Torus,
                      Translate, Triangle)
 
@@ -497,6 +497,13 @@ class _Writer:
                                        f"{vec(s.c)}, {vec(s.nc)}"]
         if isinstance(s, Mesh):
             return "mesh2", self.mesh(s)
+        if isinstance(s, Prism):
+            sweep = "conic_sweep" if s.conic else "linear_sweep"
+            pts = [vec(p) for p in s.points]
+            rows = [", ".join(pts[k:k + 8]) for k in range(0, len(pts), 8)]
+            return "prism", ([f"{sweep} linear_spline {num(s.height1)}, {num(s.height2)}, "
+                              f"{len(pts)},"] + [r + "," for r in rows[:-1]] + rows[-1:]
+                             + (["open"] if s.open else []))
         if isinstance(s, Csg):
             op = "union" if s.op == "group" else s.op
             body = ["// group: a union"] if s.op == "group" else []

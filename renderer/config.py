@@ -61,6 +61,10 @@ TORUS_OFFSET_REL = 1e-7
 # this far to each side of it (relative, as above): larger than the hit error, so coincident
 # faces of different operands are found at every pixel.
 CSG_PROBE_REL = 1e-7
+# A prism piece's faces are tested this far (relative to its size) past their edges, so that a
+# ray through an edge that two faces share meets at least one (more than a hit point's
+# rounding, far less than CSG_PROBE_REL, which must see past the slack).
+PRISM_EDGE_REL = 1e-9
 # POV-Ray's SHADOW_TOLERANCE: occluders within this distance of the light are ignored. An
 # absolute length, right for scenes of unit size and larger (where whitted keeps it, so it
 # renders as POV-Ray does); a smaller scene gets it scaled by its size (pack.scene_scale), or

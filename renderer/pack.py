@@ -27,11 +27,12 @@ from renderer import bvh
 from renderer.config import (EPSILON, MAX_DISTANCE, MAX_DISTANCE_SCENE, MAX_INTERIORS,
                              SHADOW_TOLERANCE)
 from renderer.shapes import BY_IR, CODE, K_PLANE, K_SPHERE, SHAPES
-from renderer.shapes import sphere
+from renderer.shapes import prism, sphere
 from renderer.shapes.frames import EYE
 
-# CSG node operations.
-OP_UNION, OP_MERGE, OP_INTERSECTION, OP_DIFFERENCE, OP_LEAF = range(5)
+# CSG node operations. OP_XOR (inside: an odd number of children inside) holds the pieces
+# of a shape packed as several (a prism: renderer/shapes/prism.py).
+OP_UNION, OP_MERGE, OP_INTERSECTION, OP_DIFFERENCE, OP_LEAF, OP_XOR = range(6)
 _OPS = {"group": OP_UNION, "union": OP_UNION, "merge": OP_MERGE,
         "intersection": OP_INTERSECTION, "difference": OP_DIFFERENCE}
 # Pigment node kinds.
@@ -316,6 +317,16 @@ class _Packer:
             if parent_node is None:
                 self.add_item(ITEM_CSG, node, flags)
             return
+        if isinstance(shape, ir.Prism):
+            node = self.new_node(OP_XOR, flags | inv, parent_node)
+            params, los, his = prism.parts(shape)
+            for k in range(len(params)):
+                self.leaf_row(CODE["prism"], params[k], EYE4, los[k], his[k], m, mat, owner,
+                              node, top, flags, shape.pos)
+            self.nodes[node]["end"] = len(self.nodes)
+            if parent_node is None:
+                self.add_item(ITEM_CSG, node, flags)
+            return
         if isinstance(shape, ir.Mesh):
             node = None
             if parent_node is not None:  # a mesh in CSG is a union of its triangles
@@ -341,6 +352,12 @@ class _Packer:
 
     def leaf(self, shape, m, mat, owner, parent_node, top, flags):
         kind, params, local_m, lo, hi = _primitive(shape)
+        self.leaf_row(kind, params, local_m, lo, hi, m, mat, owner, parent_node, top, flags,
+                      shape.pos)
+
+    def leaf_row(self, kind, params, local_m, lo, hi, m, mat, owner, parent_node, top, flags,
+                 pos):
+        """A primitive from its packed parameters, frame and canonical bounds."""
         full = m if local_m is EYE4 else local_m if m is EYE4 else m @ local_m
         if hasattr(SHAPES[kind], "bake"):  # the transform goes into the parameters
             params, lo, hi = SHAPES[kind].bake(params, full)
@@ -350,7 +367,7 @@ class _Packer:
         if lo is not None and not identity:
             lo, hi = _world_bounds(full, lo, hi)
         if not identity and np.linalg.det(full[:3, :3]) == 0.0:
-            raise error_at(shape.pos, "singular transform (a scale of zero?)")
+            raise error_at(pos, "singular transform (a scale of zero?)")
         prim = dict(kind=kind, p=params, hasx=0 if identity else 1,
                     ofw=EYE_ROWS if identity else _rows(np.linalg.inv(full)),
                     wfo=EYE_ROWS if identity else _rows(full), mat=mat,
@@ -634,6 +651,8 @@ def _inside_node(pk: _Packer, n, p) -> bool:
             v = all(vals)
         elif op == OP_DIFFERENCE:
             v = vals[0] and not any(vals[1:])
+        elif op == OP_XOR:
+            v = sum(vals) % 2 == 1
         else:
             v = any(vals)
     return v != bool(nd["flags"] & FLAG_INVERSE)

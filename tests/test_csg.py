@@ -4,6 +4,7 @@ coincident faces make no speckles."""
 
 from __future__ import annotations
 
+import math
 import random
 
 import numpy as np
@@ -46,8 +47,14 @@ def kept_hits(S, o, d):
     cnt = np.zeros(N_COUNTERS, np.int64)
     root = S.item_i[0, 1]
     nh = K.csg_hits(S, root, o, d, 0.0, 1e9, W, cnt)
-    return [float(W[2][k]) for k in range(nh) if K.csg_keep(S, root, int(W[3][k]), o, d,
-                                                           float(W[2][k]), W[4])]
+    return [float(W[2][k]) for k in range(nh) if K.csg_keep(S, root, W[2], W[3], W[4], nh, k, o, d)]
+
+
+FRAME = ((-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0),
+         (-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5), (-0.5, -0.5))
+STAR = ((0.0, 1.0), (0.25, 0.3), (0.95, 0.3), (0.4, -0.1), (0.6, -0.8), (0.0, -0.35),
+        (-0.6, -0.8), (-0.4, -0.1), (-0.95, 0.3), (-0.25, 0.3), (0.0, 1.0))
+HEXAGON = tuple((math.cos(k * math.pi / 3), math.sin(k * math.pi / 3)) for k in range(7))
 
 
 def sph(c, r, **kw):
@@ -76,6 +83,16 @@ CASES = {
         obj(ir.Disc((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), 5.0))))),
     "coincident": obj(ir.Csg("difference", (box((0, 0, 0), (1, 1, 1)),
                                             box((0.5, 0, 0), (1.5, 1, 1))))),
+    # Prisms are parity trees of pieces (renderer/shapes/prism.py): a frame (an outline with
+    # a hole), a concave star turned and scaled, conic sweeps above and across y = 0, and
+    # a prism minus a cylinder.
+    "prism_frame": obj(ir.Prism(-0.5, 0.7, FRAME)),
+    "prism_star": obj(ir.Prism(0.0, 1.0, STAR), transforms=(
+        ir.Rotate((30.0, 20.0, 0.0)), ir.Scale((1.3, 0.8, 1.1)))),
+    "prism_conic": obj(ir.Prism(0.4, 1.2, STAR, conic=True)),
+    "prism_conic_apex": obj(ir.Prism(-0.8, 0.6, FRAME, conic=True)),
+    "prism_nut": obj(ir.Csg("difference", (obj(ir.Prism(-0.3, 0.3, HEXAGON)),
+                                           obj(ir.Cylinder((0, -1, 0), (0, 1, 0), 0.45))))),
 }
 
 

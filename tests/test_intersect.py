@@ -234,7 +234,29 @@ def reference_inside(shape, x):
     if isinstance(shape, ir.Plane):
         n = np.array(shape.normal) / np.linalg.norm(shape.normal)
         return float(np.dot(n, x)) < shape.offset
+    if isinstance(shape, ir.Prism):
+        return prism_inside(shape, x)
     return False
+
+
+def prism_inside(shape: ir.Prism, x) -> bool:
+    """POV-Ray's Prism::Inside in plain Python: between the heights, and the (x, z) point
+    (divided by y for a conic sweep) inside the outline by counting the edges crossed by a
+    ray towards +x (the even-odd rule), edges read from the points as POV-Ray reads them."""
+    y = x[1]
+    if not shape.height1 < y < shape.height2:
+        return False
+    u, v = x[0], x[2]
+    if shape.conic:
+        if y == 0.0:
+            return False
+        u, v = u / y, v / y
+    crossings = 0
+    for (ax, az), (bx, bz) in ir.prism_edges(shape.points):
+        if (az > v) != (bz > v):
+            if ax + (v - az) * (bx - ax) / (bz - az) > u:
+                crossings += 1
+    return crossings % 2 == 1
 
 
 def reference_normal(shape, x):

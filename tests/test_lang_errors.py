@@ -119,7 +119,7 @@ CASES = [
     ('let a = rgbf <1,2,3>',
      1, 9, "'rgbf' needs 4 components, got 3"),
     ('interior { ior 0 }',
-     1, 1, "unexpected 'interior' at the top level; expected a statement: box, camera, cone, cylinder, difference, disc, group, include, intersection, let, light, material, merge, mesh, object, plane, settings, smooth_triangle, sphere, torus, triangle, union, use"),
+     1, 1, "unexpected 'interior' at the top level; expected a statement: box, camera, cone, cylinder, difference, disc, group, include, intersection, let, light, material, merge, mesh, object, plane, prism, settings, smooth_triangle, sphere, torus, triangle, union, use"),
     (NESTED,
      1, 109, 'nesting deeper than 100 levels'),
     ('sphere { center 0 radius 1 translate }',

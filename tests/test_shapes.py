@@ -24,6 +24,8 @@ def test_every_ir_primitive_has_exactly_one_module():
 @pytest.mark.parametrize("shape", shapes.SHAPES, ids=lambda s: s.NAME)
 def test_each_module_holds_its_whole_kind(shape):
     for hook in HOOKS:
+        if hook == "pack" and hasattr(shape, "parts"):
+            hook = "parts"  # packed as pieces (a prism)
         assert callable(getattr(shape, hook)), (shape.NAME, hook)
     assert shape.NAME == shape.__name__.rsplit(".", 1)[1]
 

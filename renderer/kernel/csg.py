@@ -7,29 +7,56 @@ import math
 
 from renderer.config import CSG_PROBE_REL
 from renderer.pack import (FLAG_INVERSE, I_KIND, I_NODE, N_END, N_FLAGS, N_OP, N_PARENT, N_PRIM,
-                           OP_DIFFERENCE, OP_INTERSECTION, OP_LEAF, OP_MERGE, X_SCALE)
+                           OP_DIFFERENCE, OP_INTERSECTION, OP_LEAF, OP_MERGE, OP_XOR, X_SCALE)
 from renderer.stats import C_HITS, C_TESTS
 from renderer.vec import madd, max_abs
 
-from .flags import internal
-from .primitives import prim_hits, prim_inside, prim_normals
+from .flags import F_PRISM, internal
+from .primitives import (prim_hits, prim_hits_object, prim_inside, prim_inside_object,
+                         ray_to_object, to_object)
 from .scratch import W_HIT_PRIM, W_HIT_T, W_NODE_VAL
 
 INF = math.inf
 
 
+# The rules below need the inside of an operand at a surface point P, where POV-Ray counts
+# a primitive's surface as inside it (and so as outside its inverse). An operand holds P if
+# it holds a point h after P along the ray, or one h before it. The two differ only where a
+# surface of the operand passes between them, and then it has a hit within h of P's in the
+# tree's sorted hit list (`window`): only then is the second point tested.
+
+
 @internal
-def node_inside(S, k, P, n, h, val):
-    """Inside test of the CSG subtree at node k (with inverse flags) at a point P of a
-    surface with normal n, bottom-up over its pre-order range; `val` is scratch indexed by
-    node. As in POV-Ray, a primitive's inside is closed (its surface counts as inside it, and
-    so as outside its inverse): P is inside a primitive if a point h to either side of P
-    along n is."""
+def window(hit_t, nh, k, h):
+    """The range [lo, hi] of the sorted hits within 2h of hit k (k among them)."""
+    t = hit_t[k]
+    lo, hi = k, k
+    while lo > 0 and hit_t[lo - 1] >= t - 2.0 * h:
+        lo -= 1
+    while hi + 1 < nh and hit_t[hi + 1] <= t + 2.0 * h:
+        hi += 1
+    return lo, hi
+
+
+@internal
+def node_inside(S, k, q, val):
+    """Inside test of the CSG subtree at node k (with inverse flags) at the point q,
+    bottom-up over its pre-order range; `val` is scratch indexed by node. A parity node (a
+    prism's pieces) is inside where an odd number of its leaves is."""
     for j in range(S.node_i[k, N_END] - 1, k - 1, -1):
         op = S.node_i[j, N_OP]
         if op == OP_LEAF:
-            prim = S.node_i[j, N_PRIM]
-            v = prim_inside(S, prim, madd(P, n, h)) or prim_inside(S, prim, madd(P, n, -h))
+            if F_PRISM and j > k and S.node_i[S.node_i[j, N_PARENT], N_OP] == OP_XOR:
+                continue  # its parity node tests it
+            v = prim_inside(S, S.node_i[j, N_PRIM], q)
+        elif F_PRISM and op == OP_XOR:
+            x = to_object(S, S.node_i[j + 1, N_PRIM], q)  # the leaves share one frame
+            v = False
+            c = j + 1
+            while c < S.node_i[j, N_END]:
+                if prim_inside_object(S, S.node_i[c, N_PRIM], x):
+                    v = not v
+                c += 1
         else:
             c = j + 1
             first = True
@@ -51,30 +78,67 @@ def node_inside(S, k, P, n, h, val):
 
 
 @internal
-def csg_keep(S, root, prim, o, d, t, val):
-    """POV-Ray's CSG rule for one operand hit, with its boundary rule: a merge keeps the hit
-    if no other operand holds it, an intersection if all others do, a difference if the first
-    does and no subtracted one does, where a surface point is held by a primitive it lies on
-    (node_inside). So a face of a subtracted operand that lies on a face of the first stays
-    as a skin, as in POV-Ray, and coincident faces are decided the same way at every pixel."""
+def parity_flips(S, hit_p, lo, hi, node, own, P, d, h):
+    """Whether the parity of parity node `node`'s leaves other than prim `own` differs h
+    before and h after P along d: only leaves with a hit in the window [lo, hi] can, each
+    counted once. The leaves share one frame (a prism's pieces): the points go into object
+    space once."""
+    first = S.node_i[node + 1, N_PRIM]
+    xa = to_object(S, first, madd(P, d, h))
+    xb = to_object(S, first, madd(P, d, -h))
+    flip = False
+    for m in range(lo, hi + 1):
+        q = hit_p[m]
+        if q == own or S.node_i[S.prim_i[q, I_NODE], N_PARENT] != node:
+            continue
+        seen = False
+        for m2 in range(lo, m):
+            if hit_p[m2] == q:
+                seen = True
+        if not seen and prim_inside_object(S, q, xa) != prim_inside_object(S, q, xb):
+            flip = not flip
+    return flip
+
+
+@internal
+def csg_keep(S, root, hit_t, hit_p, val, nh, k, o, d):
+    """POV-Ray's CSG rule for hit k of the tree's sorted hit list (csg_hits), with its
+    boundary rule: a merge keeps the hit if no other operand holds it, an intersection if all
+    others do, a difference if the first does and no subtracted one does, where an operand
+    holds a surface point it lies on (see above). So a face of a subtracted operand that lies
+    on a face of the first stays as a skin, as in POV-Ray, and coincident faces are decided
+    the same way at every pixel. A parity node keeps the hit where the other pieces' parity
+    is the same on both sides of it (so faces that two pieces share cancel)."""
+    prim, t = hit_p[k], hit_t[k]
     P = madd(o, d, t)
-    n, _ = prim_normals(S, prim, P)
     h = CSG_PROBE_REL * (1.0 + max(max_abs(P), S.prim_f[prim, X_SCALE]))
+    lo, hi = window(hit_t, nh, k, h)
+    after = madd(P, d, h)
+    before = madd(P, d, -h)
     child = S.prim_i[prim, I_NODE]
     while child != root:
         node = S.node_i[child, N_PARENT]
         op = S.node_i[node, N_OP]
-        if op == OP_MERGE or op == OP_INTERSECTION or op == OP_DIFFERENCE:
-            k = node + 1
-            while k < S.node_i[node, N_END]:
-                if k != child:
-                    inside = node_inside(S, k, P, n, h, val)
+        if F_PRISM and op == OP_XOR:
+            if lo < hi and parity_flips(S, hit_p, lo, hi, node, prim, P, d, h):
+                return False
+        elif op == OP_MERGE or op == OP_INTERSECTION or op == OP_DIFFERENCE:
+            kid = node + 1
+            while kid < S.node_i[node, N_END]:
+                if kid != child:
+                    inside = False
+                    for q in (after, before):  # (one call site: the compiler inlines it)
+                        if node_inside(S, kid, q, val):
+                            inside = True
+                            break
+                        if lo == hi:
+                            break  # no surface near P: one point decides
                     if op == OP_MERGE:
                         if inside:
                             return False
-                    elif inside != (op == OP_INTERSECTION or k == node + 1):
+                    elif inside != (op == OP_INTERSECTION or kid == node + 1):
                         return False  # a subtracted operand must not hold it, the others must
-                k = S.node_i[k, N_END]
+                kid = S.node_i[kid, N_END]
         child = node
     return True
 
@@ -85,11 +149,19 @@ def csg_hits(S, root, o, d, tmin, tmax, W, cnt):
     W's scratch (hit_t, hit_p)."""
     hit_t, hit_p = W[W_HIT_T], W[W_HIT_PRIM]
     nh = 0
+    shared, oo, dd = -1, o, d  # a parity node's leaves share one frame: the ray moved once
     for j in range(root, S.node_i[root, N_END]):
         prim = S.node_i[j, N_PRIM]
         if prim < 0:
             continue
-        n, t0, t1, t2, t3 = prim_hits(S, prim, o, d)
+        parent = S.node_i[j, N_PARENT]
+        if F_PRISM and j > root and S.node_i[parent, N_OP] == OP_XOR:
+            if parent != shared:
+                shared = parent
+                oo, dd = ray_to_object(S, prim, o, d)
+            n, t0, t1, t2, t3 = prim_hits_object(S, prim, oo, dd)
+        else:
+            n, t0, t1, t2, t3 = prim_hits(S, prim, o, d)
         cnt[C_TESTS + S.prim_i[prim, I_KIND]] += 1
         found = False
         for t in (t0, t1, t2, t3):
@@ -112,7 +184,8 @@ def csg_hits(S, root, o, d, tmin, tmax, W, cnt):
 @internal
 def csg_closest(S, root, o, d, tmin, tmax, W, cnt):
     nh = csg_hits(S, root, o, d, tmin, tmax, W, cnt)
+    hit_t, hit_p, val = W[W_HIT_T], W[W_HIT_PRIM], W[W_NODE_VAL]
     for k in range(nh):
-        if csg_keep(S, root, W[W_HIT_PRIM][k], o, d, W[W_HIT_T][k], W[W_NODE_VAL]):
-            return W[W_HIT_T][k], W[W_HIT_PRIM][k]
+        if csg_keep(S, root, hit_t, hit_p, val, nh, k, o, d):
+            return hit_t[k], hit_p[k]
     return INF, -1

@@ -13,6 +13,7 @@ from renderer.shapes import cone
 from renderer.shapes import cylinder
 from renderer.shapes import disc
 from renderer.shapes import plane
+from renderer.shapes import prism
 from renderer.shapes import smooth_triangle
 from renderer.shapes import sphere
 from renderer.shapes import torus
@@ -44,6 +45,8 @@ def object_hits(pf, kind, i, o, d):
         return triangle.hits(pf, i, o, d)
     if kind == 8:  # smooth_triangle
         return smooth_triangle.hits(pf, i, o, d)
+    if kind == 9:  # prism
+        return prism.hits(pf, i, o, d)
     return 0, INF, INF, INF, INF
 
 
@@ -68,6 +71,8 @@ def object_inside(pf, kind, i, x):
         return triangle.inside(pf, i, x)
     if kind == 8:  # smooth_triangle
         return smooth_triangle.inside(pf, i, x)
+    if kind == 9:  # prism
+        return prism.inside(pf, i, x)
     return False
 
 
@@ -100,6 +105,9 @@ def object_normals(pf, kind, i, x):
         return n, n
     if kind == 8:  # smooth_triangle
         return smooth_triangle.normal(pf, i, x), smooth_triangle.shading_normal(pf, i, x)
+    if kind == 9:  # prism
+        n = prism.normal(pf, i, x)
+        return n, n
     return (0.0, 0.0, 1.0), (0.0, 0.0, 1.0)
 
 

@@ -26,9 +26,35 @@ def prim_hits(S, i, o, d):
 
 
 @internal
+def prim_hits_object(S, i, o, d):
+    """prim_hits for a ray already in primitive i's object space."""
+    return object_hits(S.prim_f, S.prim_i[i, I_KIND], np.int64(i), o, d)
+
+
+@internal
+def ray_to_object(S, i, o, d):
+    """The world ray (o, d) in primitive i's object space."""
+    if F_TRANSFORM and S.prim_i[i, I_HASX]:
+        return xform_point(S.prim_f, i, X_OFW, o), xform_vector(S.prim_f, i, X_OFW, d)
+    return o, d
+
+
+@internal
 def prim_inside(S, i, P):
     """Is the world point P inside primitive i (before its inverse flag)?"""
     x = xform_point(S.prim_f, i, X_OFW, P) if (F_TRANSFORM and S.prim_i[i, I_HASX]) else P
+    return object_inside(S.prim_f, S.prim_i[i, I_KIND], np.int64(i), x)
+
+
+@internal
+def to_object(S, i, P):
+    """The world point P in primitive i's object space."""
+    return xform_point(S.prim_f, i, X_OFW, P) if (F_TRANSFORM and S.prim_i[i, I_HASX]) else P
+
+
+@internal
+def prim_inside_object(S, i, x):
+    """prim_inside for a point already in primitive i's object space."""
     return object_inside(S.prim_f, S.prim_i[i, I_KIND], np.int64(i), x)
 
 

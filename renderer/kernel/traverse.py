@@ -169,9 +169,10 @@ def item_filter(S, it, o, d, tmax, W, cnt):
     idx = S.item_i[it, 1]
     if F_CSG and S.item_i[it, 0] == ITEM_CSG:
         nh = csg_hits(S, idx, o, d, 0.0, tmax, W, cnt)
+        hit_t, hit_p, val = W[W_HIT_T], W[W_HIT_PRIM], W[W_NODE_VAL]
         for k in range(nh):
-            prim, t = W[W_HIT_PRIM][k], W[W_HIT_T][k]
-            if csg_keep(S, idx, prim, o, d, t, W[W_NODE_VAL]):
+            prim, t = hit_p[k], hit_t[k]
+            if csg_keep(S, idx, hit_t, hit_p, val, nh, k, o, d):
                 f = hadamard(f, crossing_filter(S, prim, o, d, t))
                 if max3(f) <= 0.0:
                     return (0.0, 0.0, 0.0)

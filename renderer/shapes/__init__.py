@@ -15,6 +15,9 @@ Each kind is a module of this package holding all of it:
     scale(p)            the coordinate magnitude of the primitive (ray offsets; default 0)
     OFFSET_REL          its relative ray offset (default config.OFFSET_REL)
     SOLID = False       it has no inside (triangles): `inside` is always False
+  and a kind packed as several pieces instead (prism) has, in place of `pack`:
+    parts(shape)        (parameters (n, 18), object-space bounds lo (n, 3), hi (n, 3)):
+                        pieces whose parity (pack.OP_XOR) is the shape
 
 A kind's code is its position in SHAPES (the packed `prim_i[:, I_KIND]` and the statistics
 order), and its feature flag is F_<NAME>. The kernel's dispatch over kinds
@@ -23,10 +26,10 @@ order), and its feature flag is F_<NAME>. The kernel's dispatch over kinds
 
 from __future__ import annotations
 
-from renderer.shapes import (box, cone, cylinder, disc, plane, smooth_triangle, sphere, torus,
-                             triangle)
+from renderer.shapes import (box, cone, cylinder, disc, plane, prism, smooth_triangle, sphere,
+                             torus, triangle)
 
-SHAPES = (sphere, plane, box, cylinder, cone, disc, torus, triangle, smooth_triangle)
+SHAPES = (sphere, plane, box, cylinder, cone, disc, torus, triangle, smooth_triangle, prism)
 
 KIND_NAMES = tuple(s.NAME for s in SHAPES)
 N_KINDS = len(SHAPES)
