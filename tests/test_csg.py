@@ -14,6 +14,7 @@ from lang import ir
 from lang.transform import compose
 from renderer.specialise import kernel_module
 from renderer import render
+from renderer.kernel.csg import NEAR
 from renderer.pack import max_csg_leaves, pack
 from renderer.stats import N_COUNTERS
 
@@ -42,12 +43,18 @@ def classify(o: ir.Object, p) -> bool:
     return v != o.inverse
 
 
+def kept(K, S, root, W, nh, k, o, d) -> bool:
+    """The kernel's decision on hit k of the sorted hit list, as its callers make it."""
+    r = K.csg_keep(S, root, W[2], W[3], W[4], nh, k, o, d)
+    return r == 1 or (r == NEAR and K.csg_keep_near(S, root, W[2], W[3], W[4], nh, k, o, d))
+
+
 def kept_hits(S, o, d):
     W = K.make_work(S, max_csg_leaves(S))
     cnt = np.zeros(N_COUNTERS, np.int64)
     root = S.item_i[0, 1]
     nh = K.csg_hits(S, root, o, d, 0.0, 1e9, W, cnt)
-    return [float(W[2][k]) for k in range(nh) if K.csg_keep(S, root, W[2], W[3], W[4], nh, k, o, d)]
+    return [float(W[2][k]) for k in range(nh) if kept(K, S, root, W, nh, k, o, d)]
 
 
 FRAME = ((-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0),

@@ -20,7 +20,7 @@ from renderer.pack import max_csg_leaves, pack
 from renderer.shapes import prism
 from renderer.stats import N_COUNTERS
 
-from test_csg import FRAME, HEXAGON, STAR, K
+from test_csg import FRAME, HEXAGON, STAR, K, kept
 from test_intersect import prism_inside
 from test_render_helpers import obj, scene
 
@@ -138,11 +138,11 @@ def _edge_distances(points, u, v):
         yield math.hypot(u - ax - s * ex, v - az - s * ez)
 
 
-def kept(S, W, o, d):
+def kept_ts(S, W, o, d):
     root = S.item_i[0, 1]
     nh = K.csg_hits(S, root, o, d, 0.0, 1e9, W, np.zeros(N_COUNTERS, np.int64))
     return [float(W[2][k]) for k in range(nh)
-            if K.csg_keep(S, root, W[2], W[3], W[4], nh, k, o, d)]
+            if kept(K, S, root, W, nh, k, o, d)]
 
 
 def test_an_open_prism_keeps_the_sides_of_the_closed_one():
@@ -156,7 +156,7 @@ def test_an_open_prism_keeps_the_sides_of_the_closed_one():
         d = rng.uniform(-1, 1, 3) - o
         d /= np.linalg.norm(d)
         o, d = tuple(map(float, o)), tuple(map(float, d))
-        full, sides = kept(closed, Wc, o, d), kept(opened, Wo, o, d)
+        full, sides = kept_ts(closed, Wc, o, d), kept_ts(opened, Wo, o, d)
         on_cap = [t for t in full if min(abs(o[1] + t * d[1]), abs(o[1] + t * d[1] - 1)) < 1e-9]
         assert sides == [t for t in full if t not in on_cap], (o, d)
         n_caps += len(on_cap)

@@ -39,10 +39,11 @@ def window(hit_t, nh, k, h):
 
 
 @internal
-def node_inside(S, k, q, val):
-    """Inside test of the CSG subtree at node k (with inverse flags) at the point q,
+def node_inside(S, k, P, d, s, val):
+    """Inside test of the CSG subtree at node k (with inverse flags) at the point q = P + s d,
     bottom-up over its pre-order range; `val` is scratch indexed by node. A parity node (a
     prism's pieces) is inside where an odd number of its leaves is."""
+    q = madd(P, d, s)
     for j in range(S.node_i[k, N_END] - 1, k - 1, -1):
         op = S.node_i[j, N_OP]
         if op == OP_LEAF:
@@ -100,6 +101,9 @@ def parity_flips(S, hit_p, lo, hi, node, own, P, d, h):
     return flip
 
 
+NEAR = 2  # csg_keep's answer where other hits lie within the probe distance: ask csg_keep_near
+
+
 @internal
 def csg_keep(S, root, hit_t, hit_p, val, nh, k, o, d):
     """POV-Ray's CSG rule for hit k of the tree's sorted hit list (csg_hits), with its
@@ -108,36 +112,62 @@ def csg_keep(S, root, hit_t, hit_p, val, nh, k, o, d):
     holds a surface point it lies on (see above). So a face of a subtracted operand that lies
     on a face of the first stays as a skin, as in POV-Ray, and coincident faces are decided
     the same way at every pixel. A parity node keeps the hit where the other pieces' parity
-    is the same on both sides of it (so faces that two pieces share cancel)."""
+    is the same on both sides of it (so faces that two pieces share cancel).
+    1 (keep) or 0 where no other hit lies within h of this one: the point h after P decides,
+    and parity nodes keep every hit. Else NEAR: the caller asks `csg_keep_near`, which tests
+    both points. (The rare case is the caller's call: as a branch in here, or behind one
+    wrapper called from both callers, it made the common case 25 % slower on lenses-prisms:
+    the compiler then stops inlining the inside tests.)"""
+    prim, t = hit_p[k], hit_t[k]
+    P = madd(o, d, t)
+    h = CSG_PROBE_REL * (1.0 + max(max_abs(P), S.prim_f[prim, X_SCALE]))
+    if (k > 0 and hit_t[k - 1] >= t - 2.0 * h) or (k + 1 < nh and hit_t[k + 1] <= t + 2.0 * h):
+        return NEAR
+    child = S.prim_i[prim, I_NODE]
+    while child != root:
+        node = S.node_i[child, N_PARENT]
+        op = S.node_i[node, N_OP]
+        if op == OP_MERGE or op == OP_INTERSECTION or op == OP_DIFFERENCE:
+            kid = node + 1
+            while kid < S.node_i[node, N_END]:
+                if kid != child:
+                    inside = node_inside(S, kid, P, d, h, val)
+                    if op == OP_MERGE:
+                        if inside:
+                            return 0
+                    elif inside != (op == OP_INTERSECTION or kid == node + 1):
+                        return 0  # a subtracted operand must not hold it, the others must
+                kid = S.node_i[kid, N_END]
+        child = node
+    return 1
+
+
+@internal
+def csg_keep_near(S, root, hit_t, hit_p, val, nh, k, o, d):
+    """csg_keep where other hits lie within h of hit k: an operand holds P if it holds
+    P + h d or P - h d; a parity node looks at the pieces with a hit that close."""
     prim, t = hit_p[k], hit_t[k]
     P = madd(o, d, t)
     h = CSG_PROBE_REL * (1.0 + max(max_abs(P), S.prim_f[prim, X_SCALE]))
     lo, hi = window(hit_t, nh, k, h)
-    after = madd(P, d, h)
-    before = madd(P, d, -h)
     child = S.prim_i[prim, I_NODE]
     while child != root:
         node = S.node_i[child, N_PARENT]
         op = S.node_i[node, N_OP]
         if F_PRISM and op == OP_XOR:
-            if lo < hi and parity_flips(S, hit_p, lo, hi, node, prim, P, d, h):
+            if parity_flips(S, hit_p, lo, hi, node, prim, P, d, h):
                 return False
         elif op == OP_MERGE or op == OP_INTERSECTION or op == OP_DIFFERENCE:
             kid = node + 1
             while kid < S.node_i[node, N_END]:
                 if kid != child:
-                    inside = False
-                    for q in (after, before):  # (one call site: the compiler inlines it)
-                        if node_inside(S, kid, q, val):
-                            inside = True
-                            break
-                        if lo == hi:
-                            break  # no surface near P: one point decides
+                    inside = (node_inside(S, kid, P, d, h, val)
+                              or node_inside(S, kid, P, d, -h, val))
                     if op == OP_MERGE:
                         if inside:
                             return False
                     elif inside != (op == OP_INTERSECTION or kid == node + 1):
-                        return False  # a subtracted operand must not hold it, the others must
+                        return False
                 kid = S.node_i[kid, N_END]
         child = node
     return True
@@ -186,6 +216,7 @@ def csg_closest(S, root, o, d, tmin, tmax, W, cnt):
     nh = csg_hits(S, root, o, d, tmin, tmax, W, cnt)
     hit_t, hit_p, val = W[W_HIT_T], W[W_HIT_PRIM], W[W_NODE_VAL]
     for k in range(nh):
-        if csg_keep(S, root, hit_t, hit_p, val, nh, k, o, d):
+        r = csg_keep(S, root, hit_t, hit_p, val, nh, k, o, d)
+        if r == 1 or (r == NEAR and csg_keep_near(S, root, hit_t, hit_p, val, nh, k, o, d)):
             return hit_t[k], hit_p[k]
     return INF, -1

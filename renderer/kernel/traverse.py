@@ -17,7 +17,7 @@ from renderer.shapes.sphere import sphere_hits
 from renderer.stats import C_BVH_NODES, C_HITS, C_TESTS
 from renderer.vec import hadamard, max3
 
-from .csg import csg_closest, csg_hits, csg_keep
+from .csg import NEAR, csg_closest, csg_hits, csg_keep, csg_keep_near
 from .flags import (F_BVH, F_CSG, F_GENERIC, F_NO_SHADOW, F_PLANE, F_SPHERE, F_TRANSPARENCY,
                     internal)
 from .pigments import pigment_at
@@ -172,7 +172,8 @@ def item_filter(S, it, o, d, tmax, W, cnt):
         hit_t, hit_p, val = W[W_HIT_T], W[W_HIT_PRIM], W[W_NODE_VAL]
         for k in range(nh):
             prim, t = hit_p[k], hit_t[k]
-            if csg_keep(S, idx, hit_t, hit_p, val, nh, k, o, d):
+            r = csg_keep(S, idx, hit_t, hit_p, val, nh, k, o, d)
+            if r == 1 or (r == NEAR and csg_keep_near(S, idx, hit_t, hit_p, val, nh, k, o, d)):
                 f = hadamard(f, crossing_filter(S, prim, o, d, t))
                 if max3(f) <= 0.0:
                     return (0.0, 0.0, 0.0)
