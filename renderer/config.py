@@ -61,6 +61,9 @@ TORUS_OFFSET_REL = 1e-7
 # this far to each side of it (relative, as above): larger than the hit error, so coincident
 # faces of different operands are found at every pixel.
 CSG_PROBE_REL = 1e-7
+# ... of the largest coordinate involved, never less than this one (scenes are checked to be
+# larger: a scale of 1e-100 is the transforms' limit; this only keeps the probe non-zero).
+CSG_PROBE_FLOOR = 1e-290
 # A prism piece's faces are tested this far (relative to its size) past their edges, so that a
 # ray through an edge that two faces share meets at least one (more than a hit point's
 # rounding, far less than CSG_PROBE_REL, which must see past the slack).

@@ -181,3 +181,35 @@ def test_a_pieces_roots_come_sorted():
         assert prism.sort5(*p) == (1.0, 2.0, 3.0, math.inf, math.inf)
     for p in itertools.permutations([5.0, 4.0, 3.0, 2.0, 1.0]):
         assert prism.sort5(*p) == (1.0, 2.0, 3.0, 4.0, 5.0)
+
+
+@pytest.mark.parametrize("scale", [1e-6, 1e-4, 1e4, 1e6])
+def test_csg_and_prisms_hit_the_same_at_every_scale(scale):
+    """A frame prism, a conic one cut by a box with coincident faces, and a nut, scaled by
+    `scale` with the rays: every ray meets the same primitive at `scale` times the distance.
+    The CSG probe is relative to the coordinates involved (it had an absolute floor of 1e-7:
+    at 1e-6 it spanned a tenth of the objects)."""
+    def objects(s):
+        m = (ir.Scale((s, s, s)),)
+        return [obj(ir.Prism(-0.5, 0.7, FRAME), transforms=m),
+                obj(ir.Csg("difference", (obj(ir.Prism(0.3, 1.0, STAR, conic=True)),
+                                          obj(ir.Box((-0.3, 0.0, -2.0), (0.3, 2.0, 2.0))))),
+                    transforms=(ir.Translate((2.5, 0.0, 0.0)), ir.Scale((s, s, s)))),
+                obj(ir.Csg("difference", (obj(ir.Prism(-0.3, 0.3, HEXAGON)),
+                                          obj(ir.Cylinder((0, -1, 0), (0, 1, 0), 0.45)))),
+                    transforms=(ir.Translate((-2.5, 0.0, 0.0)), ir.Scale((s, s, s))))]
+    unit, scaled = pack(scene(objects(1.0))), pack(scene(objects(scale)))
+    Wu, Ws = K.make_work(unit, max_csg_leaves(unit)), K.make_work(scaled, max_csg_leaves(scaled))
+    rng = np.random.default_rng(4)
+    hits = 0
+    for _ in range(400):
+        o = rng.uniform(-4, 4, 3) + np.array([0.0, 3.0, -6.0])
+        d = rng.uniform(-3.5, 3.5, 3) * np.array([1.0, 0.3, 0.5]) - o
+        d /= np.linalg.norm(d)
+        t1, p1 = closest(unit, Wu, tuple(map(float, o)), tuple(map(float, d)))
+        ts, ps = closest(scaled, Ws, tuple(map(float, o * scale)), tuple(map(float, d)))
+        assert ps == p1, (o, d)
+        if p1 >= 0:
+            assert abs(ts / scale - t1) <= 1e-6 * t1, (o, d, t1, ts / scale)
+            hits += 1
+    assert hits > 100

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from renderer.config import CSG_PROBE_REL
+from renderer.config import CSG_PROBE_FLOOR, CSG_PROBE_REL
 from renderer.pack import (FLAG_INVERSE, I_KIND, I_NODE, N_END, N_FLAGS, N_OP, N_PARENT, N_PRIM,
                            OP_DIFFERENCE, OP_INTERSECTION, OP_LEAF, OP_MERGE, OP_XOR, X_SCALE)
 from renderer.stats import C_HITS, C_TESTS
@@ -24,6 +24,15 @@ INF = math.inf
 # it holds a point h after P along the ray, or one h before it. The two differ only where a
 # surface of the operand passes between them, and then it has a hit within h of P's in the
 # tree's sorted hit list (`window`): only then is the second point tested.
+
+
+@internal
+def probe_distance(S, prim, o, P):
+    """How far from a hit P the operands are probed: CSG_PROBE_REL of the largest of the
+    coordinates involved (the hit's, the ray origin's, the primitive's), so that it exceeds
+    the hit point's rounding at any scene size; a floor keeps it above zero."""
+    return CSG_PROBE_REL * max(max(max_abs(P), max_abs(o)),
+                               max(S.prim_f[prim, X_SCALE], CSG_PROBE_FLOOR))
 
 
 @internal
@@ -120,7 +129,7 @@ def csg_keep(S, root, hit_t, hit_p, val, nh, k, o, d):
     the compiler then stops inlining the inside tests.)"""
     prim, t = hit_p[k], hit_t[k]
     P = madd(o, d, t)
-    h = CSG_PROBE_REL * (1.0 + max(max_abs(P), S.prim_f[prim, X_SCALE]))
+    h = probe_distance(S, prim, o, P)
     if (k > 0 and hit_t[k - 1] >= t - 2.0 * h) or (k + 1 < nh and hit_t[k + 1] <= t + 2.0 * h):
         return NEAR
     child = S.prim_i[prim, I_NODE]
@@ -148,7 +157,7 @@ def csg_keep_near(S, root, hit_t, hit_p, val, nh, k, o, d):
     P + h d or P - h d; a parity node looks at the pieces with a hit that close."""
     prim, t = hit_p[k], hit_t[k]
     P = madd(o, d, t)
-    h = CSG_PROBE_REL * (1.0 + max(max_abs(P), S.prim_f[prim, X_SCALE]))
+    h = probe_distance(S, prim, o, P)
     lo, hi = window(hit_t, nh, k, h)
     child = S.prim_i[prim, I_NODE]
     while child != root:
