@@ -11,7 +11,7 @@ are the plane crossings that lie on it. Faces shared by two pieces cancel in the
 
 Parameters of a piece: c, a, b as (x, z), counter-clockwise; height1, height2; conic (0/1);
 open (0/1: no caps); the inverse lengths of the edges c->a, a->b, b->c; the triangle's
-bounds in (x, z) (umin, umax, vmin, vmax). A prism's pieces share one frame (pack), so a
+bounds in (x, z) (umin, umax, vmin, vmax); the slack of its faces' tests (piece_slack). A prism's pieces share one frame (pack), so a
 parity is taken in object space at once (kernel/csg.parities).
 """
 
@@ -75,6 +75,7 @@ def parts(shape: ir.Prism):
         p[:, 10 + k] = 1.0 / np.linalg.norm(xz[:, (k + 1) % 3] - xz[:, k], axis=1)
     p[:, 13], p[:, 14] = xz[:, :, 0].min(axis=1), xz[:, :, 0].max(axis=1)
     p[:, 15], p[:, 16] = xz[:, :, 1].min(axis=1), xz[:, :, 1].max(axis=1)
+    p[:, 17] = PRISM_EDGE_REL * np.abs(xz).reshape(n, 6).max(axis=1)  # the slack (piece_slack)
     if shape.conic:
         hs = [shape.height1, shape.height2] + ([0.0] if shape.height1 < 0.0 < shape.height2
                                                 else [])
@@ -118,9 +119,7 @@ def in_triangle_open(pf, i, u, v):
 def piece_slack(pf, i):
     """How far the faces' tests reach past their edges, so that a ray through an edge shared
     by two faces meets at least one (PRISM_EDGE_REL of the piece's size)."""
-    size = max(max(abs(pf[i, 0]), abs(pf[i, 1])), max(max(abs(pf[i, 2]), abs(pf[i, 3])),
-                                                      max(abs(pf[i, 4]), abs(pf[i, 5]))))
-    return PRISM_EDGE_REL * size, PRISM_EDGE_REL * max(abs(pf[i, 6]), abs(pf[i, 7]))
+    return pf[i, 17], PRISM_EDGE_REL * max(abs(pf[i, 6]), abs(pf[i, 7]))
 
 
 @jit(inline='always')
