@@ -131,7 +131,7 @@ def csg_keep(S, root, hit_t, hit_p, val, nh, k, o, d):
     P = madd(o, d, t)
     h = probe_distance(S, prim, o, P)
     if (k > 0 and hit_t[k - 1] >= t - 2.0 * h) or (k + 1 < nh and hit_t[k + 1] <= t + 2.0 * h):
-        return NEAR
+        return NEAR  # (window's test, its neighbours only: is the window more than hit k?)
     child = S.prim_i[prim, I_NODE]
     while child != root:
         node = S.node_i[child, N_PARENT]

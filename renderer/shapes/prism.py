@@ -33,6 +33,9 @@ INF = math.inf
 # neighbours'): the best of these offsets, in units of the outline's size.
 _APEX_TRIES = ((0.0137, 0.0291), (-0.0243, 0.0119), (0.0311, -0.0207), (-0.0173, -0.0333),
                (0.137, 0.291), (-0.243, 0.119), (0.311, -0.207), (-0.173, -0.333))
+# An edge whose fan triangle's doubled area is below this fraction of the outline's size
+# squared is in line with the apex: its piece would have no inside, and is left out.
+IN_LINE_REL = 1e-12
 
 
 def parts(shape: ir.Prism):
@@ -43,21 +46,18 @@ def parts(shape: ir.Prism):
     pts = np.array(shape.points, float)
     lo2, hi2 = pts.min(axis=0), pts.max(axis=0)
     centre, size = (lo2 + hi2) / 2, max(float(np.max(hi2 - lo2)), 1e-300)
-    best, apex = -1.0, centre
+    best = None
     for dx, dz in _APEX_TRIES:  # the apex seeing the edges at the widest smallest angle
         c = centre + size * np.array([dx, dz])
         ca, cb = a - c, b - c
         cross = ca[:, 0] * cb[:, 1] - ca[:, 1] * cb[:, 0]
-        lens = np.linalg.norm(ca, axis=1) * np.linalg.norm(cb, axis=1)
-        sines = np.abs(cross) / np.maximum(lens, 1e-300)
-        keep = np.abs(cross) > 1e-12 * size * size
+        keep = np.abs(cross) > IN_LINE_REL * size * size  # in line with the apex: no piece
+        sines = np.abs(cross) / np.maximum(np.linalg.norm(ca, axis=1)
+                                           * np.linalg.norm(cb, axis=1), 1e-300)
         worst = float(np.min(sines[keep])) if keep.any() else 0.0
-        if worst > best:
-            best, apex = worst, c
-    c = apex
-    ca, cb = a - c, b - c
-    cross = ca[:, 0] * cb[:, 1] - ca[:, 1] * cb[:, 0]
-    keep = np.abs(cross) > 1e-12 * size * size  # edges in line with the apex add nothing
+        if best is None or worst > best[0]:
+            best = (worst, c, cross, keep)
+    _, c, cross, keep = best
     a, b, cross = a[keep], b[keep], cross[keep]
     ccw = cross > 0
     first = np.where(ccw[:, None], a, b)
