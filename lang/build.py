@@ -75,9 +75,12 @@ MAX_ERRORS = 1000
 MAX_SOURCE_BYTES = 256 * 2**20
 
 # Primitives in the scene once every `use` is expanded (a mesh counts its triangles). The
-# IR shares a named object between its uses, but the renderer expands them, at about 1 KB
-# each: this keeps it near 1 GB, and is far above any hand-written scene. Counted without
-# expanding, so a `use` that doubles each level is refused at once.
+# IR shares a named object between its uses, and the renderer expands them, at about 1 KB
+# each, except a mesh placed at the top level (through unions and groups): such a mesh
+# counts its triangles once and 1 for each placement, as the renderer packs its triangles
+# once and instances it (renderer/pack.py, INSTANCE_FROM). This keeps the renderer near
+# 1 GB, and is far above any hand-written scene. Counted without expanding, so a `use`
+# that doubles each level is refused at once.
 MAX_EXPANDED_PRIMITIVES = 1_000_000
 
 
@@ -251,7 +254,9 @@ class _Builder:
         self.parsed: dict[Path, tuple[str, object]] = {}  # resolved path -> (name, statements)
         self.includes = 0
         self.extents: dict[int, tuple[object, _Extent]] = {}  # id(shape) -> (shape, extent)
-        self.primitives = 0  # in the placed objects, every use expanded
+        self.primitives = 0  # in the placed objects, as MAX_EXPANDED_PRIMITIVES counts them
+        self.counted_meshes: set[int] = set()  # id()s of the top-level meshes counted
+        self.top_costs: dict[int, tuple] = {}  # id(shape) -> (shape, top_cost)
         self.settings: Settings | None = None
         self.settings_pos: Pos | None = None
         self.camera: Camera | None = None
@@ -407,13 +412,14 @@ class _Builder:
             self.lights.append(self.build_light(stmt))
         else:
             obj = self.object(stmt)
-            total = self.primitives + self.extent(obj.shape).prims
+            total = self.primitives + self.placed_cost(obj.shape, self.counted_meshes)
             if total > MAX_EXPANDED_PRIMITIVES:
                 self.error(stmt.pos, f"too many primitives: this brings the scene to {total:,} "
                            "once every 'use' is expanded, more than the limit of "
                            f"{MAX_EXPANDED_PRIMITIVES:,}")
                 raise _Stop
             self.primitives = total
+            self.counted_meshes.update(self.top_cost(obj.shape)[1])
             self.objects.append(obj)
 
     def include(self, stmt: Stmt, frame: _Frame, frames: list[_Frame]) -> _Frame | None:
@@ -960,13 +966,46 @@ class _Builder:
         self.extents[id(shape)] = (shape, e)
         return e
 
+    def top_cost(self, shape) -> tuple[int, dict[int, int], int]:
+        """How `shape` counts at the top level (MAX_EXPANDED_PRIMITIVES): (primitives but
+        those of meshes reached through unions and groups, those meshes by id() with their
+        triangles, how many placements of them). Computed once per shape."""
+        hit = self.top_costs.get(id(shape))
+        if hit is not None:
+            return hit[1]
+        if isinstance(shape, Mesh):
+            cost = (0, {id(shape): self.extent(shape).prims}, 1)
+        elif isinstance(shape, Csg) and shape.op in ("union", "group"):
+            prims, meshes, places = 0, {}, 0
+            for child in shape.children:
+                p, m, n = self.top_cost(child.shape)
+                prims, places = prims + p, places + n
+                meshes.update(m)
+            cost = (prims, meshes, places)
+        else:
+            cost = (self.extent(shape).prims, {}, 0)
+        self.top_costs[id(shape)] = (shape, cost)
+        return cost
+
+    def placed_cost(self, shape, counted: set[int]) -> int:
+        """Primitives `shape` adds at the top level, the meshes in `counted` already paid."""
+        prims, meshes, places = self.top_cost(shape)
+        return prims + places + sum(n for k, n in meshes.items() if k not in counted)
+
     def check_children(self, block: Block, shape: Csg) -> None:
         """A CSG object may hold at most MAX_EXPANDED_PRIMITIVES primitives, and objects
-        MAX_NESTING deep, every use expanded: the error is at the child that crosses."""
+        MAX_NESTING deep, every use expanded (but for the meshes of a union or group,
+        counted as `top_cost` says): the error is at the child that crosses."""
         total = 0
+        shared = shape.op in ("union", "group")
+        counted: set[int] = set()
         for child in shape.children:
             e = self.extent(child.shape)
-            total += e.prims
+            if shared:
+                total += self.placed_cost(child.shape, counted)
+                counted.update(self.top_cost(child.shape)[1])
+            else:
+                total += e.prims
             if total > MAX_EXPANDED_PRIMITIVES:
                 self.fail(child.pos, f"too many primitives: this brings {block.kind} to "
                           f"{total:,} once every 'use' is expanded, more than the limit of "

@@ -48,6 +48,7 @@ IMAGE_TYPES = {".png": "png", ".jpg": "jpeg", ".jpeg": "jpeg", ".tif": "tiff",
 TEXTURE_PREFIX = "Tex_"
 INTERIOR_PREFIX = "Int_"
 OBJECT_PREFIX = "Obj_"
+MESH_PREFIX = "Mesh_"  # a mesh placed more than once: declared once (whitted instances it)
 DEFAULT_TEXTURE = "Default_texture"
 DEFAULT_INTERIOR = "Default_interior"
 MAX_IDENTIFIER = 40  # keep declared names short; longer names are written inline instead
@@ -219,6 +220,7 @@ class _Writer:
         self.objects = [orient_top_level(o, scene.camera.location) if orient_planes else o
                         for o in scene.objects]
         self.declared_objects = self._declarable_objects()
+        self.declared_meshes = self._shared_meshes()
         self.uses_default = any(o.material is None for o in self.objects)
 
     def inexact(self, pos: Pos, message: str) -> None:
@@ -253,6 +255,10 @@ class _Writer:
         for name, m in self.materials.items():
             declares += self.guarded(m.pos, f"material '{name}'", lambda: self.declare_material(
                 TEXTURE_PREFIX + name, INTERIOR_PREFIX + name, m, f"material {name}"))
+        for mesh, name in self.declared_meshes.values():
+            declares += self.guarded(mesh.pos, "mesh", lambda: (
+                [f"// a mesh placed more than once"]
+                + block(f"#declare {name} = mesh2", self.mesh(mesh))))
         for name, obj in self.declared_objects.items():
             declares += self.guarded(obj.pos, f"object '{name}'", lambda: (
                 [f"// object {name}"]
@@ -437,6 +443,31 @@ class _Writer:
         return {name: objs[0] for name, objs in uses.items()
                 if all(_body_key(o) == _body_key(objs[0]) for o in objs)}
 
+    def _shared_meshes(self) -> dict[int, tuple[Mesh, str]]:
+        """Meshes (by the id() of the shape `use` shares) placed more than once: each is
+        declared once, bare, and placed with `object`, so its triangles are written once
+        (a thousand placements of a teapot are a thousand short lines)."""
+        seen: dict[int, tuple[Mesh, int]] = {}
+        done: set[int] = set()
+
+        def walk(objs):
+            for o in objs:
+                if isinstance(o.shape, Csg):
+                    if id(o.shape) not in done:  # a shared CSG's children: counted once ...
+                        done.add(id(o.shape))
+                        walk(o.shape.children)
+                    else:  # ... and its meshes are shared by its every use
+                        for k in _meshes_in(o.shape):
+                            if k in seen:
+                                seen[k] = (seen[k][0], 2)
+                elif isinstance(o.shape, Mesh) and not _unwritable_mesh(o.shape):
+                    m, n = seen.get(id(o.shape), (o.shape, 0))
+                    seen[id(o.shape)] = (m, n + 1)
+
+        walk(self.objects)
+        shared = [m for m, n in seen.values() if n >= 2]
+        return {id(m): (m, f"{MESH_PREFIX}{k + 1}") for k, m in enumerate(shared)}
+
     def object(self, obj: Object, top: bool) -> list[str]:
         """An object: shape, material, flags, then transforms, which therefore move the
         material's patterns with the shape, as the IR means."""
@@ -496,6 +527,8 @@ class _Writer:
             return "smooth_triangle", [f"{vec(s.a)}, {vec(s.na)},", f"{vec(s.b)}, {vec(s.nb)},",
                                        f"{vec(s.c)}, {vec(s.nc)}"]
         if isinstance(s, Mesh):
+            if id(s) in self.declared_meshes:
+                return "object", [self.declared_meshes[id(s)][1]]
             return "mesh2", self.mesh(s)
         if isinstance(s, Prism):
             sweep = "conic_sweep" if s.conic else "linear_sweep"
@@ -532,6 +565,19 @@ def _counted(head: str, items: list[str]) -> list[str]:
     """A mesh2 section: the count, then one item per line."""
     lines = [f"{len(items)},"] + [x + "," for x in items[:-1]] + items[-1:]
     return [head + " {"] + [INDENT + x for x in lines] + ["}"]
+
+
+def _meshes_in(shape) -> list[int]:
+    """id()s of the meshes anywhere in a shape (each shared CSG shape walked once)."""
+    out, seen, todo = [], set(), [shape]
+    while todo:
+        s = todo.pop()
+        if isinstance(s, Mesh):
+            out.append(id(s))
+        elif isinstance(s, Csg) and id(s) not in seen:
+            seen.add(id(s))
+            todo.extend(c.shape for c in s.children)
+    return out
 
 
 def _unwritable_mesh(shape) -> bool:

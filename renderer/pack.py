@@ -44,8 +44,19 @@ _LIGHT_KIND = {"point": L_POINT, "spot": L_SPOT, "parallel": L_PARALLEL, "area":
 FLAG_INVERSE, FLAG_NO_SHADOW = 1, 2
 # CSG node columns (node_i), nodes in pre-order: a node's subtree ends before its N_END.
 N_OP, N_FLAGS, N_PARENT, N_END, N_PRIM = range(5)
-# Top-level item kinds (item_i[:, 0]): a primitive, or the root node of a CSG tree.
-ITEM_PRIM, ITEM_CSG = 0, 1
+# Top-level item kinds (item_i[:, 0]): a primitive, the root node of a CSG tree, or an
+# instance of a shared mesh (its index: the instance's row of prim_f / prim_i, see
+# `_Packer.mesh_instance`).
+ITEM_PRIM, ITEM_CSG, ITEM_INSTANCE = 0, 1, 2
+# A mesh placed at the top level this many times or more is instanced: its triangles are
+# packed once, in its own space, under a hierarchy of their own, and each placement is one
+# item that transforms rays into that space (a mesh placed once keeps its triangles in world
+# space, which costs no transform per ray).
+INSTANCE_FROM = 2
+# Rows at the end of prim_f / prim_i that the kernel fills with an instanced triangle as seen
+# in world space (the triangle's parameters under its instance's transform and material),
+# two per thread (closest hits; shadow crossings): threads at most, at once, on one scene.
+SLOT_THREADS = 64
 
 # Scenes with at most this many finite items get no BVH (it would be a single leaf, see
 # bvh.LEAF_SIZE): on the classic scene's two spheres that renders 6 % faster.
@@ -79,12 +90,17 @@ S_ORDERED_SHADOWS = 13
 # The shadow tolerance and the largest hit distance, each POV-Ray's constant scaled to the
 # scene's size where it would be wrong (renderer/config.py, scene_scale).
 S_SHADOW_TOL, S_MAX_DIST = 14, 15
+# The first of the instance slot rows (SLOT_THREADS pairs) in prim_f / prim_i; -1: none.
+S_SLOTS = 16
+N_SETTINGS = 17
 
 # Primitive columns: floats (prim_f) and ints (prim_i).
 X_OFW, X_WFO = 18, 30          # object_from_world, world_from_object (3x4 row-major each)
 X_SCALE = 42                   # the coordinate magnitude of the primitive (for ray offsets)
 N_PRIM_F = 43
 I_KIND, I_HASX, I_MAT, I_INTERIOR, I_OBJECT, I_FLAGS, I_PATTERN, I_NODE = range(8)
+# (An instance's row: the transform, material, interior, pattern space, object and flags of
+# the placement; I_KIND its mesh's triangle kind and I_NODE the root of its hierarchy.)
 # Pigment node columns (pig_f: colour rgbft, pattern_from_parent 3x4, gradient direction).
 PG_COLOR, PG_X, PG_DIR = 0, 5, 17
 N_PIG_F = 20
@@ -93,8 +109,10 @@ LI_KIND = 5
 # Few, wide arrays: every array in the tuple costs reference counting at each kernel call.
 Packed = namedtuple("Packed", [
     "prim_f", "prim_i",            # primitives: params[18] + matrices; kind, material, ...
-    "item_i",                      # top-level items: kind (0 prim, 1 CSG root), index, flags
-    "bvh_f", "bvh_i", "bvh_items", "unbounded",  # BVH boxes (lo, hi); a, n, axis; items
+    "item_i",                      # top-level items: kind (prim, CSG root, instance), index, flags
+    # BVH boxes (lo, hi); a, n, axis; items: the top-level tree from node 0, then each
+    # instanced mesh's tree, whose leaves list primitives, not items
+    "bvh_f", "bvh_i", "bvh_items", "unbounded",
     "direct_f", "direct_i", "direct_n",  # spheres, then planes, outside the BVH (see pack)
     "node_i",                      # CSG nodes, pre-order: op, flags, parent, end, prim
     "mat_f", "interior_ior", "pattern_x",         # materials, interiors, pattern spaces
@@ -164,6 +182,7 @@ class _Block:
     pattern: np.ndarray | int
     object: np.ndarray | int
     flags: np.ndarray | int
+    placed: bool = True  # False: an instanced mesh's triangles, reached through its instances
 
     def column(self, name: str) -> np.ndarray:
         return np.broadcast_to(np.asarray(getattr(self, name), np.int64), len(self.params))
@@ -198,6 +217,11 @@ class _Packer:
         self.canon_by_id: dict[int, int] = {}
         self.canon_by_value: dict = {}
         self.finish_rows: dict[tuple, list[float]] = {}
+        # Instanced meshes (`INSTANCE_FROM`): the id()s of their shapes, and the block of
+        # each one's triangles once packed.
+        self.instanced: set[int] = set()
+        self.definitions: dict[int, _Block] = {}
+        self.definition_shapes: list = []
 
     # ---- materials and pigments
     def canon(self, x) -> int:
@@ -328,10 +352,15 @@ class _Packer:
                 self.add_item(ITEM_CSG, node, flags)
             return
         if isinstance(shape, ir.Mesh):
+            # (`inverse` is dropped: a mesh without an inside vector, as POV-Ray's Mesh::Inside
+            # says, and a triangle have no inside, inverted or not)
+            if parent_node is None and id(shape) in self.instanced:
+                self.mesh_instance(shape, m, mat, owner, top, flags)
+                return
             node = None
             if parent_node is not None:  # a mesh in CSG is a union of its triangles
-                node = self.new_node(OP_UNION, flags | inv, parent_node)
-            self.mesh_leaves(*meshfile.triangles(shape), m, mat, owner, node, top, flags | inv)
+                node = self.new_node(OP_UNION, flags, parent_node)
+            self.mesh_leaves(*meshfile.triangles(shape), m, mat, owner, node, top, flags)
             if node is not None:
                 self.nodes[node]["end"] = len(self.nodes)
             return
@@ -352,6 +381,8 @@ class _Packer:
 
     def leaf(self, shape, m, mat, owner, parent_node, top, flags):
         kind, params, local_m, lo, hi = _primitive(shape)
+        if not getattr(SHAPES[kind], "SOLID", True):
+            flags &= ~FLAG_INVERSE  # no inside to invert (see `walk`)
         self.leaf_row(kind, params, local_m, lo, hi, m, mat, owner, parent_node, top, flags,
                       shape.pos)
 
@@ -391,18 +422,7 @@ class _Packer:
     def mesh_leaves(self, v, faces, nrm, nfaces, m, mat, owner, parent_node, top, flags):
         """A mesh's triangles as `leaf` makes them (the transform baked into world-space
         vertices, normals by its inverse transpose), computed for all of them at once."""
-        v = v @ m[:3, :3].T + m[:3, 3]
-        params = np.zeros((len(faces), 18))
-        params[:, :9] = v[faces].reshape(-1, 9)
-        kind = CODE["triangle"]
-        if nrm is not None:
-            kind = CODE["smooth_triangle"]
-            n = nrm @ np.linalg.inv(m[:3, :3])
-            n /= np.linalg.norm(n, axis=1, keepdims=True)
-            params[:, 9:] = n[nfaces].reshape(-1, 9)
-        corners = params[:, :9].reshape(-1, 3, 3)
-        los = np.minimum(np.minimum(corners[:, 0], corners[:, 1]), corners[:, 2])
-        his = np.maximum(np.maximum(corners[:, 0], corners[:, 1]), corners[:, 2])
+        kind, params, los, his = _mesh_rows(v, faces, nrm, nfaces, m)
         if parent_node is None:
             block = _Block(self.n_prims, kind, params, los, his, mat, owner[0], owner[1], top,
                            flags)
@@ -414,6 +434,36 @@ class _Packer:
             self.place(dict(kind=kind, p=params[k], hasx=0, ofw=EYE_ROWS, wfo=EYE_ROWS, mat=mat,
                             interior=owner[0], pattern=owner[1], object=top, flags=flags,
                             node=-1, lo=los[k], hi=his[k]), parent_node, flags)
+
+    def mesh_instance(self, shape: ir.Mesh, m, mat, owner, top, flags):
+        """A placement of an instanced mesh: one item, whose row holds the placement's
+        transform and material. The mesh's triangles are packed once, untransformed, by the
+        first placement (a block that is not an item: the kernel reaches it through its
+        instances, and pack gives it a hierarchy of its own)."""
+        block = self.definitions.get(id(shape))
+        if block is None:
+            kind, params, los, his = _mesh_rows(*meshfile.triangles(shape), EYE4)
+            block = _Block(self.n_prims, kind, params, los, his, mat, owner[0], owner[1], top,
+                           flags, placed=False)
+            self.n_prims += len(params)
+            self.blocks.append(block)
+            self.definitions[id(shape)] = block
+            self.definition_shapes.append(shape)  # keeps the id() above alive
+        identity = m is EYE4 or _is_identity(m)
+        if not identity and np.linalg.det(m[:3, :3]) == 0.0:
+            raise error_at(shape.pos, "singular transform (a scale of zero?)")
+        lo, hi = block.lo.min(axis=0), block.hi.max(axis=0)
+        if not identity:
+            lo, hi = _world_bounds(m, lo, hi)
+        prim = dict(kind=block.kind, p=np.zeros(18), hasx=0 if identity else 1,
+                    ofw=EYE_ROWS if identity else _rows(np.linalg.inv(m)),
+                    wfo=EYE_ROWS if identity else _rows(m), mat=mat, interior=owner[0],
+                    pattern=owner[1], object=top, flags=flags, node=-1, lo=lo, hi=hi,
+                    definition=block)
+        pi = self.n_prims
+        self.prims[pi] = prim
+        self.n_prims += 1
+        self.add_item(ITEM_INSTANCE, pi, flags)
 
     def spheres(self, run: list) -> None:
         """Plain top-level spheres in scene order: a block when there are many, else one
@@ -470,7 +520,7 @@ class _Packer:
                     parts.append(np.array(run, float).reshape(-1, 2, 3))
                     run = []
                 parts.append(np.stack([it.lo, it.hi], axis=1))
-            elif it[0] == ITEM_PRIM:
+            elif it[0] in (ITEM_PRIM, ITEM_INSTANCE):
                 p = self.prims[it[1]]
                 run.append((p["lo"], p["hi"]) if p["lo"] is not None else INF3)
             else:
@@ -509,6 +559,52 @@ class _Packer:
         return out
 
 
+def _mesh_rows(v, faces, nrm, nfaces, m):
+    """(kind, params (n, 18), lo, hi) of a mesh's triangles under the transform m: vertices
+    moved, normals by its inverse transpose."""
+    v = v @ m[:3, :3].T + m[:3, 3]
+    params = np.zeros((len(faces), 18))
+    params[:, :9] = v[faces].reshape(-1, 9)
+    kind = CODE["triangle"]
+    if nrm is not None:
+        kind = CODE["smooth_triangle"]
+        n = nrm @ np.linalg.inv(m[:3, :3])
+        n /= np.linalg.norm(n, axis=1, keepdims=True)
+        params[:, 9:] = n[nfaces].reshape(-1, 9)
+    corners = params[:, :9].reshape(-1, 3, 3)
+    los = np.minimum(np.minimum(corners[:, 0], corners[:, 1]), corners[:, 2])
+    his = np.maximum(np.maximum(corners[:, 0], corners[:, 1]), corners[:, 2])
+    return kind, params, los, his
+
+
+def mesh_placements(objects) -> dict[int, int]:
+    """How many times each mesh (by the id() of its shape) is placed at the top level,
+    through the unions and groups the packer flattens: `use` shares the shape, so these are
+    the meshes worth instancing. Counted per shape, not per path (a union of two uses of a
+    union of two uses ... is counted in linear time)."""
+    memo: dict[int, dict[int, int]] = {}
+
+    def count(shape) -> dict[int, int]:
+        hit = memo.get(id(shape))
+        if hit is not None:
+            return hit
+        out: dict[int, int] = {}
+        if isinstance(shape, ir.Mesh):
+            out[id(shape)] = 1
+        elif isinstance(shape, ir.Csg) and _OPS[shape.op] == OP_UNION:
+            for child in shape.children:
+                for k, n in count(child.shape).items():
+                    out[k] = out.get(k, 0) + n
+        memo[id(shape)] = out
+        return out
+
+    total: dict[int, int] = {}
+    for obj in objects:
+        for k, n in count(obj.shape).items():
+            total[k] = total.get(k, 0) + n
+    return total
+
+
 def _primitive(shape):
     """(kind, params[18], object_from_canonical 4x4, canonical bounds lo, hi or None): the
     shape's own module packs it (renderer/shapes)."""
@@ -538,7 +634,7 @@ def scene_scale(scene: ir.Scene, pk: _Packer) -> float:
             else loc + np.array(scene.camera.direction, float))
     size = float(np.linalg.norm(look - loc))
     boxes = [(p["lo"], p["hi"]) for p in pk.prims.values() if p["lo"] is not None]
-    boxes += [(b.lo.min(axis=0), b.hi.max(axis=0)) for b in pk.blocks]
+    boxes += [(b.lo.min(axis=0), b.hi.max(axis=0)) for b in pk.blocks if b.placed]
     if boxes:
         lo = np.min([b[0] for b in boxes], axis=0)
         hi = np.max([b[1] for b in boxes], axis=0)
@@ -682,6 +778,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
          alpha: bool = False) -> Packed:
     width, height = image_size(scene.settings, width, height)
     pk = _Packer()
+    pk.instanced = {k for k, n in mesh_placements(scene.objects).items() if n >= INSTANCE_FROM}
     run: list[tuple[int, ir.Object]] = []
     for top, obj in enumerate(scene.objects):
         if isinstance(obj.shape, ir.Sphere) and not obj.transforms and not obj.inverse:
@@ -700,9 +797,10 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     empty = finite_lo & _rows_all(box_lo > box_hi)  # an empty intersection: dropped
     bounded, unbounded = np.flatnonzero(ok).tolist(), np.flatnonzero(~ok & ~empty).tolist()
     lo, hi = box_lo[ok], box_hi[ok]
-    if len(bounded) <= DIRECT_ITEMS:
+    if len(bounded) <= DIRECT_ITEMS and not pk.definitions:
         # The hierarchy would be one leaf: its single box decides little for a few items and
         # costs about a primitive test per ray, so they are tested one by one instead.
+        # (Not with instances: their meshes' trees follow the top-level tree, node 0 on.)
         unbounded, bounded, lo, hi = unbounded + bounded, [], lo[:0], hi[:0]
     # The untransformed spheres and planes among the items outside the BVH get loops of their
     # own in the kernel, the kind known (no dispatch per item: 15 % of the classic scene's
@@ -721,6 +819,24 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     direct_items = direct[K_SPHERE] + direct[K_PLANE]
     b_lo, b_hi, b_a, b_n, b_axis, b_items = bvh.build(lo, hi)
     bvh_items = np.array(bounded, np.int32)[b_items] if len(bounded) else np.zeros(0, np.int32)
+    # Each instanced mesh's tree, over its triangles in its own space, after the top-level
+    # one: child and item numbers shifted, leaves listing primitives. An instance's row
+    # names its root in I_NODE.
+    parts = [(b_lo, b_hi, b_a, b_n, b_axis, bvh_items)]
+    roots = {}
+    n_nodes, n_items = len(b_a), len(bvh_items)
+    for key, block in pk.definitions.items():
+        m_lo, m_hi, m_a, m_n, m_axis, m_items = bvh.build(block.lo, block.hi)
+        m_a = np.where(m_n > 0, m_a + n_items, m_a + n_nodes)
+        parts.append((m_lo, m_hi, m_a, m_n, m_axis, block.start + np.asarray(m_items)))
+        roots[id(block)] = n_nodes
+        n_nodes, n_items = n_nodes + len(m_a), n_items + len(m_items)
+    for p in pk.prims.values():
+        if "definition" in p:
+            p["node"] = roots[id(p["definition"])]
+    if len(parts) > 1:
+        b_lo, b_hi, b_a, b_n, b_axis, bvh_items = (np.concatenate([q[k] for q in parts])
+                                                   for k in range(6))
 
     # The camera's interior list: every object containing the camera (docs/pov-semantics.md 1.4).
     init = np.zeros(MAX_INTERIORS + 1, np.int32)
@@ -731,7 +847,6 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     for it in pk.items:
         i, at = at, at + (len(it.params) if isinstance(it, _Block) else 1)
         if isinstance(it, _Block):
-            # (triangles have no inside, but `inverse` puts one around them)
             inside = (it.column("flags") & FLAG_INVERSE) != 0
             if getattr(SHAPES[it.kind], "SOLID", True):
                 for k in np.flatnonzero(near[i:i + len(it.params)]):
@@ -741,6 +856,8 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
             for owner in owners[inside].tolist():
                 if owner not in seen and len(seen) < MAX_INTERIORS:
                     seen.append(owner)
+            continue
+        elif it[0] == ITEM_INSTANCE:  # triangles: no inside
             continue
         elif it[0] == ITEM_PRIM:
             p = pk.prims[it[1]]
@@ -767,7 +884,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     cam[CAM_UP:CAM_UP + 3] = up
 
     st = scene.settings
-    settings = np.zeros(16)
+    settings = np.zeros(N_SETTINGS)
     bg = st.background
     settings[S_BACKGROUND:S_BACKGROUND + 3] = np.array(bg.rgb) * (1.0 - bg.transmit)
     settings[S_AMBIENT_LIGHT:S_AMBIENT_LIGHT + 3] = st.ambient_light
@@ -788,8 +905,13 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     tex_data = (np.concatenate([t.reshape(-1) for t in pk.textures]).astype(np.float32)
                 if pk.textures else np.zeros(0, np.float32))
 
-    prim_f = np.zeros((pk.n_prims, N_PRIM_F))
-    prim_i = np.zeros((pk.n_prims, 8), np.int32)
+    n_slots = 2 * SLOT_THREADS if pk.definitions else 0
+    prim_f = np.zeros((pk.n_prims + n_slots, N_PRIM_F))
+    prim_i = np.zeros((pk.n_prims + n_slots, 8), np.int32)
+    if n_slots:  # (a kind the scene has, so that the slots add none to its kernel)
+        prim_i[pk.n_prims:, I_KIND] = next(iter(pk.definitions.values())).kind
+        prim_i[pk.n_prims:, I_NODE] = -1
+    settings[S_SLOTS] = pk.n_prims if n_slots else -1
     if pk.prims:  # column by column
         at, prims = list(pk.prims), list(pk.prims.values())
         prim_f[at, :18] = [p["p"] for p in prims]

@@ -125,6 +125,7 @@ def flags_for(S: P.Packed) -> dict[str, bool]:
         "F_CSG": bool(np.any(S.item_i[:, 0] == P.ITEM_CSG)),
         "F_TRANSFORM": bool(np.any(S.prim_i[:, P.I_HASX])),
         "F_BVH": S.bvh_i.shape[0] > 0,
+        "F_INSTANCE": bool(np.any(S.item_i[:, 0] == P.ITEM_INSTANCE)),
         "F_GENERIC": S.unbounded.shape[0] > 0,  # items outside the BVH that are not direct
         "F_SPOT": P.L_SPOT in lk, "F_PARALLEL": P.L_PARALLEL in lk, "F_AREA": P.L_AREA in lk,
         "F_JITTER": bool(np.any(S.light_i[area, P.LI_JITTER])) if area.any() else False,

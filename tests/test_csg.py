@@ -218,7 +218,7 @@ def test_die_shows_dimples_and_no_speckles_on_coincident_faces():
     o, d = (0.0, 0.0, -6.0), (0.0, 0.0, 1.0)
     S = pack(scene([die], [lt], cam, 96, 72))
     W = K.make_work(S, max_csg_leaves(S))
-    t, prim = K.closest_hit(S, o, d, 0.0, 1e9, 0, -1, W, np.zeros(N_COUNTERS, np.int64))
+    t, prim = K.closest_hit(S, o, d, 0.0, 1e9, 0, -1, W, np.zeros(N_COUNTERS, np.int64), 0)
     # The ray at the centre goes into the dimple: deeper than the face at t = 5.
     assert S.prim_i[prim, 0] == 0 and np.isclose(t, 6.0 - 1.15 + 0.45)
     # The flat front face (z = -1, left of x = 0.4, outside the dimple) is uniform.
@@ -227,7 +227,7 @@ def test_die_shows_dimples_and_no_speckles_on_coincident_faces():
         for i in range(96):
             oo, dd = K.camera_ray(S, i + 0.5, j + 0.5)
             tt, pp = K.closest_hit(S, oo, dd, 0.0, 1e9, 0, -1, W,
-                                   np.zeros(N_COUNTERS, np.int64))
+                                   np.zeros(N_COUNTERS, np.int64), 0)
             P = np.add(oo, np.multiply(dd, tt))
             if pp >= 0 and abs(P[2] + 1) < 1e-9 and np.hypot(P[0], P[1]) > 0.6 and P[0] < 0.39:
                 vals.append(img.rgb[j, i, 0])

@@ -99,7 +99,7 @@ def test_the_pieces_parity_is_the_even_odd_rule(points, conic, heights):
 
 
 def closest(S, W, o, d):
-    return K.closest_hit(S, o, d, 0.0, 1e9, 0, -1, W, np.zeros(N_COUNTERS, np.int64))
+    return K.closest_hit(S, o, d, 0.0, 1e9, 0, -1, W, np.zeros(N_COUNTERS, np.int64), 0)
 
 
 def test_rays_through_the_pieces_shared_edges_hit_the_cap():

@@ -16,6 +16,7 @@ KINDS = None  # names of the primitive kinds compiled in; None: every kind of re
 F_CSG = True
 F_TRANSFORM = True
 F_BVH = True
+F_INSTANCE = True
 F_GENERIC = True
 F_SPOT = True
 F_PARALLEL = True

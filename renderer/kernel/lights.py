@@ -21,7 +21,7 @@ from .flags import (F_INTERIOR_FADE, F_JITTER, F_LIGHT_FADE, F_PARALLEL, F_SPOT,
                     internal)
 from .pigments import pigment_at
 from .primitives import hit_frame, leaving, offset_origin
-from .scratch import W_INTERIORS
+from .scratch import SLOT_SHADOW, W_INTERIORS
 from .traverse import closest_hit, shadow_pass
 
 SHADOW_CROSSINGS = 64   # transparent surfaces one shadow ray may cross
@@ -55,7 +55,7 @@ def shadow_filter(S, prim0, P, ng, L, dist, ilist0, nint0, W, cnt):
     for _ in range(SHADOW_CROSSINGS):
         cnt[C_SHADOW] += 1
         t, prim = closest_hit(S, o, L, 0.0, remaining, int(S.settings[S_SKIP_SHADOW]), -1, W,
-                              cnt)
+                              cnt, SLOT_SHADOW)
         if prim < 0:
             return f
         if not F_TRANSPARENCY:

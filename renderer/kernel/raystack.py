@@ -20,7 +20,7 @@ from .flags import (F_CONSERVE, F_INTERIOR_FADE, F_REFLECTION, F_REFRACTION, F_T
 from .lights import interior_index
 from .pigments import pigment_at
 from .primitives import hit_frame, leaving, offset_origin
-from .scratch import W_CUR, W_NEXT, W_RAY_F, W_RAY_I
+from .scratch import SLOT_CLOSEST, W_CUR, W_NEXT, W_RAY_F, W_RAY_I
 from .shading import reflectivity, shade_local
 from .traverse import closest_hit
 
@@ -101,7 +101,7 @@ def trace(S, o, d, W, cnt, id_only):
         elif kind == R_TRANSMITTED:
             cnt[C_TRANSMITTED] += 1
         t, prim = closest_hit(S, o, d, 0.0, S.settings[S_MAX_DIST],
-                              int(S.settings[S_SKIP_CAMERA]), origin, W, cnt)
+                              int(S.settings[S_SKIP_CAMERA]), origin, W, cnt, SLOT_CLOSEST)
         if prim < 0:
             if kind == R_CAMERA and st[S_ALPHA] != 0.0:
                 continue  # transparent black where the camera sees nothing (+UA)

@@ -10,7 +10,9 @@ import numpy as np
 
 from renderer.bvh import node_slab
 from renderer.optics import transmitted
-from renderer.pack import I_KIND, I_MAT, ITEM_CSG, M_OPAQUE, M_PIGMENT, P_SOLID
+from renderer.pack import (I_FLAGS, I_HASX, I_INTERIOR, I_KIND, I_MAT, I_NODE, I_OBJECT,
+                           I_PATTERN, ITEM_CSG, ITEM_INSTANCE, M_OPAQUE, M_PIGMENT, N_PRIM_F,
+                           P_SOLID, X_OFW)
 from renderer.shapes import K_PLANE, K_SPHERE
 from renderer.shapes.plane import plane_hits
 from renderer.shapes.sphere import sphere_hits
@@ -18,21 +20,26 @@ from renderer.stats import C_BVH_NODES, C_HITS, C_TESTS
 from renderer.vec import hadamard, max3
 
 from .csg import NEAR, csg_closest, csg_hits, csg_keep, csg_keep_near
-from .flags import (F_BVH, F_CSG, F_GENERIC, F_NO_SHADOW, F_PLANE, F_SPHERE, F_TRANSPARENCY,
-                    internal)
+from .flags import (F_BVH, F_CSG, F_GENERIC, F_INSTANCE, F_NO_SHADOW, F_PLANE, F_SPHERE,
+                    F_TRANSPARENCY, internal)
 from .pigments import pigment_at
-from .primitives import hit_point, prim_hits
-from .scratch import W_BVH_STACK, W_HIT_PRIM, W_HIT_T, W_NODE_VAL
+from .primitives import hit_point, prim_hits, prim_hits_object, ray_to_object
+from .scratch import (BVH_STACK, MESH_STACK_AT, SLOT_SHADOW, W_BVH_STACK, W_HIT_PRIM,
+                      W_HIT_T, W_NODE_VAL)
 
 INF = math.inf
 
 
 @internal
 def item_hit(S, it, o, d, tmin, tmax, W, cnt):
-    """Nearest hit of top-level item `it` in (tmin, tmax): (t, prim) or (inf, -1)."""
+    """Nearest hit of top-level item `it` in (tmin, tmax): (t, prim) or (inf, -1); for an
+    instance, prim is its mesh's triangle (see `instance_slot`)."""
     idx = S.item_i[it, 1]
     if F_CSG and S.item_i[it, 0] == ITEM_CSG:
         return csg_closest(S, idx, o, d, tmin, tmax, W, cnt)
+    if F_INSTANCE and S.item_i[it, 0] == ITEM_INSTANCE:
+        t, p, _ = instance_walk(S, idx, o, d, tmin, tmax, W, cnt, False)
+        return t, p
     n, t0, t1, t2, t3 = prim_hits(S, idx, o, d)
     kind = S.prim_i[idx, I_KIND]
     cnt[C_TESTS + kind] += 1
@@ -89,13 +96,37 @@ def direct_closest(df, di, dn, o, d, tmin, tmax, skip, origin, cnt):
 
 
 @internal(inline='always')
-def closest_hit(S, o, d, tmin, tmax, skip, origin, W, cnt):
+def bvh_step(S, node, o, d, inv, tmax, stack, at, sp, ordered):
+    """One node of a depth-first walk of the BVH arrays (the top-level tree, or an instanced
+    mesh's), its pending nodes at stack[at:at + sp]: (node, sp, a, n). n < 0: go on at
+    `node` (a child; the other one is pushed, the near one first when `ordered`: the sign of
+    1/d, not d, handles -0.0); n >= 0: the node was missed (n = 0) or is a leaf whose
+    entries are bvh_items[a:a + n]; then pop."""
+    hit, tn = node_slab(o, d, inv, S.bvh_f, node, tmax)
+    if not hit:
+        return node, sp, 0, 0
+    n = S.bvh_i[node, 1]
+    if n > 0:
+        return node, sp, S.bvh_i[node, 0], n
+    near, far = node + 1, S.bvh_i[node, 0]
+    if ordered and inv[S.bvh_i[node, 2]] < 0.0:
+        near, far = far, near
+    if sp < BVH_STACK:
+        stack[at + sp] = far
+        sp += 1
+    return near, sp, 0, -1
+
+
+@internal(inline='always')
+def closest_hit(S, o, d, tmin, tmax, skip, origin, W, cnt, slot):
     """Nearest hit along the ray in (tmin, tmax): (t, prim), prim -1 on a miss. Items with
     any of the flags `skip` are ignored (shadow rays skip `no_shadow` objects), and so is the
     direct primitive `origin` the ray leaves and cannot meet again (`leaving`; -1 for none).
-    Inlined (see `trace`)."""
+    Inlined (see `trace`). A hit on an instanced mesh is returned as this thread's slot row
+    `slot` (scratch.SLOT_CLOSEST or SLOT_SHADOW), filled by `instance_slot`."""
     best_t, best_p = direct_closest(S.direct_f, S.direct_i, S.direct_n, o, d, np.float64(tmin),
                                     np.float64(tmax), np.int64(skip), np.int64(origin), cnt)
+    best_it = -1  # the item of the hit (instances only)
     for u in range(S.unbounded.shape[0] if F_GENERIC else 0):
         it = S.unbounded[u]
         if F_NO_SHADOW and (S.item_i[it, 2] & skip):
@@ -103,7 +134,11 @@ def closest_hit(S, o, d, tmin, tmax, skip, origin, W, cnt):
         t, p = item_hit(S, it, o, d, tmin, best_t, W, cnt)
         if p >= 0:
             best_t, best_p = t, p
+            if F_INSTANCE:
+                best_it = it
     if not F_BVH or S.bvh_i.shape[0] == 0:
+        if F_INSTANCE:
+            return in_world(S, best_t, best_p, best_it, W, slot)
         return best_t, best_p
     inv = (1.0 / d[0], 1.0 / d[1], 1.0 / d[2])
     stack = W[W_BVH_STACK]
@@ -111,33 +146,107 @@ def closest_hit(S, o, d, tmin, tmax, skip, origin, W, cnt):
     node = 0
     while True:
         cnt[C_BVH_NODES] += 1
-        hit, tn = node_slab(o, d, inv, S.bvh_f, node, best_t)
-        if hit:
-            n = S.bvh_i[node, 1]
-            if n == 0:
-                # Visit the near child first: the sign of 1/d (not d) handles -0.0.
-                if inv[S.bvh_i[node, 2]] < 0.0:
-                    near, far = S.bvh_i[node, 0], node + 1
-                else:
-                    near, far = node + 1, S.bvh_i[node, 0]
-                if sp < stack.shape[0]:
-                    stack[sp] = far
-                    sp += 1
-                node = near
+        node, sp, a, n = bvh_step(S, node, o, d, inv, best_t, stack, 0, sp, True)
+        if n < 0:
+            continue
+        for k in range(a, a + n):
+            it = S.bvh_items[k]
+            if F_NO_SHADOW and (S.item_i[it, 2] & skip):
                 continue
-            a = S.bvh_i[node, 0]
-            for k in range(a, a + n):
-                it = S.bvh_items[k]
-                if F_NO_SHADOW and (S.item_i[it, 2] & skip):
-                    continue
-                t, p = item_hit(S, it, o, d, tmin, best_t, W, cnt)
-                if p >= 0:
-                    best_t, best_p = t, p
+            t, p = item_hit(S, it, o, d, tmin, best_t, W, cnt)
+            if p >= 0:
+                best_t, best_p = t, p
+                if F_INSTANCE:
+                    best_it = it
         if sp == 0:
             break
         sp -= 1
         node = stack[sp]
+    if F_INSTANCE:
+        return in_world(S, best_t, best_p, best_it, W, slot)
     return best_t, best_p
+
+
+@internal(inline='always')
+def in_world(S, t, p, it, W, slot):
+    """closest_hit's result: (t, p), where a hit on an instance's triangle p becomes the
+    thread's slot row `slot` holding that triangle as the instance places it."""
+    if F_INSTANCE and p >= 0 and it >= 0 and S.item_i[it, 0] == ITEM_INSTANCE:
+        return t, instance_slot(S.prim_f, S.prim_i, np.int64(S.item_i[it, 1]), np.int64(p),
+                                np.int64(W[W_BVH_STACK][slot]))
+    return t, p
+
+
+@internal
+def instance_slot(pf, pi, inst, p, row):
+    """Fill slot row `row` with triangle p of an instanced mesh as instance `inst` places it:
+    the triangle's parameters (in the mesh's space), the instance's transforms, scale,
+    material, interior, pattern space, object and flags. Everything after the hit (normals,
+    pigments, shading, ray offsets) then reads the row as any transformed primitive's."""
+    for c in range(18):
+        pf[row, c] = pf[p, c]
+    for c in range(X_OFW, N_PRIM_F):
+        pf[row, c] = pf[inst, c]
+    pi[row, I_KIND] = pi[p, I_KIND]
+    pi[row, I_HASX] = pi[inst, I_HASX]
+    pi[row, I_MAT] = pi[inst, I_MAT]
+    pi[row, I_INTERIOR] = pi[inst, I_INTERIOR]
+    pi[row, I_OBJECT] = pi[inst, I_OBJECT]
+    pi[row, I_FLAGS] = pi[inst, I_FLAGS]
+    pi[row, I_PATTERN] = pi[inst, I_PATTERN]
+    pi[row, I_NODE] = -1
+    return row
+
+
+@internal
+def instance_walk(S, inst, o, d, tmin, tmax, W, cnt, shadow):
+    """Instance `inst` (its prim_f row) along the ray: the ray moved into its mesh's space
+    (t is unchanged: the direction is transformed, not normalised), then that mesh's own
+    tree walked. (t, triangle, filter):
+    * not `shadow`: the nearest hit in (tmin, tmax), near child first: (t, triangle, 1), or
+      (inf, -1, 1) on a miss (see `instance_slot` for what the triangle becomes);
+    * `shadow`: `item_filter` of the instance, the product of its triangles' crossing
+      filters on (tmin, tmax), in any order; 0 at the first crossing of an opaque instance
+      (an any-hit walk)."""
+    mat = S.prim_i[inst, I_MAT]
+    opaque = not F_TRANSPARENCY or S.mat_f[mat, M_OPAQUE] != 0.0
+    wo, wd = o, d
+    o, d = ray_to_object(S, inst, o, d)
+    inv = (1.0 / d[0], 1.0 / d[1], 1.0 / d[2])
+    stack = W[W_BVH_STACK]
+    best_t, best_p = tmax, np.int64(-1)
+    f = (1.0, 1.0, 1.0)
+    sp = 0
+    node = S.prim_i[inst, I_NODE]
+    while True:
+        cnt[C_BVH_NODES] += 1
+        node, sp, a, n = bvh_step(S, node, o, d, inv, best_t, stack, MESH_STACK_AT, sp,
+                                  not shadow)
+        if n < 0:
+            continue
+        for k in range(a, a + n):
+            p = S.bvh_items[k]
+            m, t0, t1, t2, t3 = prim_hits_object(S, p, o, d)
+            kind = S.prim_i[p, I_KIND]
+            cnt[C_TESTS + kind] += 1
+            for t in (t0, t1, t2, t3):
+                if tmin < t < best_t:
+                    cnt[C_HITS + kind] += 1
+                    if not shadow:
+                        best_t, best_p = t, np.int64(p)
+                        break
+                    if opaque:
+                        return INF, best_p, (0.0, 0.0, 0.0)
+                    row = instance_slot(S.prim_f, S.prim_i, np.int64(inst), np.int64(p),
+                                        np.int64(stack[SLOT_SHADOW]))
+                    f = hadamard(f, crossing_filter(S, row, wo, wd, t))
+                    if max3(f) <= 0.0:
+                        return INF, best_p, (0.0, 0.0, 0.0)
+        if sp == 0:
+            break
+        sp -= 1
+        node = stack[MESH_STACK_AT + sp]
+    return (best_t if best_p >= 0 else INF), best_p, f
 
 
 @internal
@@ -167,6 +276,8 @@ def item_filter(S, it, o, d, tmax, W, cnt):
     segment (0, tmax) (the kept hits of a CSG item); 0 as soon as one is opaque."""
     f = (1.0, 1.0, 1.0)
     idx = S.item_i[it, 1]
+    if F_INSTANCE and S.item_i[it, 0] == ITEM_INSTANCE:
+        return instance_walk(S, idx, o, d, 0.0, tmax, W, cnt, True)[2]
     if F_CSG and S.item_i[it, 0] == ITEM_CSG:
         nh = csg_hits(S, idx, o, d, 0.0, tmax, W, cnt)
         hit_t, hit_p, val = W[W_HIT_T], W[W_HIT_PRIM], W[W_NODE_VAL]
@@ -243,7 +354,7 @@ def shadow_pass(S, o, d, tmax, skip, origin, W, cnt):
             n = 0
             if hit:
                 if S.bvh_i[node, 1] == 0:
-                    if sp < stack.shape[0]:
+                    if sp < BVH_STACK:
                         stack[sp] = S.bvh_i[node, 0]
                         sp += 1
                     node = node + 1
