@@ -221,6 +221,7 @@ class _Packer:
         # each one's triangles once packed.
         self.instanced: set[int] = set()
         self.definitions: dict[int, _Block] = {}
+        self.definition_boxes: dict[int, tuple] = {}  # each one's bounds, in its own space
         self.definition_shapes: list = []
 
     # ---- materials and pigments
@@ -441,7 +442,9 @@ class _Packer:
         first placement (a block that is not an item: the kernel reaches it through its
         instances, and pack gives it a hierarchy of its own)."""
         block = self.definitions.get(id(shape))
-        if block is None:
+        if block is not None:
+            lo, hi = self.definition_boxes[id(shape)]
+        else:
             kind, params, los, his = _mesh_rows(*meshfile.triangles(shape), EYE4)
             block = _Block(self.n_prims, kind, params, los, his, mat, owner[0], owner[1], top,
                            flags, placed=False)
@@ -449,10 +452,11 @@ class _Packer:
             self.blocks.append(block)
             self.definitions[id(shape)] = block
             self.definition_shapes.append(shape)  # keeps the id() above alive
+            lo, hi = block.lo.min(axis=0), block.hi.max(axis=0)
+            self.definition_boxes[id(shape)] = lo, hi
         identity = m is EYE4 or _is_identity(m)
         if not identity and np.linalg.det(m[:3, :3]) == 0.0:
             raise error_at(shape.pos, "singular transform (a scale of zero?)")
-        lo, hi = block.lo.min(axis=0), block.hi.max(axis=0)
         if not identity:
             lo, hi = _world_bounds(m, lo, hi)
         prim = dict(kind=block.kind, p=np.zeros(18), hasx=0 if identity else 1,
