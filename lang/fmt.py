@@ -209,10 +209,9 @@ def _object(obj: Object, depth: int) -> list[str]:
     if m is not None:
         if m.name is not None:
             lines.append(f"{inner}material {m.name}")
-        else:
-            lines.append(f"{inner}material {{")
-            lines += [inner + INDENT + line for line in _material_body(m)]
-            lines.append(f"{inner}}}")
+        else:  # its parts, not `material { ... }`: a level deeper would refuse a pigment
+            # nested to the limit (MAX_NESTING) that the source was allowed
+            lines += [inner + line for line in _material_body(m)]
     lines += [inner + t for t in _transforms(obj.transforms)]
     if obj.inverse:
         lines.append(f"{inner}inverse")

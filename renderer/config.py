@@ -50,24 +50,30 @@ jit_internal = functools.partial(numba.njit, _nrt=False, **_NO_WRAPPERS, **JIT_F
 jit_alloc_internal = functools.partial(numba.njit, **_NO_WRAPPERS, **JIT_FLAGS)
 
 # ------------------------------------------------------------------------------ tolerances
-# Secondary-ray origins move this far along the geometric normal, relative to 1 + the
-# largest coordinate of the hit point or of the primitive: float64 hit points are good to
-# ~1e-15 of that, so this clears self-hits with a 1e5 margin and stays far below any
-# modelled feature.
+# Secondary-ray origins move this far along the geometric normal, relative to the scene's
+# unit (min(1, its size): pack.S_UNIT) + the largest coordinate of the hit point or of the
+# primitive: float64 hit points are good to ~1e-15 of that, so this clears self-hits with
+# a 1e5 margin and stays far below any modelled feature.
 OFFSET_REL = 1e-10
-# The torus hit comes from a quartic whose roots are good to ~1e-10 relative near tangency.
+# The torus hit comes from a quartic whose roots are good to ~1e-10 of its size near
+# tangency: its rays move this much of its size (in its own space) further.
 TORUS_OFFSET_REL = 1e-7
 # CSG tests whether a surface point lies on an operand (POV-Ray counts it as inside) by probing
-# this far to each side of it (relative, as above): larger than the hit error, so coincident
-# faces of different operands are found at every pixel.
-CSG_PROBE_REL = 1e-7
-# ... of the largest coordinate involved, never less than this one (scenes are checked to be
-# larger: a scale of 1e-100 is the transforms' limit; this only keeps the probe non-zero).
+# this far to each side of it, relative to the largest coordinate involved (the hit's, the
+# ray origin's, the primitive's): float64 hits are good to ~1e-15 of those, so coincident
+# faces of different operands are found at every pixel with a 1000 margin. The probe adds
+# what the hit primitive's kind may be off by in its own space (shapes' offset_size: the
+# torus's roots, the prism's slack). It was 1e-7 of the coordinates, which far from the
+# origin grew past the scene's features (a 1-unit probe at 1e7 cut holes twice their size).
+CSG_PROBE_REL = 1e-12
+# ... never less than this one (scenes are checked to be larger: a scale of 1e-100 is the
+# transforms' limit; this only keeps the probe non-zero).
 CSG_PROBE_FLOOR = 1e-290
 # A prism piece's faces are tested this far (relative to its size) past their edges, so that a
 # ray through an edge that two faces share meets at least one (more than a hit point's
-# rounding, far less than CSG_PROBE_REL, which must see past the slack).
+# rounding, far less than what a CSG probe sees past: PRISM_SLACK_MARGIN times it).
 PRISM_EDGE_REL = 1e-9
+PRISM_SLACK_MARGIN = 100.0
 # POV-Ray's SHADOW_TOLERANCE: occluders within this distance of the light are ignored. An
 # absolute length, right for scenes of unit size and larger (where whitted keeps it, so it
 # renders as POV-Ray does); a smaller scene gets it scaled by its size (pack.scene_scale), or

@@ -92,7 +92,10 @@ S_ORDERED_SHADOWS = 13
 S_SHADOW_TOL, S_MAX_DIST = 14, 15
 # The first of the instance slot rows (SLOT_THREADS pairs) in prim_f / prim_i; -1: none.
 S_SLOTS = 16
-N_SETTINGS = 17
+# The scene's unit, min(1, its size): the floor of relative ray offsets (config.OFFSET_REL),
+# 1 for scenes of unit size and up, the size itself for smaller ones.
+S_UNIT = 17
+N_SETTINGS = 18
 
 # Primitive columns: floats (prim_f) and ints (prim_i).
 X_OFW, X_WFO = 18, 30          # object_from_world, world_from_object (3x4 row-major each)
@@ -706,6 +709,23 @@ def area_weights(n1: int, n2: int) -> np.ndarray:
     return w
 
 
+def _direction(frm, to) -> np.ndarray:
+    """The unit vector from `frm` to `to`; +z where they coincide. Where the difference or its
+    length overflows or underflows (a spot light's point_at at 1e308 packed a zero
+    direction), computed from halves scaled by the largest component."""
+    with np.errstate(over="ignore", under="ignore"):
+        d = np.array(to, float) - np.array(frm, float)
+        n = np.linalg.norm(d)
+    if math.isfinite(n) and n > 0.0:
+        return d / n
+    d = np.array(to, float) / 2 - np.array(frm, float) / 2
+    m = float(np.max(np.abs(d)))
+    if not (math.isfinite(m) and m > 0.0):
+        return np.array([0.0, 0.0, 1.0])
+    d = d / m
+    return d / np.linalg.norm(d)
+
+
 def _pack_lights(scene, area_w: list):
     n = len(scene.lights)
     lf = np.zeros((n, N_LIGHT))
@@ -713,8 +733,7 @@ def _pack_lights(scene, area_w: list):
     for i, L in enumerate(scene.lights):
         lf[i, LF_POS:LF_POS + 3] = L.location
         lf[i, LF_COLOR:LF_COLOR + 3] = L.color
-        d = np.array(L.point_at, float) - np.array(L.location, float)
-        lf[i, LF_DIR:LF_DIR + 3] = d / np.linalg.norm(d) if np.linalg.norm(d) > 0 else (0, 0, 1)
+        lf[i, LF_DIR:LF_DIR + 3] = _direction(L.location, L.point_at)
         lf[i, LF_COS_RADIUS] = math.cos(math.radians(L.radius))
         lf[i, LF_COS_FALLOFF] = math.cos(math.radians(L.falloff))
         lf[i, LF_TIGHTNESS] = L.tightness
@@ -900,6 +919,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     size = scene_scale(scene, pk)
     settings[S_SHADOW_TOL] = SHADOW_TOLERANCE * min(1.0, size)
     settings[S_MAX_DIST] = MAX_DISTANCE * max(1.0, size / MAX_DISTANCE_SCENE)
+    settings[S_UNIT] = min(1.0, size)
 
     tex_info = np.zeros((len(pk.textures), 3), np.int64)
     off = 0

@@ -9,6 +9,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 import lang
@@ -322,6 +323,17 @@ def test_a_sphere_inside_100_unions_is_101_levels_and_refused():
     assert d.pos.col == len("union { ") * MAX_NESTING + len("sphere ") + 1
 
 
+def test_fmt_of_a_pigment_nested_to_the_limit_still_parses():
+    """A fuzz finding: `fmt` wrapped an object's material in `material { }`, one level past
+    the limit for a pigment nested 99 deep in a sphere, so its output no longer parsed."""
+    from lang.fmt import format_scene
+    p = "checker { rgb 1, rgb 0 }"
+    for _ in range(MAX_NESTING - 2):
+        p = f"checker {{ pigment {p}, rgb 0 }}"
+    scene = lang.parse_text("sphere { center 0 radius 1 pigment " + p + " }", "t.scene")
+    assert lang.parse_text(format_scene(scene), "f.scene").objects == scene.objects
+
+
 def test_100_nested_parentheses_are_allowed_and_101_refused():
     lang.parse_text("let a = " + "(" * 100 + "1" + ")" * 100, "t.scene")
     d = first_error("let a = " + "(" * 101 + "1" + ")" * 101)
@@ -452,3 +464,18 @@ def test_a_nul_in_the_token_before_an_error_is_escaped():
     with pytest.raises(lang.SceneError) as e:
         lang.parse_text('include"\0"(', "t.scene")
     assert "\0" not in str(e.value) and "\\x00" in str(e.value)
+
+
+@pytest.mark.parametrize("location, point_at, unit", [
+    ("<0, 0, 0>", "<1e308, 0, 0>", (1.0, 0.0, 0.0)),          # a length that overflows
+    ("<-1e308, 0, 0>", "<1e308, 0, 0>", (1.0, 0.0, 0.0)),     # a difference that does
+    ("<0, 0, 0>", "<1e-300, 1e-300, 0>", (0.5 ** 0.5, 0.5 ** 0.5, 0.0)),  # one that underflows
+])
+def test_a_spot_light_aimed_far_or_near_keeps_its_direction(location, point_at, unit):
+    """A fuzz finding: `point_at <1e308, 0, 0>` packed a zero direction."""
+    from renderer import pack as P
+    scene = lang.parse_text(f"camera {{ location <0, 0, -5> look_at 0 }}\n"
+                            f"light spot {{ location {location} point_at {point_at} }}\n"
+                            "sphere { center 0 radius 1 }\n", "t.scene")
+    d = P.pack(scene, 8, 6).light_f[0, P.LF_DIR:P.LF_DIR + 3]
+    assert np.allclose(d, unit, rtol=1e-15, atol=0)

@@ -6,12 +6,14 @@ from __future__ import annotations
 import math
 
 from renderer.config import CSG_PROBE_FLOOR, CSG_PROBE_REL
-from renderer.pack import (FLAG_INVERSE, I_KIND, I_NODE, N_END, N_FLAGS, N_OP, N_PARENT, N_PRIM,
-                           OP_DIFFERENCE, OP_INTERSECTION, OP_LEAF, OP_MERGE, OP_XOR, X_SCALE)
+from renderer.pack import (FLAG_INVERSE, I_HASX, I_KIND, I_NODE, N_END, N_FLAGS, N_OP, N_PARENT,
+                           N_PRIM, OP_DIFFERENCE, OP_INTERSECTION, OP_LEAF, OP_MERGE, OP_XOR,
+                           X_OFW, X_SCALE)
 from renderer.stats import C_HITS, C_TESTS
-from renderer.vec import madd, max_abs
+from renderer.vec import dot, madd, max_abs, xform_vector
 
-from .flags import F_PRISM, internal
+from .dispatch import offset_object
+from .flags import F_PRISM, F_TRANSFORM, internal
 from .primitives import (prim_hits, prim_hits_object, prim_inside, prim_inside_object,
                          ray_to_object, to_object)
 from .scratch import W_HIT_PRIM, W_HIT_T, W_NODE_VAL
@@ -27,12 +29,21 @@ INF = math.inf
 
 
 @internal
-def probe_distance(S, prim, o, P):
-    """How far from a hit P the operands are probed: CSG_PROBE_REL of the largest of the
-    coordinates involved (the hit's, the ray origin's, the primitive's), so that it exceeds
-    the hit point's rounding at any scene size; a floor keeps it above zero."""
-    return CSG_PROBE_REL * max(max(max_abs(P), max_abs(o)),
-                               max(S.prim_f[prim, X_SCALE], CSG_PROBE_FLOOR))
+def probe_distance(S, prim, o, P, d):
+    """How far (in t) from a hit P the operands are probed: CSG_PROBE_REL of the largest of
+    the coordinates involved (the hit's, the ray origin's, the primitive's), so that it
+    exceeds the hit point's rounding at any scene size (a floor keeps it above zero), plus
+    what the primitive's kind may be off by in its own space, moved into world space along
+    the ray (as offset_point does along the normal)."""
+    h = CSG_PROBE_REL * max(max(max_abs(P), max_abs(o)),
+                            max(S.prim_f[prim, X_SCALE], CSG_PROBE_FLOOR))
+    extra = offset_object(S.prim_f, S.prim_i[prim, I_KIND], prim)
+    if extra > 0.0:
+        if F_TRANSFORM and S.prim_i[prim, I_HASX]:
+            v = xform_vector(S.prim_f, prim, X_OFW, d)
+            extra = extra / math.sqrt(dot(v, v))
+        h += extra
+    return h
 
 
 @internal
@@ -129,7 +140,7 @@ def csg_keep(S, root, hit_t, hit_p, val, nh, k, o, d):
     the compiler then stops inlining the inside tests.)"""
     prim, t = hit_p[k], hit_t[k]
     P = madd(o, d, t)
-    h = probe_distance(S, prim, o, P)
+    h = probe_distance(S, prim, o, P, d)
     if (k > 0 and hit_t[k - 1] >= t - 2.0 * h) or (k + 1 < nh and hit_t[k + 1] <= t + 2.0 * h):
         return NEAR  # (window's test, its neighbours only: is the window more than hit k?)
     child = S.prim_i[prim, I_NODE]
@@ -157,7 +168,7 @@ def csg_keep_near(S, root, hit_t, hit_p, val, nh, k, o, d):
     P + h d or P - h d; a parity node looks at the pieces with a hit that close."""
     prim, t = hit_p[k], hit_t[k]
     P = madd(o, d, t)
-    h = probe_distance(S, prim, o, P)
+    h = probe_distance(S, prim, o, P, d)
     lo, hi = window(hit_t, nh, k, h)
     child = S.prim_i[prim, I_NODE]
     while child != root:

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import math
 
-from renderer.config import OFFSET_REL
 from renderer.shapes import box
 from renderer.shapes import cone
 from renderer.shapes import cylinder
@@ -112,8 +111,10 @@ def object_normals(pf, kind, i, x):
 
 
 @internal(inline='always')
-def offset_rel(kind):
-    """The relative ray offset of the kind (config.OFFSET_REL unless its module has its own)."""
+def offset_object(pf, kind, i):
+    """How far in its object space a hit on primitive i may be off beyond the rounding of world coordinates (its module's offset_size; 0 for most kinds)."""
     if kind == 6:  # torus
-        return torus.OFFSET_REL
-    return OFFSET_REL
+        return torus.offset_size(pf, i)
+    if kind == 9:  # prism
+        return prism.offset_size(pf, i)
+    return 0.0

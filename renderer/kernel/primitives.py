@@ -5,14 +5,17 @@ offset of secondary-ray origins off a surface."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from renderer.pack import I_HASX, I_KIND, X_OFW, X_SCALE, X_WFO
+from renderer.config import OFFSET_REL
+from renderer.pack import I_HASX, I_KIND, S_UNIT, X_OFW, X_SCALE, X_WFO
 from renderer.shapes import K_PLANE, K_SPHERE
 from renderer.shapes.sphere import sphere_project
 from renderer.vec import dot, madd, max_abs, normalize, xform_normal, xform_point, xform_vector
 
-from .dispatch import object_hits, object_inside, object_normals, offset_rel
+from .dispatch import object_hits, object_inside, object_normals, offset_object
 from .flags import F_PLANE, F_SPHERE, F_TRANSFORM, internal
 
 
@@ -112,12 +115,19 @@ def hit_point(S, i, o, d, t):
 
 
 @internal
-def offset_point(pf, pi, i, P, ng, toward):
+def offset_point(pf, pi, i, P, ng, toward, unit):
     """P moved off the surface along the geometric normal, to the side `toward` points to,
-    by an amount relative to the coordinates of P and of the primitive (docs/robustness.md 1):
-    no fixed epsilon."""
-    rel = offset_rel(pi[i, I_KIND])
-    eps = rel * (1.0 + max(max_abs(P), pf[i, X_SCALE]))
+    by OFFSET_REL of the scene's unit (pack.S_UNIT) + the coordinates of P and of the
+    primitive (docs/robustness.md 1), plus what its kind's hits may be off by in its own
+    space (offset_object, the torus's), moved into world space: no fixed epsilon."""
+    eps = OFFSET_REL * (unit + max(max_abs(P), pf[i, X_SCALE]))
+    extra = offset_object(pf, pi[i, I_KIND], i)
+    if extra > 0.0:
+        if F_TRANSFORM and pi[i, I_HASX]:
+            # A world length L along the unit ng is L * |v| in object space.
+            v = xform_vector(pf, i, X_OFW, ng)
+            extra = extra / math.sqrt(dot(v, v))
+        eps += extra
     if dot(ng, toward) < 0.0:
         eps = -eps
     return madd(P, ng, eps)
@@ -140,4 +150,4 @@ def leaving_prim(pi, prim, ng, v):
 
 @internal(inline='always')
 def offset_origin(S, i, P, ng, toward):
-    return offset_point(S.prim_f, S.prim_i, np.int64(i), P, ng, toward)
+    return offset_point(S.prim_f, S.prim_i, np.int64(i), P, ng, toward, S.settings[S_UNIT])

@@ -13,7 +13,8 @@ Each kind is a module of this package holding all of it:
     shading_normal(pf, i, x)  a shading normal apart from the geometric one
     bake(p, m)          the transform baked into the parameters: (p, lo, hi), no frame kept
     scale(p)            the coordinate magnitude of the primitive (ray offsets; default 0)
-    OFFSET_REL          its relative ray offset (default config.OFFSET_REL)
+    offset_size(pf, i)  how far off in object space its hits may be beyond the rounding of
+                        world coordinates (ray offsets add it; default 0: the torus's roots)
     SOLID = False       it has no inside (triangles): `inside` is always False
   and a kind packed as several pieces instead (prism) has, in place of `pack`:
     parts(shape)        (parameters (n, 18), object-space bounds lo (n, 3), hi (n, 3)):

@@ -22,7 +22,7 @@ import math
 import numpy as np
 
 from lang import ir
-from renderer.config import PRISM_EDGE_REL, jit
+from renderer.config import PRISM_EDGE_REL, PRISM_SLACK_MARGIN, jit
 from renderer.shapes.frames import N_PARAMS
 
 NAME, IR = "prism", ir.Prism
@@ -113,6 +113,14 @@ def in_triangle_open(pf, i, u, v):
     return ((ax - cx) * (v - cz) - (az - cz) * (u - cx) > 0.0
             and (bx - ax) * (v - az) - (bz - az) * (u - ax) > 0.0
             and (cx - bx) * (v - bz) - (cz - bz) * (u - bx) > 0.0)
+
+
+@jit
+def offset_size(pf, i):
+    """Its faces' tests reach past their edges by the slack (piece_slack), in its own space:
+    ray offsets and CSG probes must see past that, by PRISM_SLACK_MARGIN."""
+    s, sy = piece_slack(pf, i)
+    return PRISM_SLACK_MARGIN * max(s, sy)
 
 
 @jit(inline='always')

@@ -14,13 +14,20 @@ from renderer.shapes.frames import EYE, params
 
 NAME, IR = "torus", ir.Torus
 INF = math.inf
-OFFSET_REL = TORUS_OFFSET_REL  # its roots are good to ~1e-10 relative near tangency
 
 
 def pack(shape: ir.Torus):
     e = shape.major + shape.minor
     return (params(shape.major, shape.minor), EYE, np.array([-e, -shape.minor, -e]),
             np.array([e, shape.minor, e]))
+
+
+@jit
+def offset_size(pf, i):
+    """Its roots are good to ~1e-10 of its size near tangency (config.TORUS_OFFSET_REL): a
+    length in its own space, so a torus far from the origin or scaled down is offset by
+    what its own size calls for, not by its distance from the origin."""
+    return TORUS_OFFSET_REL * (pf[i, 0] + pf[i, 1])
 
 
 @jit
