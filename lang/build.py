@@ -412,14 +412,17 @@ class _Builder:
             self.lights.append(self.build_light(stmt))
         else:
             obj = self.object(stmt)
-            total = self.primitives + self.placed_cost(obj.shape, self.counted_meshes)
+            shared = isinstance(obj.shape, (Csg, Mesh))  # (a plain primitive counts 1, fast)
+            total = self.primitives + (self.placed_cost(obj.shape, self.counted_meshes)
+                                       if shared else self.extent(obj.shape).prims)
             if total > MAX_EXPANDED_PRIMITIVES:
                 self.error(stmt.pos, f"too many primitives: this brings the scene to {total:,} "
                            "once every 'use' is expanded, more than the limit of "
                            f"{MAX_EXPANDED_PRIMITIVES:,}")
                 raise _Stop
             self.primitives = total
-            self.counted_meshes.update(self.top_cost(obj.shape)[1])
+            if shared:
+                self.counted_meshes.update(self.top_cost(obj.shape)[1])
             self.objects.append(obj)
 
     def include(self, stmt: Stmt, frame: _Frame, frames: list[_Frame]) -> _Frame | None:
@@ -1001,7 +1004,7 @@ class _Builder:
         counted: set[int] = set()
         for child in shape.children:
             e = self.extent(child.shape)
-            if shared:
+            if shared and isinstance(child.shape, (Csg, Mesh)):
                 total += self.placed_cost(child.shape, counted)
                 counted.update(self.top_cost(child.shape)[1])
             else:

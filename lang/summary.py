@@ -11,9 +11,16 @@ from lang.ir import Mesh, Scene, shape_kind
 
 def summarize(scene: Scene) -> str:
     kinds = Counter(shape_kind(o.shape) for o in walk_objects(scene.objects))
-    triangles = sum(len(meshfile.load(o.shape.file).faces) if o.shape.file is not None
-                    else len(o.shape.faces)
-                    for o in walk_objects(scene.objects) if isinstance(o.shape, Mesh))
+    meshes = [o.shape for o in walk_objects(scene.objects) if isinstance(o.shape, Mesh)]
+    count = {}  # triangles of each distinct mesh (a `use` shares the shape)
+    for m in meshes:
+        if id(m) not in count:
+            count[id(m)] = (len(meshfile.load(m.file).faces) if m.file is not None
+                            else len(m.faces))
+    triangles = sum(count[id(m)] for m in meshes)
+    shared = (f" ({len(count)} distinct mesh{'es' if len(count) > 1 else ''} of "
+              f"{sum(count.values())} triangles, placed {len(meshes)} times)"
+              if len(count) < len(meshes) else "")
     lights = Counter(light.kind for light in scene.lights)
     materials = {id(o.material) for o in walk_objects(scene.objects) if o.material is not None}
     s = scene.settings
@@ -22,7 +29,7 @@ def summarize(scene: Scene) -> str:
              f"max_trace_level {s.max_trace_level}",
              f"  camera     {scene.camera.kind}",
              f"  objects    {sum(kinds.values())} ({_counts(kinds)})"
-             + (f", {triangles} mesh triangles" if triangles else ""),
+             + (f", {triangles} mesh triangles{shared}" if triangles else ""),
              f"  lights     {len(scene.lights)}" + (f" ({_counts(lights)})" if lights else ""),
              f"  materials  {len(scene.materials)} named, {len(materials)} distinct in use",
              f"  features   {', '.join(sorted(scene.features)) or 'none'}"]

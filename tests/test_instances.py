@@ -155,3 +155,9 @@ def test_inverse_gives_a_mesh_or_triangle_no_inside(body):
     mesh = _grid_mesh(2)[:-1] + " scale 20 translate <-10, -5, -10>"  # (open: MESH ... })
     S = P.pack(lang.parse_text(_scene(body.replace("MESH", mesh))), 32, 24)
     assert S.init_interiors[0] == 0
+
+
+def test_check_says_how_many_distinct_meshes_are_placed():
+    from lang.summary import summarize
+    text = summarize(lang.parse_file(SCENE))
+    assert "160 mesh triangles (1 distinct mesh of 32 triangles, placed 5 times)" in text
