@@ -38,7 +38,7 @@ def item_hit(S, it, o, d, tmin, tmax, W, cnt):
     if F_CSG and S.item_i[it, 0] == ITEM_CSG:
         return csg_closest(S, idx, o, d, tmin, tmax, W, cnt)
     if F_INSTANCE and S.item_i[it, 0] == ITEM_INSTANCE:
-        t, p, _ = instance_walk(S, idx, o, d, tmin, tmax, W, cnt, False)
+        t, p, _ = instance_walk(S, idx, o, d, tmin, tmax, W, cnt, np.bool_(False))
         return t, p
     n, t0, t1, t2, t3 = prim_hits(S, idx, o, d)
     kind = S.prim_i[idx, I_KIND]
@@ -207,7 +207,7 @@ def instance_walk(S, inst, o, d, tmin, tmax, W, cnt, shadow):
       (inf, -1, 1) on a miss (see `instance_slot` for what the triangle becomes);
     * `shadow`: `item_filter` of the instance, the product of its triangles' crossing
       filters on (tmin, tmax), in any order; 0 at the first crossing of an opaque instance
-      (an any-hit walk)."""
+      (an any-hit walk). (`shadow` is a value, not a literal: one compile serves both.)"""
     mat = S.prim_i[inst, I_MAT]
     opaque = not F_TRANSPARENCY or S.mat_f[mat, M_OPAQUE] != 0.0
     wo, wd = o, d
@@ -237,9 +237,8 @@ def instance_walk(S, inst, o, d, tmin, tmax, W, cnt, shadow):
                         break
                     if opaque:
                         return INF, best_p, (0.0, 0.0, 0.0)
-                    row = instance_slot(S.prim_f, S.prim_i, np.int64(inst), np.int64(p),
-                                        np.int64(stack[SLOT_SHADOW]))
-                    f = hadamard(f, crossing_filter(S, row, wo, wd, t))
+                    f = hadamard(f, instance_crossing(S, np.int64(inst), np.int64(p),
+                                                      np.int64(stack[SLOT_SHADOW]), wo, wd, t))
                     if max3(f) <= 0.0:
                         return INF, best_p, (0.0, 0.0, 0.0)
         if sp == 0:
@@ -247,6 +246,14 @@ def instance_walk(S, inst, o, d, tmin, tmax, W, cnt, shadow):
         sp -= 1
         node = stack[MESH_STACK_AT + sp]
     return (best_t if best_p >= 0 else INF), best_p, f
+
+
+@internal
+def instance_crossing(S, inst, p, row, o, d, t):
+    """`crossing_filter` of triangle p of instance `inst` where the world ray (o, d) crosses
+    it at t, through slot row `row`: a real call (transparent instances are rare; the
+    filter's code inlined into `instance_walk` cost compile time)."""
+    return crossing_filter(S, instance_slot(S.prim_f, S.prim_i, inst, p, row), o, d, t)
 
 
 @internal
@@ -277,7 +284,7 @@ def item_filter(S, it, o, d, tmax, W, cnt):
     f = (1.0, 1.0, 1.0)
     idx = S.item_i[it, 1]
     if F_INSTANCE and S.item_i[it, 0] == ITEM_INSTANCE:
-        return instance_walk(S, idx, o, d, 0.0, tmax, W, cnt, True)[2]
+        return instance_walk(S, idx, o, d, 0.0, tmax, W, cnt, np.bool_(True))[2]
     if F_CSG and S.item_i[it, 0] == ITEM_CSG:
         nh = csg_hits(S, idx, o, d, 0.0, tmax, W, cnt)
         hit_t, hit_p, val = W[W_HIT_T], W[W_HIT_PRIM], W[W_NODE_VAL]
