@@ -256,6 +256,7 @@ class _Builder:
         self.extents: dict[int, tuple[object, _Extent]] = {}  # id(shape) -> (shape, extent)
         self.primitives = 0  # in the placed objects, as MAX_EXPANDED_PRIMITIVES counts them
         self.counted_meshes: set[int] = set()  # id()s of the top-level meshes counted
+        self.file_meshes: dict[tuple, Mesh] = {}  # (resolved path, flat) -> its one shape
         self.top_costs: dict[int, tuple] = {}  # id(shape) -> (shape, top_cost)
         self.settings: Settings | None = None
         self.settings_pos: Pos | None = None
@@ -1177,7 +1178,13 @@ class _Builder:
                 meshfile.load(str(path))
             except meshfile.MeshFileError as e:
                 self.fail(ps["file"].args[0].pos, str(e))
-            return Mesh(file=str(path.resolve()), flat=flat, pos=b.pos)
+            # One shape per file and flag: meshes of one file are placements of one mesh,
+            # which the renderer instances (and `fmt`'s output, which writes a `use` of a
+            # mesh out as the mesh, stays within MAX_EXPANDED_PRIMITIVES as its source was).
+            key = (str(path.resolve()), flat)
+            if key not in self.file_meshes:
+                self.file_meshes[key] = Mesh(file=key[0], flat=flat, pos=b.pos)
+            return self.file_meshes[key]
         self.require(b, ps, ("vertices", "faces"), "mesh")
         verts = tuple(self.vec3(ps["vertices"], i) for i in range(len(ps["vertices"].args)))
         faces = []

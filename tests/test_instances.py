@@ -161,3 +161,31 @@ def test_check_says_how_many_distinct_meshes_are_placed():
     from lang.summary import summarize
     text = summarize(lang.parse_file(SCENE))
     assert "160 mesh triangles (1 distinct mesh of 32 triangles, placed 5 times)" in text
+
+
+def test_meshes_of_one_file_are_one_mesh_and_fmt_keeps_the_scene_within_the_limit(tmp_path):
+    """Each `mesh { file }` of the same file (and flag) is the same shape, so the renderer
+    instances them as it does a `use`; and `fmt`, which writes every use of a mesh out as
+    the mesh, gives a scene that counts as its source did (2,000 placements of a 512-triangle
+    file: 1,024,000 triangles expanded, over the limit; 2,512 as placements of one mesh)."""
+    from lang.fmt import format_scene
+    n = 16
+    lines = [f"v {i / n} 0 {j / n}" for j in range(n + 1) for i in range(n + 1)]
+    for j in range(n):
+        for i in range(n):
+            a = j * (n + 1) + i + 1
+            lines += [f"f {a} {a + 1} {a + n + 1}", f"f {a + 1} {a + n + 2} {a + n + 1}"]
+    (tmp_path / "grid.obj").write_text("\n".join(lines) + "\n")
+    text = _scene("object g = mesh { file \"grid.obj\" }\n" + "\n".join(
+        f"use g {{ translate <{k}, 0, 0> }}" for k in range(2000)))
+    (tmp_path / "s.scene").write_text(text)
+    scene = lang.parse_file(tmp_path / "s.scene")
+    again = lang.parse_text(format_scene(scene), str(tmp_path / "f.scene"))
+    assert again.objects == scene.objects
+    assert len({id(o.shape) for o in again.objects}) == 1
+    flat = lang.parse_text(_scene('mesh { file "grid.obj" }\nmesh { file "grid.obj" flat }\n'
+                                  'mesh { file "grid.obj" }\n'), str(tmp_path / "t.scene"))
+    shapes = [o.shape for o in flat.objects]
+    assert shapes[0] is shapes[2] and shapes[0] is not shapes[1]
+    S = P.pack(flat, 16, 12)
+    assert (S.item_i[:, 0] == P.ITEM_INSTANCE).sum() == 2
