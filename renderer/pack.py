@@ -220,12 +220,11 @@ class _Packer:
         self.canon_by_id: dict[int, int] = {}
         self.canon_by_value: dict = {}
         self.finish_rows: dict[tuple, list[float]] = {}
-        # Instanced meshes (`INSTANCE_FROM`): the id()s of their shapes, and the block of
-        # each one's triangles once packed.
+        # Instanced meshes (`INSTANCE_FROM`): the id()s of their shapes, and for each one
+        # packed (by that id()) the shape (which keeps the id alive), the block of its
+        # triangles and their bounds in its own space.
         self.instanced: set[int] = set()
-        self.definitions: dict[int, _Block] = {}
-        self.definition_boxes: dict[int, tuple] = {}  # each one's bounds, in its own space
-        self.definition_shapes: list = []
+        self.definitions: dict[int, tuple[ir.Mesh, _Block, np.ndarray, np.ndarray]] = {}
 
     # ---- materials and pigments
     def canon(self, x) -> int:
@@ -444,19 +443,14 @@ class _Packer:
         transform and material. The mesh's triangles are packed once, untransformed, by the
         first placement (a block that is not an item: the kernel reaches it through its
         instances, and pack gives it a hierarchy of its own)."""
-        block = self.definitions.get(id(shape))
-        if block is not None:
-            lo, hi = self.definition_boxes[id(shape)]
-        else:
+        if id(shape) not in self.definitions:
             kind, params, los, his = _mesh_rows(*meshfile.triangles(shape), EYE4)
             block = _Block(self.n_prims, kind, params, los, his, mat, owner[0], owner[1], top,
                            flags, placed=False)
             self.n_prims += len(params)
             self.blocks.append(block)
-            self.definitions[id(shape)] = block
-            self.definition_shapes.append(shape)  # keeps the id() above alive
-            lo, hi = block.lo.min(axis=0), block.hi.max(axis=0)
-            self.definition_boxes[id(shape)] = lo, hi
+            self.definitions[id(shape)] = (shape, block, los.min(axis=0), his.max(axis=0))
+        _, block, lo, hi = self.definitions[id(shape)]
         identity = m is EYE4 or _is_identity(m)
         if not identity and np.linalg.det(m[:3, :3]) == 0.0:
             raise error_at(shape.pos, "singular transform (a scale of zero?)")
@@ -848,7 +842,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     parts = [(b_lo, b_hi, b_a, b_n, b_axis, bvh_items)]
     roots = {}
     n_nodes, n_items = len(b_a), len(bvh_items)
-    for key, block in pk.definitions.items():
+    for _, block, _, _ in pk.definitions.values():
         m_lo, m_hi, m_a, m_n, m_axis, m_items = bvh.build(block.lo, block.hi)
         m_a = np.where(m_n > 0, m_a + n_items, m_a + n_nodes)
         parts.append((m_lo, m_hi, m_a, m_n, m_axis, block.start + np.asarray(m_items)))
@@ -933,7 +927,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     prim_f = np.zeros((pk.n_prims + n_slots, N_PRIM_F))
     prim_i = np.zeros((pk.n_prims + n_slots, 8), np.int32)
     if n_slots:  # (a kind the scene has, so that the slots add none to its kernel)
-        prim_i[pk.n_prims:, I_KIND] = next(iter(pk.definitions.values())).kind
+        prim_i[pk.n_prims:, I_KIND] = next(iter(pk.definitions.values()))[1].kind
         prim_i[pk.n_prims:, I_NODE] = -1
     settings[S_SLOTS] = pk.n_prims if n_slots else -1
     if pk.prims:  # column by column

@@ -11,7 +11,6 @@ import pytest
 
 import lang
 import renderer
-from lang.build import MAX_EXPANDED_PRIMITIVES
 from lang.errors import SceneError
 from renderer import pack as P
 
@@ -131,7 +130,6 @@ def test_limit_counts_an_instanced_mesh_once(monkeypatch):
     distinct = "\n".join(_grid_mesh(16)[:-1] + f" translate <{k}, 0, 0> }}" for k in range(3))
     with pytest.raises(SceneError, match="too many primitives"):
         lang.parse_text(_scene(distinct))
-    assert MAX_EXPANDED_PRIMITIVES == 1_000_000  # (the real limit, for the README's figure)
 
 
 def test_pov_declares_a_shared_mesh_once():

@@ -6,16 +6,14 @@ from __future__ import annotations
 import math
 
 from renderer.config import CSG_PROBE_FLOOR, CSG_PROBE_REL
-from renderer.pack import (FLAG_INVERSE, I_HASX, I_KIND, I_NODE, N_END, N_FLAGS, N_OP, N_PARENT,
-                           N_PRIM, OP_DIFFERENCE, OP_INTERSECTION, OP_LEAF, OP_MERGE, OP_XOR,
-                           X_OFW, X_SCALE)
+from renderer.pack import (FLAG_INVERSE, I_KIND, I_NODE, N_END, N_FLAGS, N_OP, N_PARENT, N_PRIM,
+                           OP_DIFFERENCE, OP_INTERSECTION, OP_LEAF, OP_MERGE, OP_XOR, X_SCALE)
 from renderer.stats import C_HITS, C_TESTS
-from renderer.vec import dot, madd, max_abs, xform_vector
+from renderer.vec import madd, max_abs
 
-from .dispatch import offset_object
-from .flags import F_PRISM, F_TRANSFORM, internal
-from .primitives import (prim_hits, prim_hits_object, prim_inside, prim_inside_object,
-                         ray_to_object, to_object)
+from .flags import F_PRISM, internal
+from .primitives import (kind_error, prim_hits, prim_hits_object, prim_inside,
+                         prim_inside_object, ray_to_object, to_object)
 from .scratch import W_HIT_PRIM, W_HIT_T, W_NODE_VAL
 
 INF = math.inf
@@ -35,15 +33,9 @@ def probe_distance(S, prim, o, P, d):
     exceeds the hit point's rounding at any scene size (a floor keeps it above zero), plus
     what the primitive's kind may be off by in its own space, moved into world space along
     the ray (as offset_point does along the normal)."""
-    h = CSG_PROBE_REL * max(max(max_abs(P), max_abs(o)),
-                            max(S.prim_f[prim, X_SCALE], CSG_PROBE_FLOOR))
-    extra = offset_object(S.prim_f, S.prim_i[prim, I_KIND], prim)
-    if extra > 0.0:
-        if F_TRANSFORM and S.prim_i[prim, I_HASX]:
-            v = xform_vector(S.prim_f, prim, X_OFW, d)
-            extra = extra / math.sqrt(dot(v, v))
-        h += extra
-    return h
+    return (CSG_PROBE_REL * max(max(max_abs(P), max_abs(o)),
+                                max(S.prim_f[prim, X_SCALE], CSG_PROBE_FLOOR))
+            + kind_error(S.prim_f, S.prim_i, prim, d))
 
 
 @internal

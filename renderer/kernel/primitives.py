@@ -114,20 +114,25 @@ def hit_point(S, i, o, d, t):
     return hit_frame(S, i, o, d, t)[0]
 
 
+@internal(inline='always')
+def kind_error(pf, pi, i, v):
+    """What primitive i's kind may be off by in its own space (offset_object: the torus's
+    roots, the prism's slack), in multiples of the world vector v: a length L there is
+    L / |v'| along v, v' being v in object space. 0 for most kinds."""
+    extra = offset_object(pf, pi[i, I_KIND], i)
+    if extra > 0.0 and F_TRANSFORM and pi[i, I_HASX]:
+        u = xform_vector(pf, i, X_OFW, v)
+        extra = extra / math.sqrt(dot(u, u))
+    return extra
+
+
 @internal
 def offset_point(pf, pi, i, P, ng, toward, unit):
     """P moved off the surface along the geometric normal, to the side `toward` points to,
     by OFFSET_REL of the scene's unit (pack.S_UNIT) + the coordinates of P and of the
     primitive (docs/robustness.md 1), plus what its kind's hits may be off by in its own
     space (offset_object, the torus's), moved into world space: no fixed epsilon."""
-    eps = OFFSET_REL * (unit + max(max_abs(P), pf[i, X_SCALE]))
-    extra = offset_object(pf, pi[i, I_KIND], i)
-    if extra > 0.0:
-        if F_TRANSFORM and pi[i, I_HASX]:
-            # A world length L along the unit ng is L * |v| in object space.
-            v = xform_vector(pf, i, X_OFW, ng)
-            extra = extra / math.sqrt(dot(v, v))
-        eps += extra
+    eps = OFFSET_REL * (unit + max(max_abs(P), pf[i, X_SCALE])) + kind_error(pf, pi, i, ng)
     if dot(ng, toward) < 0.0:
         eps = -eps
     return madd(P, ng, eps)

@@ -137,9 +137,7 @@ def closest_hit(S, o, d, tmin, tmax, skip, origin, W, cnt, slot):
             if F_INSTANCE:
                 best_it = it
     if not F_BVH or S.bvh_i.shape[0] == 0:
-        if F_INSTANCE:
-            return in_world(S, best_t, best_p, best_it, W, slot)
-        return best_t, best_p
+        return in_world(S, best_t, best_p, best_it, W, slot)
     inv = (1.0 / d[0], 1.0 / d[1], 1.0 / d[2])
     stack = W[W_BVH_STACK]
     sp = 0
@@ -162,16 +160,14 @@ def closest_hit(S, o, d, tmin, tmax, skip, origin, W, cnt, slot):
             break
         sp -= 1
         node = stack[sp]
-    if F_INSTANCE:
-        return in_world(S, best_t, best_p, best_it, W, slot)
-    return best_t, best_p
+    return in_world(S, best_t, best_p, best_it, W, slot)
 
 
 @internal(inline='always')
 def in_world(S, t, p, it, W, slot):
     """closest_hit's result: (t, p), where a hit on an instance's triangle p becomes the
     thread's slot row `slot` holding that triangle as the instance places it."""
-    if F_INSTANCE and p >= 0 and it >= 0 and S.item_i[it, 0] == ITEM_INSTANCE:
+    if F_INSTANCE and it >= 0 and S.item_i[it, 0] == ITEM_INSTANCE:
         return t, instance_slot(S.prim_f, S.prim_i, np.int64(S.item_i[it, 1]), np.int64(p),
                                 np.int64(W[W_BVH_STACK][slot]))
     return t, p
