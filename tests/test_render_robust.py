@@ -123,13 +123,12 @@ def stability_reference():
 @pytest.mark.parametrize("scale,offset,max_mean", [
     (1e-6, (0.0, 0.0, 0.0), 0.01), (1e-4, (0.0, 0.0, 0.0), 0.01),
     (1e5, (0.0, 0.0, 0.0), 0.01), (1e6, (0.0, 0.0, 0.0), 0.01),
-    (1.0, (1e6, 0.0, 0.0), 0.01),
-    # The glass sphere's refraction moves by its ray offsets (1e-10 of the coordinates, 1e-3
-    # here): mean 0.015 where the issue asks 0.01.
-    (1.0, (1e7, -3e6, 5e6), 0.02),
-    pytest.param(1.0, (1e9, 0.0, 0.0), 0.01, marks=pytest.mark.xfail(
-        strict=True, reason="offsets of 1e-10 of the coordinates are 0.1 of this unit "
-        "scene at 1e9 (mean 0.39, p99 6.4): to be made relative to each kind's error bounds")),
+    (1.0, (1e6, 0.0, 0.0), 0.01), (1.0, (1e7, -3e6, 5e6), 0.01),
+    # Before the offsets' OFFSET_REL went from 1e-10 to 1e-13 (with the ray's origin in the
+    # magnitude), 1e7 gave mean 0.015 and 1e9 mean 0.39, p99 6.4: glass, mirror and torus
+    # rays moved 0.1 at 1e9. Now 0.0056 / 0.023 at 1e9, for every kind, not only spheres,
+    # planes and boxes.
+    (1.0, (1e9, -3e8, 5e8), 0.01),
 ], ids=["1e-6", "1e-4", "1e5", "1e6", "offset 1e6", "offset 1e7", "offset 1e9"])
 def test_stability_table(stability_reference, scale, offset, max_mean):
     """Before the ray offsets, CSG probes and torus tolerance followed each primitive's own
@@ -143,3 +142,24 @@ def test_stability_table(stability_reference, scale, offset, max_mean):
     de = delta_e_map(ref.rgb, got.rgb)  # (after the validation protocol's blur)
     assert de.mean() <= max_mean and np.percentile(de, 99) <= 0.5, (de.mean(),
                                                                    np.percentile(de, 99))
+
+
+def test_a_distant_camera_sees_what_a_near_one_does(stability_reference):
+    """The camera pushed back along its view, its angle narrowed to frame the same scene:
+    hit points found from far away are off by rounding of the ray's origin, and the
+    offsets follow it. 3e5 times as far against 1e4 times (where perspective is all but gone:
+    0.008 of it remains) gave mean 0.014, p99 0.26 before they did; now 0.008 and 0.05.
+    (Much farther, POV-Ray's MAX_DISTANCE of 1e7 cuts the ground off, as it does there.)"""
+    import math
+    from renderer.compare import delta_e_map
+    sc, _ = stability_reference
+
+    def from_afar(f):
+        loc, at = np.array(sc.camera.location), np.array(sc.camera.look_at)
+        angle = 2.0 * math.degrees(math.atan(math.tan(math.radians(sc.camera.angle / 2)) / f))
+        cam = dc.replace(sc.camera, location=tuple(map(float, at + (loc - at) * f)),
+                         angle=angle)
+        return render(dc.replace(sc, camera=cam), kernel="all").rgb
+
+    de = delta_e_map(from_afar(1e4), from_afar(3e5))
+    assert de.mean() <= 0.01 and np.percentile(de, 99) <= 0.1, (de.mean(), np.percentile(de, 99))
