@@ -133,27 +133,40 @@ def write_text(path: str | os.PathLike, text: str, encoding: str = "utf-8") -> N
     write_bytes(path, text.encode(encoding))
 
 
+PNG_CHECK_PIECE = 1 << 20  # bytes read at a time: a PNG of any size is checked in bounded memory
+
+
 def check_png(path: Path) -> None:
     """Raise OutputError unless `path` is a whole PNG: the signature, then chunks whose
     lengths and CRCs are right, ending with IEND at the end of the file. libpng (through
     OpenImageIO) does not report a failed write, so a full disk would otherwise leave a
     truncated file that looks written."""
-    data = path.read_bytes()
-    if not data.startswith(PNG_SIGNATURE):
-        raise OutputError("the PNG written is incomplete (is the disk full?)")
-    at = len(PNG_SIGNATURE)
-    while at + 12 <= len(data):
-        (length,) = struct.unpack_from(">I", data, at)
-        end = at + 12 + length
-        if end > len(data):
-            break
-        kind = data[at + 4:at + 8]
-        (crc,) = struct.unpack_from(">I", data, end - 4)
-        if zlib.crc32(data[at + 4:end - 4]) != crc:
-            raise OutputError("the PNG written is incomplete or damaged (a chunk's CRC is wrong)")
-        if kind == b"IEND":
-            if end == len(data):
-                return
-            break
-        at = end
+    size = os.path.getsize(path)
+    with open(path, "rb") as f:
+        if f.read(len(PNG_SIGNATURE)) != PNG_SIGNATURE:
+            raise OutputError("the PNG written is incomplete (is the disk full?)")
+        at = len(PNG_SIGNATURE)
+        while at + 12 <= size:
+            head = f.read(8)
+            (length,) = struct.unpack(">I", head[:4])
+            end = at + 12 + length
+            if end > size:
+                break
+            kind = head[4:8]
+            crc = zlib.crc32(kind)
+            left = length
+            while left:
+                piece = f.read(min(left, PNG_CHECK_PIECE))
+                if not piece:
+                    break
+                crc = zlib.crc32(piece, crc)
+                left -= len(piece)
+            (stored,) = struct.unpack(">I", f.read(4))
+            if crc != stored:
+                raise OutputError("the PNG written is incomplete or damaged (a chunk's CRC is wrong)")
+            if kind == b"IEND":
+                if end == size:
+                    return
+                break
+            at = end
     raise OutputError("the PNG written is incomplete (is the disk full?)")

@@ -6,6 +6,6 @@ specialised to the features it uses (cached on disk), and returns an `Image`.
 
 from renderer import config  # noqa: F401  (first: it imports Numba, see _import_numba)
 from renderer.image import Image
-from renderer.render import render
+from renderer.render import render, render_bands
 
-__all__ = ["Image", "render"]
+__all__ = ["Image", "render", "render_bands"]

@@ -41,6 +41,9 @@ def add_render_options(p) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--ids", metavar="IDS.exr",
                    help="also write the object-id buffer (for `whitted compare --ids`)")
+    p.add_argument("--band-rows", type=int, metavar="N",
+                   help="render N rows at a time, streaming them to the file (default: the "
+                        "whole image at once where it fits in memory, else bands that do)")
     p.add_argument("--kernel", choices=("auto", "exact", "all"), default="auto",
                    help="'auto' (default): the scene's own kernel, or a compiled one with "
                         "more features when compiling would not repay itself; 'exact': "
@@ -55,13 +58,14 @@ def _usage(msg: str) -> int:
 def validate_render_args(args) -> str | None:
     """The usage problem of a render's options, or None; checked before anything runs."""
     from renderer.image import option_problem
-    problem = option_problem(args.output, args.bits, args.float, args.alpha)
+    from renderer.memory import env_problem
+    problem = option_problem(args.output, args.bits, args.float, args.alpha) or env_problem()
     if problem:
         return problem
-    for name in ("width", "height", "threads"):
+    for name in ("width", "height", "threads", "band_rows"):
         v = getattr(args, name)
         if v is not None and v < 1:
-            return f"--{name} must be at least 1"
+            return f"--{name.replace('_', '-')} must be at least 1"
     if args.aa is not None and args.aa < 1:
         return "--aa must be at least 1"
     if args.ids is not None and Path(args.ids).suffix.lower() != ".exr":
@@ -129,45 +133,86 @@ def render_once(args, quiet: bool, freeze: bool = True):
     aa = scene.settings.antialias
     if args.aa is not None:  # as `whitted povray --aa N`: an N x N grid, 1 for none
         aa = Antialias("grid", args.aa) if args.aa > 1 else Antialias("none")
+    options = dict(width=args.width, height=args.height, antialias=aa, threads=args.threads,
+                   alpha=args.alpha, kernel=args.kernel,
+                   progress=(not quiet) and sys.stderr.isatty())
+    from lang.imagesize import image_size
+    from renderer import memory
+    width, height = image_size(scene.settings, args.width, args.height)
+    rows = getattr(args, "band_rows", None) or memory.band_rows_for(
+        width, height, aa.method == "adaptive")
+    from lang.outfiles import write_text
+    from renderer.image import HALF_MAX
+    half = ext == ".exr" and not args.float
     try:
-        img = render(scene, width=args.width, height=args.height, antialias=aa,
-                     threads=args.threads, alpha=args.alpha, kernel=args.kernel,
-                     progress=(not quiet) and sys.stderr.isatty())
+        if rows is None or rows >= height:
+            img = render(scene, **options)
+            over = img.count_over(HALF_MAX) if half else 0
+            t = time.perf_counter()
+            if ext in INTEGER_FORMATS:
+                img.save(out, bits=args.bits or 8, alpha=args.alpha)
+            else:
+                img.save(out, float32=args.float, alpha=args.alpha)
+            if args.ids is not None:
+                img.save_ids(args.ids)
+            info = dict(img.stats)
+            written = time.perf_counter() - t
+        else:
+            info, over, written = _render_streamed(scene, options, rows, out, args, width,
+                                                   height, half)
+        info["times"] = {"parse": parse_time, **info["times"], "write": written}
+        _warn(info, over, HALF_MAX)
+        if args.stats_json:
+            write_text(args.stats_json, st.to_json(info) + "\n")
     except SceneError as e:
         print(str(e), file=sys.stderr)
         return EXIT_SCENE, None, None
     except MemoryError as e:  # ImageTooLarge (checked first), or an allocation that failed
         print(f"whitted render: {e or 'out of memory'}", file=sys.stderr)
         return EXIT_SCENE, None, None
-
-    from lang.outfiles import write_text
-    from renderer.image import HALF_MAX
-    over = img.count_over(HALF_MAX) if ext == ".exr" and not args.float else 0
-    if over:
-        print(f"warning: {over:,} values exceed half float's largest "
-              f"({HALF_MAX:g}) and are clamped to it; --float writes 32-bit floats",
-              file=sys.stderr)
-    for key, what in (("nonfinite_values", "non-finite"), ("clamped_values",
-                                                           "beyond float32's range")):
-        if img.stats.get(key):
-            print(f"warning: {img.stats[key]:,} pixel values were {what} and are clamped",
-                  file=sys.stderr)
-    t = time.perf_counter()
-    try:
-        if ext in INTEGER_FORMATS:
-            img.save(out, bits=args.bits or 8, alpha=args.alpha)
-        else:
-            img.save(out, float32=args.float, alpha=args.alpha)
-        if args.ids is not None:
-            img.save_ids(args.ids)
-        info = dict(img.stats)
-        info["times"] = {"parse": parse_time, **info["times"],
-                         "write": time.perf_counter() - t}
-        if args.stats_json:
-            write_text(args.stats_json, st.to_json(info) + "\n")
     except OSError as e:  # each writer names its file; a file written before stays whole
         print(f"whitted render: {e}", file=sys.stderr)
         return EXIT_SCENE, None, None
     if args.stats:
         print(st.format_table(info))
     return EXIT_OK, scene, info
+
+
+def _render_streamed(scene, options, rows, out, args, width, height, half):
+    """Render in bands of `rows` rows, each written to the image (and ids) file as it comes:
+    (statistics, values over half float's range, seconds spent writing)."""
+    import contextlib
+    from renderer.image import HALF_MAX, IDS_FORMAT, INTEGER_FORMATS, file_format, image_stream
+    from renderer.render import render_bands
+    integer = out.suffix.lower() in INTEGER_FORMATS
+    fmt = file_format(out, bits=(args.bits or 8) if integer else None,
+                      float32=False if integer else args.float, alpha=args.alpha)
+    bands = render_bands(scene, rows, **options)  # (errors in the scene come out here)
+    over, written = 0, 0.0
+    t = time.perf_counter()
+    with contextlib.ExitStack() as files:
+        write = files.enter_context(image_stream(out, width, height, fmt))
+        write_ids = (files.enter_context(image_stream(args.ids, width, height, IDS_FORMAT))
+                     if args.ids is not None else None)
+        written += time.perf_counter() - t
+        for band in bands:
+            over += band.count_over(HALF_MAX) if half else 0
+            t = time.perf_counter()
+            write(band)
+            if write_ids is not None:
+                write_ids(band)
+            written += time.perf_counter() - t
+        t = time.perf_counter()
+    return dict(band.stats), over, written + time.perf_counter() - t
+
+
+def _warn(info, over, half_max) -> None:
+    if over:
+        print(f"warning: {over:,} values exceed half float's largest "
+              f"({half_max:g}) and are clamped to it; --float writes 32-bit floats",
+              file=sys.stderr)
+    for key, what in (("nonfinite_values", "non-finite"), ("clamped_values",
+                                                           "beyond float32's range")):
+        if info.get(key):
+            print(f"warning: {info[key]:,} pixel values were {what} and are clamped",
+                  file=sys.stderr)

@@ -17,10 +17,13 @@ one left alive in a module global makes the wheel print ``nanobind: leaked ...``
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 import functools
 import os
 import tempfile
 from pathlib import Path
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import numpy as np
@@ -218,44 +221,8 @@ class Image:
         Writing is atomic: a complete file replaces `path`, or nothing changes.
         """
         path = Path(path)
-        ext = path.suffix.lower()
-        if ext in INTEGER_FORMATS:
-            name, depths, with_alpha = INTEGER_FORMATS[ext]
-            if float32:
-                raise ValueError(f"float32=True applies to .exr only; {name} is integer")
-            if bits is None:
-                bits = 16 if linear else 8
-            if bits not in depths:
-                raise ValueError(f"{name} bits must be {' or '.join(map(str, depths))}, "
-                                 f"got {bits}")
-            if linear and (bits != 16 or ext != ".png"):
-                # 8-bit linear bands visibly in the darks; POV-Ray comparisons use 16.
-                raise ValueError("linear output is 16-bit PNG only (pass bits=16 or omit bits)")
-            if alpha and not with_alpha:
-                raise ValueError(f"{name} has no alpha channel; write .png, .tif or .exr")
-            pixels, channels = self._png_pixels(bits, alpha, linear)
-            colorspace = "lin_rec709" if linear else "sRGB"
-            _write_atomic(path, pixels, "uint8" if bits == 8 else "uint16", colorspace,
-                          channels)
-        elif ext in (".exr", ".hdr"):
-            if bits is not None or linear:
-                raise ValueError(f"bits/linear apply to integer formats only; {ext} is "
-                                 "always linear float")
-            if ext == ".hdr" and (alpha or float32):
-                raise ValueError("Radiance .hdr is RGBE: no alpha, no float32 option")
-            pixels = self.rgb
-            if ext == ".exr" and not float32 and self.count_over(HALF_MAX):
-                pixels = np.clip(pixels, -HALF_MAX, HALF_MAX)  # half float would store inf
-            channels = ("R", "G", "B")
-            if alpha:
-                pixels = np.dstack([pixels, self.alpha])
-                channels = ("R", "G", "B", "A")
-            _write_atomic(path, pixels, "float" if float32 or ext == ".hdr" else "half",
-                          "lin_rec709", channels)
-        else:
-            raise ValueError(
-                f"cannot write {path.name!r}: unsupported extension {ext or '(none)'!r}; "
-                f"supported: {', '.join(SUPPORTED_EXTENSIONS)}")
+        fmt = file_format(path, bits, float32, alpha, linear)
+        _write_atomic(path, fmt.pixels(self), fmt.pixel_type, fmt.colorspace, fmt.channels)
         return path
 
     def count_over(self, limit: float) -> int:
@@ -271,8 +238,7 @@ class Image:
         path = Path(path)
         if path.suffix.lower() != ".exr":
             raise ValueError(f"object ids are written as .exr only, got {path.name!r}")
-        _write_atomic(path, self.object_ids.astype(np.float32)[:, :, None], "float",
-                      "", ("id",))
+        _write_atomic(path, IDS_FORMAT.pixels(self), "float", "", ("id",))
         return path
 
     def _png_pixels(self, bits: int, alpha: bool, linear: bool):
@@ -297,6 +263,65 @@ class Image:
             path = Path(tmp) / "image.png"
             self.save(path)
             return path.read_bytes()
+
+
+@dataclasses.dataclass(frozen=True)
+class FileFormat:
+    """How an Image becomes a file's pixels: `pixels(img)` (H, W, C) of `pixel_type`
+    ("uint8", "uint16", "half", "float"), tagged `colorspace`, with `channels`."""
+
+    pixel_type: str
+    colorspace: str
+    channels: tuple[str, ...]
+    pixels: Callable[[Image], np.ndarray]
+
+
+def file_format(path: Path, bits: int | None = None, float32: bool = False,
+                alpha: bool = False, linear: bool = False) -> FileFormat:
+    """The format `Image.save` writes `path` in (its extension picks it; see `save`)."""
+    ext = path.suffix.lower()
+    if ext in INTEGER_FORMATS:
+        name, depths, with_alpha = INTEGER_FORMATS[ext]
+        if float32:
+            raise ValueError(f"float32=True applies to .exr only; {name} is integer")
+        if bits is None:
+            bits = 16 if linear else 8
+        if bits not in depths:
+            raise ValueError(f"{name} bits must be {' or '.join(map(str, depths))}, "
+                             f"got {bits}")
+        if linear and (bits != 16 or ext != ".png"):
+            # 8-bit linear bands visibly in the darks; POV-Ray comparisons use 16.
+            raise ValueError("linear output is 16-bit PNG only (pass bits=16 or omit bits)")
+        if alpha and not with_alpha:
+            raise ValueError(f"{name} has no alpha channel; write .png, .tif or .exr")
+        channels = ("R", "G", "B", "A") if alpha else ("R", "G", "B")
+        return FileFormat("uint8" if bits == 8 else "uint16",
+                          "lin_rec709" if linear else "sRGB", channels,
+                          lambda img: img._png_pixels(bits, alpha, linear)[0])
+    if ext in (".exr", ".hdr"):
+        if bits is not None or linear:
+            raise ValueError(f"bits/linear apply to integer formats only; {ext} is "
+                             "always linear float")
+        if ext == ".hdr" and (alpha or float32):
+            raise ValueError("Radiance .hdr is RGBE: no alpha, no float32 option")
+        half = ext == ".exr" and not float32
+
+        def pixels(img):
+            rgb = img.rgb
+            if half and img.count_over(HALF_MAX):
+                rgb = np.clip(rgb, -HALF_MAX, HALF_MAX)  # half float would store inf
+            return np.dstack([rgb, img.alpha]) if alpha else rgb
+
+        return FileFormat("half" if half else "float", "lin_rec709",
+                          ("R", "G", "B", "A") if alpha else ("R", "G", "B"), pixels)
+    raise ValueError(
+        f"cannot write {path.name!r}: unsupported extension {ext or '(none)'!r}; "
+        f"supported: {', '.join(SUPPORTED_EXTENSIONS)}")
+
+
+# `Image.save_ids`: the object ids as one float32 channel (exact up to 2**24 ids).
+IDS_FORMAT = FileFormat("float", "", ("id",),
+                        lambda img: img.object_ids.astype(np.float32)[:, :, None])
 
 
 # ---------------------------------------------------------------------------------------
@@ -328,7 +353,7 @@ def _write_atomic(path: Path, pixels: np.ndarray, pixel_type: str, colorspace: s
     if problem:
         raise ImageWriteError(problem)
     if path.suffix.lower() in (".jpg", ".jpeg"):
-        _check_room_for_jpeg(path, pixels)
+        _check_room_for_jpeg(path, pixels.shape[1], pixels.shape[0])
     check = check_png if path.suffix.lower() == ".png" else _check_readable
     try:
         with atomic_output(path, check) as tmp:
@@ -345,9 +370,9 @@ def _write_atomic(path: Path, pixels: np.ndarray, pixel_type: str, colorspace: s
 JPEG_WORST_CASE_OVERHEAD = 1 << 16
 
 
-def _check_room_for_jpeg(path: Path, pixels: np.ndarray) -> None:
+def _check_room_for_jpeg(path: Path, width: int, height: int) -> None:
     import resource
-    need = pixels.shape[0] * pixels.shape[1] * 3 + JPEG_WORST_CASE_OVERHEAD
+    need = width * height * 3 + JPEG_WORST_CASE_OVERHEAD
     st = os.statvfs(path.parent)
     room = st.f_bavail * st.f_frsize
     limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
@@ -358,13 +383,28 @@ def _check_room_for_jpeg(path: Path, pixels: np.ndarray) -> None:
                               f"up to {need:,} bytes and only {room:,} can be written there")
 
 
+CHECK_ROWS = 256  # rows read back at a time by _check_readable
+
+
 def _check_readable(path: Path) -> None:
-    """Read the file just written back whole: not every OpenImageIO writer reports a failed
-    write (libpng does not; PNG has its own, cheaper check)."""
+    """Read the file just written back, every row, a few at a time (memory stays bounded
+    for any size): not every OpenImageIO writer reports a failed write (libpng does not;
+    PNG has its own, cheaper check)."""
+    import OpenImageIO as oiio
+
+    inp = oiio.ImageInput.open(str(path))
+    if inp is None:
+        raise OutputError(f"the file written is unreadable ({_one_line(oiio.geterror())})")
     try:
-        load_image(path)
-    except ImageReadError as e:
-        raise OutputError(f"the file written is incomplete or unreadable ({e})") from None
+        spec = inp.spec()
+        for y in range(spec.y, spec.y + spec.height, CHECK_ROWS):
+            rows = inp.read_scanlines(0, 0, y, min(spec.y + spec.height, y + CHECK_ROWS), 0,
+                                      0, spec.nchannels, oiio.UNKNOWN)
+            if rows is None:
+                raise OutputError(f"the file written is incomplete or unreadable "
+                                  f"({_one_line(inp.geterror())})")
+    finally:
+        inp.close()
 
 
 def _write_file(path: Path, pixels: np.ndarray, pixel_type: str, colorspace: str,
@@ -375,10 +415,22 @@ def _write_file(path: Path, pixels: np.ndarray, pixel_type: str, colorspace: str
     """
     import OpenImageIO as oiio
 
-    formats = {"uint8": oiio.UINT8, "uint16": oiio.UINT16, "half": oiio.HALF,
-               "float": oiio.FLOAT}
     buf = oiio.ImageBuf(np.ascontiguousarray(pixels))
     spec = buf.specmod()
+    _describe(spec, path, pixel_type, colorspace, channels)
+    if not buf.write(str(path), _OIIO_TYPES(oiio)[pixel_type]):
+        message = _one_line(buf.geterror() or oiio.geterror()) or "unknown OpenImageIO error"
+        message = message.replace(str(path), str(target or path))
+        raise ImageWriteError(f"cannot write image {str(target or path)!r}: {message}")
+
+
+def _OIIO_TYPES(oiio) -> dict:
+    return {"uint8": oiio.UINT8, "uint16": oiio.UINT16, "half": oiio.HALF, "float": oiio.FLOAT}
+
+
+def _describe(spec, path: Path, pixel_type: str, colorspace: str,
+              channels: tuple[str, ...]) -> None:
+    """The channel names, alpha, colour space and format options of a file we write."""
     spec.channelnames = channels
     spec.alpha_channel = channels.index("A") if "A" in channels else -1
     if pixel_type in ("uint8", "uint16") and "A" in channels:
@@ -397,10 +449,65 @@ def _write_file(path: Path, pixels: np.ndarray, pixel_type: str, colorspace: str
         # Sub filter alone writes a 1080p render 25-45 % faster, and the file comes out 6 %
         # smaller to 10 % larger on our examples (rendered images are smooth along rows).
         spec.attribute("png:filter", PNG_FILTER_SUB)
-    if not buf.write(str(path), formats[pixel_type]):
-        message = _one_line(buf.geterror() or oiio.geterror()) or "unknown OpenImageIO error"
-        message = message.replace(str(path), str(target or path))
-        raise ImageWriteError(f"cannot write image {str(target or path)!r}: {message}")
+
+
+@contextlib.contextmanager
+def image_stream(path: str | os.PathLike, width: int, height: int, fmt: FileFormat
+                 ) -> Iterator[Callable[[Image], None]]:
+    """Write `path` band by band: the block gets `write(band)`, to call with Images of
+    consecutive rows, top to bottom, `height` rows in all. The file is what `Image.save`
+    (or `save_ids`, with IDS_FORMAT) of the whole image would hold, written as atomically
+    and checked as well: a failure or an interruption leaves `path` as it was."""
+    import OpenImageIO as oiio
+
+    path = Path(path)
+    problem = output_problem(path, "image")
+    if problem:
+        raise ImageWriteError(problem)
+    if path.suffix.lower() in (".jpg", ".jpeg"):
+        _check_room_for_jpeg(path, width, height)
+    check = check_png if path.suffix.lower() == ".png" else _check_readable
+    try:
+        with atomic_output(path, check) as tmp:
+            out = oiio.ImageOutput.create(str(path))  # (by the name asked for: its format)
+            if out is None:
+                raise ImageWriteError(f"cannot write image {str(path)!r}: "
+                                      f"{_one_line(oiio.geterror())}")
+            spec = oiio.ImageSpec(width, height, len(fmt.channels),
+                                  _OIIO_TYPES(oiio)[fmt.pixel_type])
+            _describe(spec, path, fmt.pixel_type, fmt.colorspace, fmt.channels)
+            done = [0]
+
+            def fail():
+                message = _one_line(out.geterror() or oiio.geterror()) or "unknown error"
+                raise ImageWriteError(f"cannot write image {str(path)!r}: "
+                                      f"{message.replace(str(tmp), str(path))}")
+
+            def write(band: Image) -> None:
+                y = done[0]
+                if y + band.height > height or band.width != width:
+                    raise ValueError(f"a band of {band.width}x{band.height} at row {y} does "
+                                     f"not fit a {width}x{height} image")
+                pixels = np.ascontiguousarray(fmt.pixels(band))
+                if not out.write_scanlines(y, y + band.height, 0, pixels):
+                    fail()
+                done[0] = y + band.height
+
+            if not out.open(str(tmp), spec):
+                fail()
+            try:
+                yield write
+            finally:
+                closed = out.close()
+            if not closed:
+                fail()
+            if done[0] != height:
+                raise ImageWriteError(f"cannot write image {str(path)!r}: only {done[0]} of "
+                                      f"{height} rows were given")
+    except ImageWriteError:
+        raise
+    except OutputError as e:
+        raise ImageWriteError(str(e)) from None
 
 
 def _one_line(message: str) -> str:
@@ -413,16 +520,38 @@ def _one_line(message: str) -> str:
 # ---------------------------------------------------------------------------------------
 
 
-# image_map pictures: larger ones are refused from the file's header, before decoding. A
-# texel costs about 45 bytes at the decoder's peak (float32 RGBA kept, float64 temporaries
-# for the sRGB curve), so 2^26 texels (8192 x 8192) peak near 3 GB; a 30000 x 30000 PNG of
+# image_map pictures: larger ones are refused from the file's header, before decoding. An
+# 8-bit picture is kept as it is stored (4 bytes a texel, RGBA) and decoded by table as it is
+# sampled; other pictures are kept as float32 RGBA (16 bytes), decoded whole. Measured with
+# an 8192 x 8192 8-bit PNG (the limit), whole `whitted render`: peak 0.67 GB and 2.1 s; when
+# every picture was decoded to float32 it was 8.2 GB and 10.5 s. A 30000 x 30000 PNG of
 # 876 kB used to take 23 GB before it was killed.
 MAX_TEXTURE_TEXELS = 1 << 26
-TEXTURE_DECODE_BYTES_PER_TEXEL = 45
+
+# How a texture's stored values become linear light (pack's tex_info column 3, patterns.texel).
+TEX_FLOAT = 0    # float32 RGBA, linear already
+TEX_SRGB8 = 1    # uint8 RGBA, colour sRGB-encoded (TEXEL_TABLES row 0), alpha linear (row 1)
+TEX_LINEAR8 = 2  # uint8 RGBA, all linear (row 1)
 
 
-def load_image(path: str | os.PathLike, max_pixels: int | None = None
-               ) -> tuple[np.ndarray, dict[str, Any]]:
+@functools.lru_cache(maxsize=None)
+def texel_tables() -> np.ndarray:
+    """(2, 256) float32: what the float path gives for each 8-bit value, sRGB-decoded (row 0)
+    and as is (row 1): OpenImageIO's own uint8 -> float conversion, then `srgb_decode`, so
+    that a texture sampled through the table is bit for bit the one decoded whole."""
+    import OpenImageIO as oiio
+
+    buf = oiio.ImageBuf(oiio.ImageSpec(256, 1, 1, oiio.UINT8))
+    buf.set_pixels(oiio.ROI(0, 256, 0, 1, 0, 1, 0, 1), np.arange(256, dtype=np.uint8))
+    linear = np.asarray(buf.get_pixels(oiio.FLOAT), np.float32).reshape(256)
+    del buf
+    tables = np.stack([srgb_decode(linear).astype(np.float32), linear])
+    tables.setflags(write=False)
+    return tables
+
+
+def load_image(path: str | os.PathLike, max_pixels: int | None = None,
+               keep_8bit: bool = False) -> tuple[np.ndarray, dict[str, Any]]:
     """Load any OpenImageIO-readable image as linear float32 (H, W, C).
 
     Colour channels are decoded from sRGB only when OpenImageIO tags the file so
@@ -434,6 +563,8 @@ def load_image(path: str | os.PathLike, max_pixels: int | None = None
     info: ``colorspace`` (OpenImageIO's tag), ``decoded_srgb``, ``channels`` (names),
     ``alpha_channel`` (index or -1), ``premultiplied``, ``format`` (stored pixel type),
     ``width``, ``height``.
+    keep_8bit: an 8-bit file comes back as stored (uint8, nothing decoded; ``decoded_srgb``
+    then says whether its colour channels are sRGB-encoded).
     Raises ImageReadError when the file cannot be read.
     """
     import OpenImageIO as oiio
@@ -455,7 +586,8 @@ def load_image(path: str | os.PathLike, max_pixels: int | None = None
             raise ImageReadError(
                 f"image {name!r} is {width}x{height} ({width * height:,} pixels); the limit "
                 f"is {max_pixels:,} pixels (8192x8192)")
-        pixels = inp.read_image(0, 0, 0, nchannels, oiio.FLOAT)
+        as_stored = keep_8bit and spec.format == oiio.UINT8
+        pixels = inp.read_image(0, 0, 0, nchannels, oiio.UINT8 if as_stored else oiio.FLOAT)
         if pixels is None:
             raise ImageReadError(f"cannot read image {name!r}: {_one_line(inp.geterror())}")
         colorspace = spec.get_string_attribute("oiio:ColorSpace")
@@ -471,12 +603,13 @@ def load_image(path: str | os.PathLike, max_pixels: int | None = None
         }
     finally:
         inp.close()
-    pixels = np.asarray(pixels, dtype=np.float32).reshape(height, width, nchannels)
+    pixels = np.asarray(pixels, dtype=np.uint8 if as_stored else np.float32).reshape(
+        height, width, nchannels)
     # Netpbm files carry no colour tag (OpenImageIO calls them Rec709); ours, like
     # POV-Ray's, hold sRGB-encoded values.
     decode = (colorspace.lower().startswith("srgb")
               or Path(name).suffix.lower() in (".ppm", ".pgm", ".pnm"))
-    if decode:
+    if decode and not as_stored:
         colour = [c for c in range(nchannels) if c != info["alpha_channel"]]
         pixels = pixels.copy()
         pixels[:, :, colour] = srgb_decode(pixels[:, :, colour]).astype(np.float32)
@@ -484,26 +617,46 @@ def load_image(path: str | os.PathLike, max_pixels: int | None = None
     return pixels, info
 
 
-def load_texture(path: str | os.PathLike) -> np.ndarray:
-    """Load an image_map picture as linear float32 (H, W, 4) RGBA, rows top to bottom.
-
-    Grey images are replicated to RGB; alpha is 1 where the file has none. Alpha is as
-    stored (straight for PNG). Pictures over MAX_TEXTURE_TEXELS are refused from the header.
-    """
-    pixels, info = load_image(path, max_pixels=MAX_TEXTURE_TEXELS)
+def read_texture(path: str | os.PathLike) -> tuple[np.ndarray, int]:
+    """An image_map picture as (H, W, 4) RGBA, rows top to bottom, in its own form: uint8 as
+    stored where the file is 8-bit (encoding TEX_SRGB8 or TEX_LINEAR8), else linear float32
+    (TEX_FLOAT). Grey images are replicated to RGB; alpha is opaque where the file has
+    none, as stored otherwise (straight for PNG). Pictures over MAX_TEXTURE_TEXELS are
+    refused from the header."""
+    pixels, info = load_image(path, max_pixels=MAX_TEXTURE_TEXELS, keep_8bit=True)
     height, width, nchannels = pixels.shape
     alpha_index = info["alpha_channel"]
     if alpha_index < 0 and nchannels in (2, 4):
         alpha_index = nchannels - 1  # grey+alpha / RGBA files missing the tag
     colour = [c for c in range(nchannels) if c != alpha_index]
-    if len(colour) == 1:
-        rgb = np.repeat(pixels[:, :, colour], 3, axis=2)
-    elif len(colour) >= 3:
-        rgb = pixels[:, :, colour[:3]]
-    else:
+    if len(colour) in (0, 2):
         raise ImageReadError(
             f"cannot use {str(path)!r} as a texture: {nchannels} channels "
             f"{info['channels']} are neither grey nor RGB")
-    alpha = pixels[:, :, alpha_index] if alpha_index >= 0 else np.ones((height, width),
-                                                                        np.float32)
-    return np.ascontiguousarray(np.dstack([rgb, alpha]), dtype=np.float32)
+    out = np.empty((height, width, 4), pixels.dtype)
+    for c in range(3):  # channel by channel: no full-size temporaries
+        out[:, :, c] = pixels[:, :, colour[0] if len(colour) == 1 else colour[c]]
+    if alpha_index >= 0:
+        out[:, :, 3] = pixels[:, :, alpha_index]
+    else:
+        out[:, :, 3] = 255 if pixels.dtype == np.uint8 else 1.0
+    if pixels.dtype != np.uint8:
+        return out, TEX_FLOAT
+    return out, TEX_SRGB8 if info["decoded_srgb"] else TEX_LINEAR8
+
+
+def texture_linear(texels: np.ndarray, encoding: int) -> np.ndarray:
+    """`read_texture`'s texels as linear float32 RGBA (what the renderer samples)."""
+    if encoding == TEX_FLOAT:
+        return texels
+    tables = texel_tables()
+    out = tables[1][texels]
+    if encoding == TEX_SRGB8:
+        out[:, :, :3] = tables[0][texels[:, :, :3]]
+    return out
+
+
+def load_texture(path: str | os.PathLike) -> np.ndarray:
+    """An image_map picture as linear float32 (H, W, 4) RGBA, rows top to bottom (see
+    `read_texture`, which keeps 8-bit pictures as they are stored)."""
+    return texture_linear(*read_texture(path))

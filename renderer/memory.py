@@ -25,6 +25,10 @@ WRITE_BYTES_PER_PIXEL = 100
 POVRAY_BYTES_PER_SAMPLE = 100
 # Leave this share of the available memory to everything else.
 HEADROOM = 0.9
+# An image too large for memory is rendered in bands, each this share of what is available
+# (small enough that the file's encoder and the rest of the process have room).
+BAND_SHARE = 0.25
+BAND_OVERLAP_ROWS = 2  # a band's neighbour rows that method 1 anti-aliasing traces again
 
 
 class ImageTooLarge(MemoryError):
@@ -32,8 +36,12 @@ class ImageTooLarge(MemoryError):
 
 
 def available_bytes() -> int:
-    """Memory available to a new allocation: Linux's MemAvailable (page cache counts as
-    free), else the free physical pages."""
+    """Memory available to a new allocation: WHITTED_MEMORY_AVAILABLE (bytes) where set (to
+    keep renders within a share of a shared machine), else Linux's MemAvailable (page cache
+    counts as free), else the free physical pages."""
+    asked = os.environ.get(MEMORY_ENV)
+    if asked and env_problem() is None:
+        return int(float(asked))
     try:
         with open("/proc/meminfo") as f:
             for line in f:
@@ -45,6 +53,23 @@ def available_bytes() -> int:
         return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
     except (ValueError, OSError):
         return 1 << 62  # unknown: do not refuse
+
+
+MEMORY_ENV = "WHITTED_MEMORY_AVAILABLE"
+
+
+def env_problem() -> str | None:
+    """What is wrong with WHITTED_MEMORY_AVAILABLE, or None (the CLI refuses to start)."""
+    asked = os.environ.get(MEMORY_ENV)
+    if not asked:
+        return None
+    try:
+        value = float(asked)
+    except ValueError:
+        value = -1.0
+    if not (0.0 <= value < 1e30):
+        return f"{MEMORY_ENV} must be a number of bytes, got {asked!r}"
+    return None
 
 
 def render_bytes(width: int, height: int, adaptive: bool = False) -> int:
@@ -72,6 +97,27 @@ def check_fits(what: str, need: int, available: int | None = None) -> None:
 def check_render(width: int, height: int, adaptive: bool = False,
                  available: int | None = None) -> None:
     check_fits(f"{width}x{height}", render_bytes(width, height, adaptive), available)
+
+
+def check_band(width: int, height: int, rows: int, adaptive: bool = False,
+                available: int | None = None) -> None:
+    """A render of width x height streamed in bands of `rows` rows holds one band (and the
+    rows around it that anti-aliasing compares with) at a time."""
+    need = render_bytes(width, min(height, rows + BAND_OVERLAP_ROWS), adaptive)
+    check_fits(f"{width}x{height} in bands of {rows} row{'s' if rows != 1 else ''}", need,
+               available)
+
+
+def band_rows_for(width: int, height: int, adaptive: bool = False,
+                  available: int | None = None) -> int | None:
+    """None where the whole image fits in memory; else the rows of a band that fits in
+    BAND_SHARE of what is available (at least 1: check_band refuses what cannot fit even
+    so)."""
+    have = available_bytes() if available is None else available
+    if render_bytes(width, height, adaptive) <= HEADROOM * have:
+        return None
+    per_row = render_bytes(width, 1, adaptive)
+    return max(1, min(height, int(BAND_SHARE * have // per_row) - BAND_OVERLAP_ROWS))
 
 
 def check_povray(width: int, height: int, factor: int = 1,

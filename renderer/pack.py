@@ -95,7 +95,10 @@ S_SLOTS = 16
 # The scene's unit, min(1, its size): the floor of relative ray offsets (config.OFFSET_REL),
 # 1 for scenes of unit size and up, the size itself for smaller ones.
 S_UNIT = 17
-N_SETTINGS = 18
+# The image row of the first row of the buffers a kernel call writes (render's bands): rows
+# are traced at their place in the whole image, and stored that many rows up.
+S_ROW0 = 18
+N_SETTINGS = 19
 
 # Primitive columns: floats (prim_f) and ints (prim_i).
 X_OFW, X_WFO = 18, 30          # object_from_world, world_from_object (3x4 row-major each)
@@ -214,7 +217,7 @@ class _Packer:
         self.pig_nodes: list[dict] = []
         self.pig_ids: dict[int, int] = {}
         self.cmap: list[list[float]] = []
-        self.textures: list[np.ndarray] = []
+        self.textures: list[tuple[np.ndarray, int]] = []  # read_texture: (texels, encoding)
         self.tex_ids: dict[str, int] = {}
         self.material_objects: list = []  # keeps the id()s canon_by_id holds alive
         self.canon_by_id: dict[int, int] = {}
@@ -308,13 +311,13 @@ class _Packer:
     def texture(self, p: ir.ImageMap) -> int:
         if p.file in self.tex_ids:
             return self.tex_ids[p.file]
-        from renderer.image import load_texture
+        from renderer.image import read_texture
         try:
-            data = load_texture(p.file)
+            texels, encoding = read_texture(p.file)
         except Exception as e:  # unreadable or missing image: a scene error
             raise error_at(p.pos, f"cannot read image map {p.file!r}: {e}") from None
         self.tex_ids[p.file] = len(self.textures)
-        self.textures.append(np.ascontiguousarray(data, dtype=np.float32))
+        self.textures.append((texels, encoding))
         return self.tex_ids[p.file]
 
     # ---- objects
@@ -791,6 +794,25 @@ def _near_camera(item_kind, box_lo, box_hi, p) -> np.ndarray:
 
 
 # ------------------------------------------------------------------------------- pack()
+def texture_arrays(textures) -> tuple[np.ndarray, np.ndarray]:
+    """(tex_info, tex_data) for `read_texture`'s (texels, encoding) pairs. tex_data is bytes:
+    image.texel_tables (float32, 2 x 256) first, then each texture as stored (uint8 RGBA, or
+    float32 RGBA), 4-byte aligned. tex_info rows: (offset, width, height, encoding), the
+    offset counted in the texture's own elements (bytes for 8-bit, float32 for float)."""
+    from renderer.image import TEX_FLOAT, texel_tables
+    if not textures:
+        return np.zeros((0, 4), np.int64), np.zeros(0, np.uint8)
+    parts = [texel_tables().reshape(-1).view(np.uint8)]
+    at = parts[0].size
+    tex_info = np.zeros((len(textures), 4), np.int64)
+    for i, (t, encoding) in enumerate(textures):
+        tex_info[i] = (at // 4 if encoding == TEX_FLOAT else at, t.shape[1], t.shape[0],
+                       encoding)
+        parts.append(np.ascontiguousarray(t).reshape(-1).view(np.uint8))
+        at += parts[-1].size
+    return tex_info, np.concatenate(parts)
+
+
 def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
          alpha: bool = False) -> Packed:
     width, height = image_size(scene.settings, width, height)
@@ -915,13 +937,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     settings[S_MAX_DIST] = MAX_DISTANCE * max(1.0, size / MAX_DISTANCE_SCENE)
     settings[S_UNIT] = min(1.0, size)
 
-    tex_info = np.zeros((len(pk.textures), 3), np.int64)
-    off = 0
-    for i, t in enumerate(pk.textures):
-        tex_info[i] = (off, t.shape[1], t.shape[0])
-        off += t.size
-    tex_data = (np.concatenate([t.reshape(-1) for t in pk.textures]).astype(np.float32)
-                if pk.textures else np.zeros(0, np.float32))
+    tex_info, tex_data = texture_arrays(pk.textures)
 
     n_slots = 2 * SLOT_THREADS if pk.definitions else 0
     prim_f = np.zeros((pk.n_prims + n_slots, N_PRIM_F))

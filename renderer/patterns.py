@@ -6,7 +6,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from renderer.config import jit, CHECKER_BIAS
+from renderer.image import TEX_FLOAT, TEX_SRGB8
 from renderer.pack import PG_DIR
 
 GRADIENT_WRAP = 1.00001  # POV-Ray's Evaluate_TPat modulus for ramp patterns
@@ -20,11 +23,18 @@ def fmod(x, y):
 
 @jit
 def texel(S, tex, x, y):
-    off, w = S.tex_info[tex, 0], S.tex_info[tex, 1]
+    """Texel (x, y) of texture `tex` as (r, g, b, filter 0, transmit 1 - alpha), linear:
+    float32 as stored, or 8-bit values through image.texel_tables (at the start of tex_data;
+    see pack.texture_arrays)."""
+    off, w, encoding = S.tex_info[tex, 0], S.tex_info[tex, 1], S.tex_info[tex, 3]
     k = off + (y * w + x) * 4
-    a = S.tex_data[k + 3]
-    return (float(S.tex_data[k]), float(S.tex_data[k + 1]), float(S.tex_data[k + 2]), 0.0,
-            1.0 - float(a))
+    f = S.tex_data.view(np.float32)
+    if encoding == TEX_FLOAT:
+        return (float(f[k]), float(f[k + 1]), float(f[k + 2]), 0.0, 1.0 - float(f[k + 3]))
+    b = S.tex_data
+    c = 0 if encoding == TEX_SRGB8 else 256
+    return (float(f[c + b[k]]), float(f[c + b[k + 1]]), float(f[c + b[k + 2]]), 0.0,
+            1.0 - float(f[256 + b[k + 3]]))
 
 
 @jit

@@ -6,6 +6,7 @@ import os
 import sys
 import threading
 import time
+from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 
 import numba
@@ -157,35 +158,32 @@ def _cache_misses(K, group: str) -> int:
     return sum(sum(f.stats.cache_misses.values()) for f in entries)
 
 
-def _probe(K, S, csg_leaves, aa, buffers, nthreads) -> float:
+def _probe(K, S, csg_leaves, aa, width, height, nthreads) -> float:
     """Estimated seconds for K to render the whole image: PROBE_ROWS evenly spaced rows
-    rendered on one thread, scaled. The buffers are cleared afterwards."""
-    rgb, alpha_, ids, counters, corners = buffers
-    height = rgb.shape[0]
+    rendered on one thread into buffers of their own, scaled."""
     method, n = aa.method, max(1, int(aa.samples))
+    rgb, alpha_, ids, counters, corners = buffers_for(width, 1, method)
     rows = sorted(set(np.linspace(0, height - 1, min(PROBE_ROWS, height)).astype(int)))
     t = time.perf_counter()
-    for j in rows:
-        if method == "adaptive":
-            r1 = min(j + 2, height + 1)
-            K.corner_rows(S, j, r1, K.make_work(S, csg_leaves), corners, counters[j:r1])
-            K.adaptive_rows(S, j, j + 1, max(1, aa.depth), aa.threshold,
-                            K.make_work(S, csg_leaves), corners, rgb, alpha_, ids,
-                            counters[j:j + 1])
-        else:
-            first_n = 1 if method == "none" or (method == "pov" and aa.threshold > 0) else n
-            K.render_rows(S, j, j + 1, first_n, method == "pov", False, 0.0,
-                          K.make_work(S, csg_leaves, n), rgb, rgb, alpha_, ids,
-                          counters[j:j + 1])
+    try:
+        for j in rows:
+            S.settings[P.S_ROW0] = j
+            if method == "adaptive":
+                K.corner_rows(S, j, j + 2, K.make_work(S, csg_leaves), corners, counters)
+                K.adaptive_rows(S, j, j + 1, max(1, aa.depth), aa.threshold,
+                                K.make_work(S, csg_leaves), corners, rgb, alpha_, ids, counters)
+            else:
+                first_n = 1 if method == "none" or (method == "pov" and aa.threshold > 0) else n
+                K.render_rows(S, j, j + 1, first_n, method == "pov", False, 0.0,
+                              K.make_work(S, csg_leaves, n), rgb, rgb, alpha_, ids, counters)
+    finally:
+        S.settings[P.S_ROW0] = 0
     elapsed = time.perf_counter() - t
-    for b in buffers:
-        if b is not None:
-            b.fill(0)
-    ids.fill(-1)
     return elapsed * height / len(rows) / max(1, min(nthreads, height))
 
 
-def _choose_kernel(S, csg_leaves, flags, group, kernel, aa, buffers, nthreads, times):
+def _choose_kernel(S, csg_leaves, flags, group, kernel, aa, buffers, width, height,
+                   nthreads, times):
     """(flags of the kernel to render with, None for all; how it was chosen; why).
 
     'all' and 'exact' are what they say. 'auto': the scene's exact kernel when it is
@@ -204,7 +202,7 @@ def _choose_kernel(S, csg_leaves, flags, group, kernel, aa, buffers, nthreads, t
     t = time.perf_counter()
     K = specialise.kernel_module(superset)
     warm(K, S, csg_leaves, aa, buffers)
-    estimate = _probe(K, S, csg_leaves, aa, buffers, nthreads)
+    estimate = _probe(K, S, csg_leaves, aa, width, height, nthreads)
     times["probe"] = time.perf_counter() - t
     compile_s = specialise.compile_estimate(group)
     gain = estimate * (1.0 - 1.0 / SUPERSET_SLOWDOWN)
@@ -228,126 +226,210 @@ def render(scene: ir.Scene | str | os.PathLike, width: int | None = None, height
     `'all'` the all-features kernel. `alpha=True` makes
     pixels where the camera sees nothing transparent black (POV-Ray's +UA).
     """
-    if isinstance(scene, (str, os.PathLike)):  # a path: parse it (SceneError on problems)
-        import lang
-        scene = lang.parse_file(scene)
-    if not isinstance(scene, ir.Scene):
-        raise TypeError(f"render() takes a lang.ir.Scene (from lang.parse_file or "
-                        f"lang.parse_text) or a path to a .scene file, not "
-                        f"{type(scene).__name__}")
-    if kernel not in ("auto", "exact", "all"):
-        raise ValueError(f"kernel must be 'auto', 'exact' or 'all', got {kernel!r}")
-    width, height = image_size(scene.settings, width, height)
-    if width < 1 or height < 1:
-        raise ValueError(f"image size must be positive, got {width}x{height}")
-    aa = antialias or scene.settings.antialias
-    if aa.method not in ir.AA_METHODS:
-        raise ValueError(f"unknown antialias method {aa.method!r}")
-    # Before anything is packed or compiled: an image that cannot fit is refused at once.
-    memory.check_render(width, height, adaptive=aa.method == "adaptive")
-    times = {}
-
-    t = time.perf_counter()
-    S = P.pack(scene, width, height, alpha)
-    csg_leaves = P.max_csg_leaves(S)
-    times["pack"] = time.perf_counter() - t
-
-    method, n = aa.method, max(1, int(aa.samples))
-    buffers = buffers_for(width, height, method)
-    rgb, alpha_, ids, counters, corners = buffers
-    nthreads = _default_threads()
-    if threads:
-        nthreads = max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS))
-
-    flags = specialise.flags_for(S)
-    group = specialise.group_of(method)
-    chosen, served, decision = _choose_kernel(S, csg_leaves, flags, group, kernel, aa,
-                                              buffers, nthreads, times)
-    K = specialise.kernel_module(chosen)
-    names = specialise.feature_names(chosen or specialise.ALL_FLAGS)
-    t = time.perf_counter()
-    # Calls over zero rows compile the kernels without rendering (timed as "compile"); on a
-    # terminal, a compile that takes a while says so while it runs.
-    note = _CompileNote(names, progress)
-    misses = _cache_misses(K, group)
+    job = _Job(scene, width, height, antialias, threads, alpha, kernel, progress, None)
     try:
-        warm(K, S, csg_leaves, aa, buffers)
+        return job.band(0, job.height)
     finally:
-        note.close()
-    times["compile"] = time.perf_counter() - t
-    # Numba's own record: a signature it did not find in its disk cache was compiled by this
-    # warm-up (not earlier in this process, which would record a compile of 0 s).
-    compiled_now = _cache_misses(K, group) > misses
-    specialise.mark_ready(chosen, group, times["compile"] if compiled_now else None)
-    if served == "superset":
-        specialise.compile_in_background(flags, group)  # the exact kernel, for next time
-    elif compiled_now and kernel == "auto" and not specialise.is_ready(
-            specialise.ALL_FLAGS, group):
-        # After a compile, the all-features kernel is compiled for later scenes, so that a
-        # new feature set is served at once instead of waiting for its own compile.
-        specialise.compile_in_background(None, group)
+        job.close()
 
-    # One pass over the whole image, or bands of rows to keep a progress bar live.
-    band = max(8, height // 40) if progress else height + 1
-    pool = ThreadPoolExecutor(nthreads) if nthreads > 1 else None
-    local = threading.local()
 
-    def work():  # this thread's scratch for render_rows
-        if not hasattr(local, "W"):
-            local.W = K.make_work(S, csg_leaves, n)
-        return local.W
+def render_bands(scene: ir.Scene | str | os.PathLike, band_rows: int,
+                 width: int | None = None, height: int | None = None,
+                 antialias: ir.Antialias | None = None, threads: int | None = None,
+                 alpha: bool = False, kernel: str = "auto", progress: bool = False
+                 ) -> Iterator[Image]:
+    """`render`, band_rows image rows at a time, top to bottom: each band an `Image` of its
+    rows, whose `.stats` are those of the render so far (the last band's: the whole
+    render's). Only one band's buffers are alive at a time, so an image far larger than
+    memory can be streamed to a file (`image.ImageStream`). The pixels, ids and statistics
+    are those of `render` exactly: rows are traced at their place in the whole image, and
+    the rows around a band that anti-aliasing compares with are traced again, not counted
+    twice."""
+    if band_rows < 1:
+        raise ValueError(f"band_rows must be at least 1, got {band_rows}")
+    # Made ready now (errors in the scene, and sizes that cannot fit, are raised here), traced
+    # as the bands are asked for.
+    job = _Job(scene, width, height, antialias, threads, alpha, kernel, progress, band_rows)
+    return _bands(job, band_rows)
 
-    t = time.perf_counter()
+
+def _bands(job, band_rows: int) -> Iterator[Image]:
     try:
-        if method == "adaptive":
-            bar = _Progress(2 * height + 1, progress)
-            for r0 in range(0, height + 1, band):
-                r1 = min(height + 1, r0 + band)
-                _rows(pool, nthreads, lambda a, b: K.corner_rows(
-                    S, a, b, work(), corners, counters[a:b]), r0, r1)
-                bar.step(r1 - r0)
-            for r0 in range(0, height, band):
-                r1 = min(height, r0 + band)
-                _rows(pool, nthreads, lambda a, b: K.adaptive_rows(
-                    S, a, b, max(1, aa.depth), aa.threshold, work(), corners, rgb, alpha_,
-                    ids, counters[a:b]), r0, r1)
-                bar.step(r1 - r0)
+        for r0 in range(0, job.height, band_rows):
+            yield job.band(r0, min(job.height, r0 + band_rows))
+    finally:
+        job.close()
+
+
+class _Job:
+    """A render made ready (validated, packed, its kernel chosen and loaded or compiled),
+    then traced band by band (`band`)."""
+
+    def __init__(self, scene, width, height, antialias, threads, alpha, kernel, progress,
+                 band_rows):
+        if isinstance(scene, (str, os.PathLike)):  # a path: parse it (SceneError on problems)
+            import lang
+            scene = lang.parse_file(scene)
+        if not isinstance(scene, ir.Scene):
+            raise TypeError(f"render() takes a lang.ir.Scene (from lang.parse_file or "
+                            f"lang.parse_text) or a path to a .scene file, not "
+                            f"{type(scene).__name__}")
+        if kernel not in ("auto", "exact", "all"):
+            raise ValueError(f"kernel must be 'auto', 'exact' or 'all', got {kernel!r}")
+        width, height = image_size(scene.settings, width, height)
+        if width < 1 or height < 1:
+            raise ValueError(f"image size must be positive, got {width}x{height}")
+        aa = antialias or scene.settings.antialias
+        if aa.method not in ir.AA_METHODS:
+            raise ValueError(f"unknown antialias method {aa.method!r}")
+        # Before anything is packed or compiled: an image (or a band of it, with the rows
+        # around it) that cannot fit is refused at once.
+        adaptive = aa.method == "adaptive"
+        if band_rows is None:
+            memory.check_render(width, height, adaptive)
         else:
-            refine = method == "pov" and aa.threshold > 0
-            bar = _Progress(height * (2 if refine else 1), progress)
-            first_n = 1 if method == "none" or refine else n
-            for r0 in range(0, height, band):
-                r1 = min(height, r0 + band)
-                _rows(pool, nthreads, lambda a, b: K.render_rows(
-                    S, a, b, first_n, method == "pov", False, 0.0, work(), rgb, rgb, alpha_,
-                    ids, counters[a:b]), r0, r1)
-                bar.step(r1 - r0)
-            if refine:  # the same kernel (one compile) in its second-pass mode
-                centre = rgb.copy()
-                for r0 in range(0, height, band):
-                    r1 = min(height, r0 + band)
-                    _rows(pool, nthreads, lambda a, b: K.render_rows(
-                        S, a, b, n, True, True, float(aa.threshold), work(), centre, rgb,
-                        alpha_, ids, counters[a:b]), r0, r1)
-                    bar.step(r1 - r0)
-        bar.close()
-    finally:
-        if pool is not None:
-            pool.shutdown()
-    times["render"] = time.perf_counter() - t
+            memory.check_band(width, height, band_rows, adaptive)
+        self.width, self.height, self.aa, self.alpha = width, height, aa, alpha
+        self.band_rows = band_rows
+        self.method, self.n = aa.method, max(1, int(aa.samples))
+        self.times = times = {}
 
-    info = st.summarize(counters)
-    # The final buffer: samples are checked as they are traced (nan_samples), but a sum of
-    # finite samples can still overflow, and the Image's float32 holds less than float64.
-    finite = np.isfinite(rgb)
-    info["nonfinite_values"] = int(rgb.size - np.count_nonzero(finite))
-    info["clamped_values"] = int(np.count_nonzero(finite & (np.abs(rgb) > FLOAT32_MAX)))
-    if info["nonfinite_values"] or info["clamped_values"]:
-        np.nan_to_num(rgb, copy=False, nan=0.0, posinf=FLOAT32_MAX, neginf=-FLOAT32_MAX)
-        np.clip(rgb, -FLOAT32_MAX, FLOAT32_MAX, out=rgb)
-    info.update(width=width, height=height, antialias=method, features=names,
-                kernel=K.__name__, kernel_compiled=bool(compiled_now), kernel_served=served,
-                kernel_decision=decision, threads=int(threads or nthreads), times=times)
-    if not alpha:
-        np.clip(alpha_, 0.0, 1.0, out=alpha_)
-    return Image(rgb.astype(np.float32), alpha_.astype(np.float32), ids, stats=info)
+        t = time.perf_counter()
+        S = self.S = P.pack(scene, width, height, alpha)
+        csg_leaves = self.csg_leaves = P.max_csg_leaves(S)
+        times["pack"] = time.perf_counter() - t
+
+        nthreads = _default_threads()
+        if threads:
+            nthreads = max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS))
+        self.nthreads, self.threads_asked = nthreads, threads
+        flags = specialise.flags_for(S)
+        group = specialise.group_of(self.method)
+        few = buffers_for(width, 1, self.method)  # (for the entry points' types only)
+        chosen, served, decision = _choose_kernel(S, csg_leaves, flags, group, kernel, aa,
+                                                  few, width, height, nthreads, times)
+        K = self.K = specialise.kernel_module(chosen)
+        self.names = specialise.feature_names(chosen or specialise.ALL_FLAGS)
+        t = time.perf_counter()
+        # Calls over zero rows compile the kernels without rendering (timed as "compile"); on
+        # a terminal, a compile that takes a while says so while it runs.
+        note = _CompileNote(self.names, progress)
+        misses = _cache_misses(K, group)
+        try:
+            warm(K, S, csg_leaves, aa, few)
+        finally:
+            note.close()
+        times["compile"] = time.perf_counter() - t
+        # Numba's own record: a signature it did not find in its disk cache was compiled by
+        # this warm-up (not earlier in this process, which would record a compile of 0 s).
+        compiled_now = self.compiled_now = _cache_misses(K, group) > misses
+        self.served, self.decision = served, decision
+        specialise.mark_ready(chosen, group, times["compile"] if compiled_now else None)
+        if served == "superset":
+            specialise.compile_in_background(flags, group)  # the exact kernel, for next time
+        elif compiled_now and kernel == "auto" and not specialise.is_ready(
+                specialise.ALL_FLAGS, group):
+            # After a compile, the all-features kernel is compiled for later scenes, so that a
+            # new feature set is served at once instead of waiting for its own compile.
+            specialise.compile_in_background(None, group)
+
+        self.refine = self.method == "pov" and aa.threshold > 0
+        passes = 2 if (self.refine or self.method == "adaptive") else 1
+        self.bar = _Progress(passes * height + (1 if self.method == "adaptive" else 0), progress)
+        # Rows per kernel dispatch: the whole band at once, or bands of rows to keep a
+        # progress bar live.
+        self.chunk = max(8, height // 40) if progress else height + 1
+        self.pool = ThreadPoolExecutor(nthreads) if nthreads > 1 else None
+        self.local = threading.local()
+        self.total = np.zeros_like(_counter_rows(1))  # the counters so far, summed
+        self.nonfinite = self.clamped = 0
+        times["render"] = 0.0
+
+    def work(self):  # this thread's scratch for render_rows
+        if not hasattr(self.local, "W"):
+            self.local.W = self.K.make_work(self.S, self.csg_leaves, self.n)
+        return self.local.W
+
+    def _run(self, kernel_call, r0, r1, e0, counters):
+        """kernel_call(a, b, counters rows) over image rows [r0, r1) in chunks, on every
+        thread; counters has one row per buffer row (buffer row 0 is image row e0)."""
+        for a in range(r0, r1, self.chunk):
+            b = min(r1, a + self.chunk)
+            _rows(self.pool, self.nthreads,
+                  lambda x, y: kernel_call(x, y, counters[x - e0:y - e0]), a, b)
+            self.bar.step(b - a)
+
+    def band(self, r0: int, r1: int) -> Image:
+        """Image rows [r0, r1) as an Image, with the statistics of the render so far."""
+        K, S, aa, n = self.K, self.S, self.aa, self.n
+        W = self.work
+        width, height = self.width, self.height
+        # Method 1's second pass compares each pixel with the rows above and below it.
+        e0, e1 = (max(0, r0 - 1), min(height, r1 + 1)) if self.refine else (r0, r1)
+        rgb, alpha_, ids, counters, corners = buffers_for(width, e1 - e0, self.method)
+        S.settings[P.S_ROW0] = e0
+        t = time.perf_counter()
+        try:
+            if self.method == "adaptive":
+                self._run(lambda a, b, c: K.corner_rows(S, a, b, W(), corners, c),
+                          r0, r1 + 1, e0, counters)
+                if r0 > 0:
+                    counters[0] = 0  # corner row r0 was counted with the band above
+                self._run(lambda a, b, c: K.adaptive_rows(
+                    S, a, b, max(1, aa.depth), aa.threshold, W(), corners, rgb, alpha_, ids, c),
+                    r0, r1, e0, counters)
+            else:
+                first_n = 1 if self.method == "none" or self.refine else n
+                pov = self.method == "pov"
+                first = lambda a, b, c: K.render_rows(  # noqa: E731
+                    S, a, b, first_n, pov, False, 0.0, W(), rgb, rgb, alpha_, ids, c)
+                if e0 < r0:  # the row above, traced again (its counts are the band above's)
+                    first(e0, r0, counters[len(counters) - 1:])
+                    counters[len(counters) - 1] = 0
+                self._run(first, r0, r1, e0, counters)
+                if e1 > r1:  # and the row below (counted with the band below)
+                    first(r1, e1, counters[len(counters) - 1:])
+                    counters[len(counters) - 1] = 0
+                if self.refine:  # the same kernel (one compile) in its second-pass mode
+                    centre = rgb.copy()
+                    self._run(lambda a, b, c: K.render_rows(
+                        S, a, b, n, True, True, float(aa.threshold), W(), centre, rgb, alpha_,
+                        ids, c), r0, r1, e0, counters)
+        finally:
+            S.settings[P.S_ROW0] = 0
+        self.times["render"] += time.perf_counter() - t
+        if r1 == height:
+            self.bar.close()
+
+        level = max(self.total[0, st.C_MAX_LEVEL], counters[:, st.C_MAX_LEVEL].max())
+        self.total[0] += counters.sum(axis=0)
+        self.total[0, st.C_MAX_LEVEL] = level  # (a max, not a sum)
+        rows = slice(r0 - e0, r1 - e0)
+        rgb, alpha_, ids = rgb[rows], alpha_[rows], ids[rows]
+        # The final buffer: samples are checked as they are traced (nan_samples), but a sum
+        # of finite samples can still overflow, and the Image's float32 holds less than
+        # float64.
+        finite = np.isfinite(rgb)
+        nonfinite = int(rgb.size - np.count_nonzero(finite))
+        clamped = int(np.count_nonzero(finite & (np.abs(rgb) > FLOAT32_MAX)))
+        if nonfinite or clamped:
+            np.nan_to_num(rgb, copy=False, nan=0.0, posinf=FLOAT32_MAX, neginf=-FLOAT32_MAX)
+            np.clip(rgb, -FLOAT32_MAX, FLOAT32_MAX, out=rgb)
+        self.nonfinite += nonfinite
+        self.clamped += clamped
+        info = st.summarize(self.total)
+        info["nonfinite_values"] = self.nonfinite
+        info["clamped_values"] = self.clamped
+        info.update(width=width, height=height, antialias=self.method, features=self.names,
+                    kernel=K.__name__, kernel_compiled=bool(self.compiled_now),
+                    kernel_served=self.served, kernel_decision=self.decision,
+                    threads=int(self.threads_asked or self.nthreads), times=dict(self.times),
+                    band_rows=self.band_rows)
+        if not self.alpha:
+            np.clip(alpha_, 0.0, 1.0, out=alpha_)
+        return Image(rgb.astype(np.float32), alpha_.astype(np.float32), ids, stats=info)
+
+    def close(self):
+        if self.pool is not None:
+            self.pool.shutdown()
+            self.pool = None

@@ -67,6 +67,8 @@ def format_table(stats: dict) -> str:
     if "kernel" in stats:
         how = "compiled now" if stats.get("kernel_compiled") else "from the kernel cache"
         lines.append(f"Kernel: {stats['kernel']} ({how})")
+    if stats.get("band_rows"):
+        lines.append(f"Streamed to the file in bands of {stats['band_rows']:,} rows")
     lines.append(rule)
     lines.append(f"{'Primitive':<20}{'Tests':>16}{'Hits':>16}{'Hit %':>9}")
     for k, t in stats["tests"].items():

@@ -130,6 +130,52 @@ def test_load_texture_adds_opaque_alpha(tmp_path):
     np.testing.assert_allclose(tex[0, :, :3], img.rgb[0], atol=TOL_PNG16)  # row 0 = top
 
 
+def _texture_as_floats(path):
+    """The first release's texture loader: every picture decoded whole to float32."""
+    px, info = load_image(path)
+    a = info["alpha_channel"]
+    colour = [c for c in range(px.shape[2]) if c != a]
+    rgb = np.repeat(px[..., colour], 3, axis=2) if len(colour) == 1 else px[..., colour[:3]]
+    alpha = px[..., a] if a >= 0 else np.ones(px.shape[:2], np.float32)
+    return np.dstack([rgb, alpha]).astype(np.float32)
+
+
+def _grey_png(path, linear=False):
+    import OpenImageIO as oiio
+    spec = oiio.ImageSpec(16, 16, 1, oiio.UINT8)
+    spec.attribute("oiio:ColorSpace", "lin_rec709" if linear else "sRGB")
+    out = oiio.ImageOutput.create(str(path))
+    assert out.open(str(path), spec)
+    assert out.write_image(np.arange(256, dtype=np.uint8).reshape(16, 16, 1))
+    out.close()
+    return path
+
+
+@pytest.mark.parametrize("name, kwargs, stored", [
+    ("rgb8.png", {}, image_mod.TEX_SRGB8), ("rgba8.png", {"alpha": True}, image_mod.TEX_SRGB8),
+    ("rgb8.ppm", {}, image_mod.TEX_SRGB8), ("rgb8.tif", {}, image_mod.TEX_SRGB8),
+    ("rgb16.png", {"bits": 16}, image_mod.TEX_FLOAT),
+    ("lin16.png", {"linear": True}, image_mod.TEX_FLOAT),
+    ("h.exr", {"alpha": True}, image_mod.TEX_FLOAT), ("grey8.png", None, image_mod.TEX_SRGB8),
+    ("greylin8.png", None, image_mod.TEX_LINEAR8),
+])
+def test_textures_are_kept_as_stored_and_decode_as_before(tmp_path, name, kwargs, stored):
+    """8-bit pictures stay 8-bit (4 bytes a texel, not 16) and decode through
+    image.texel_tables to exactly the floats the whole-picture decoder gives."""
+    path = tmp_path / name
+    if kwargs is None:
+        _grey_png(path, linear=name.startswith("greylin"))
+    else:
+        make_image(16, 16, seed=3).save(path, **kwargs)
+    texels, encoding = image_mod.read_texture(path)
+    assert encoding == stored
+    assert texels.dtype == (np.float32 if stored == image_mod.TEX_FLOAT else np.uint8)
+    assert texels.shape == (16, 16, 4)
+    np.testing.assert_array_equal(image_mod.texture_linear(texels, encoding),
+                                  _texture_as_floats(path))
+    np.testing.assert_array_equal(load_texture(path), _texture_as_floats(path))
+
+
 def test_repr_png_decodes_to_pixels(tmp_path):
     img = make_image()
     data = img._repr_png_()

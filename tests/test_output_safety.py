@@ -73,8 +73,9 @@ def full_dir(tmp_path):
         subprocess.run(["umount", "-l", str(mnt)], capture_output=True)
 
 
-@pytest.mark.parametrize("args", [("a.png",), ("a.png", "--bits", "16"), ("a.exr",)],
-                         ids=["png8", "png16", "exr"])
+@pytest.mark.parametrize("args", [("a.png",), ("a.png", "--bits", "16"), ("a.exr",),
+                                  ("a.png", "--band-rows", "16"), ("a.exr", "--band-rows", "16")],
+                         ids=["png8", "png16", "exr", "png8 streamed", "exr streamed"])
 def test_render_to_a_full_disk_keeps_the_old_file(scene, full_dir, args):
     out = full_dir / args[0]
     r = whitted("render", scene, "-o", out, *args[1:], "--width", "320", "--height", "240",

@@ -94,3 +94,30 @@ def test_image_map_once_and_bilinear(texture):
     # Halfway between the centres of texels (1, 0) and (2, 0) in the top row.
     got = pig_at(bil, [(0.5, 0.75, 0.0)])
     assert np.allclose(got[0][:3], (0.5, 0.0, 0.0), atol=1e-6)
+
+
+@pytest.mark.parametrize("alpha", [False, True])
+def test_an_8bit_image_map_samples_as_its_float_copy(tmp_path, alpha):
+    """An 8-bit picture is packed as stored (4 bytes a texel, decoded by table in the
+    kernel) and samples exactly as the same texels stored as float32 do, nearest and
+    bilinear, alpha included."""
+    from renderer.image import load_texture
+    rng = np.random.default_rng(5)
+    rgb = rng.random((9, 13, 3)).astype(np.float32)
+    a = (rng.random((9, 13)) * 0.8 + 0.2).astype(np.float32) if alpha else np.ones((9, 13),
+                                                                                  np.float32)
+    eight = tmp_path / "t8.png"
+    Image(rgb * a[..., None], a, np.zeros((9, 13), np.int32)).save(eight, alpha=alpha)
+    lin = load_texture(eight)
+    floats = tmp_path / "t32.exr"
+    # (as stored: the EXR's colour is read as it is, the PNG's straight colour too)
+    Image(lin[..., :3], lin[..., 3], np.zeros((9, 13), np.int32)).save(floats, float32=True,
+                                                                        alpha=True)
+    S8 = pack(scene([obj(ir.Sphere((0.0, 0.0, 0.0), 1.0),
+                         material(pigment=ir.ImageMap(str(eight))))]))
+    assert S8.tex_data.nbytes == 2 * 256 * 4 + 9 * 13 * 4  # the tables, then 4 bytes a texel
+    pts = [tuple(map(float, p)) for p in rng.random((200, 3)) * 3 - 1]
+    for interpolate in ("nearest", "bilinear"):
+        got = pig_at(ir.ImageMap(str(eight), interpolate=interpolate), pts)
+        want = pig_at(ir.ImageMap(str(floats), interpolate=interpolate), pts)
+        np.testing.assert_array_equal(np.array(got), np.array(want))

@@ -39,15 +39,29 @@ def _one_line(stderr):
     return lines[0]
 
 
-@pytest.mark.parametrize("size", [(100000, 100000), (32768, 32768)])
-def test_an_image_that_cannot_fit_is_refused_at_once(tmp_path, size):
+def test_an_image_that_cannot_fit_is_refused_at_once(tmp_path):
+    """A row so long that not even a band of one fits (larger images are streamed in bands:
+    tests/test_bands.py)."""
     t = time.perf_counter()
-    r = whitted("render", _scene(tmp_path), "-o", tmp_path / "a.png", "--width", size[0],
-                "--height", size[1], "--quiet")
+    r = whitted("render", _scene(tmp_path), "-o", tmp_path / "a.png", "--width", 10 ** 10,
+                "--height", 100, "--quiet")
     assert r.returncode == 1
     line = _one_line(r.stderr)
-    assert f"cannot render {size[0]}x{size[1]}" in line and "B of memory and" in line
+    assert "cannot render 10000000000x100 in bands of 1 row:" in line
+    assert "B of memory and" in line
     assert time.perf_counter() - t < 30 and not (tmp_path / "a.png").exists()
+
+
+@pytest.mark.parametrize("size", [(100000, 100000), (32768, 32768)])
+def test_an_image_larger_than_memory_goes_in_bands(size):
+    """The sizes that used to end in a memory traceback, then in a refusal, are streamed
+    in bands that fit a quarter of the memory available."""
+    have = 24 * 10 ** 9
+    rows = memory.band_rows_for(*size, available=have)
+    assert rows is not None and 1 <= rows < size[1]
+    assert memory.render_bytes(size[0], rows + 2) <= memory.BAND_SHARE * have
+    memory.check_band(*size, rows, available=have)
+    assert memory.band_rows_for(1000, 1000, available=have) is None  # whole where it fits
 
 
 def test_the_memory_rule_uses_the_per_pixel_figures():

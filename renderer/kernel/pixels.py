@@ -9,7 +9,8 @@ import math
 import numpy as np
 
 from renderer.camera import camera_ray_at
-from renderer.config import MAX_INTERIORS, jit, jit_alloc
+from renderer.config import jit, jit_alloc
+from renderer.pack import S_ROW0
 from renderer.stats import C_NAN, C_SAMPLES, N_COUNTERS
 
 from .flags import internal, internal_alloc
@@ -63,8 +64,9 @@ def aa_needed(centre, i, j, threshold):
 
 
 @internal(inline='always')
-def render_row(S, j, n, pov, refine, threshold, W, centre, rgb, alpha, ids, cnt):
-    """Row j, every sample through one call site of `sample` (so `trace` is inlined once).
+def render_row(S, j, y, n, pov, refine, threshold, W, centre, rgb, alpha, ids, cnt):
+    """Image row j, stored in row y of the buffers; every sample through one call site of
+    `sample` (so `trace` is inlined once).
 
     Sample 0 is the pixel centre, samples 1 .. n*n the n x n grid at sub-pixel centres.
     n = 1: the centre only. Grid (not `pov`): the grid, box-averaged; the centre ray only
@@ -86,9 +88,9 @@ def render_row(S, j, n, pov, refine, threshold, W, centre, rgb, alpha, ids, cnt)
         c = (0.0, 0.0, 0.0, 0.0)  # the centre sample, once known
         first = start
         if refine:
-            if not aa_needed(centre, i, j, threshold):
+            if not aa_needed(centre, i, y, threshold):
                 continue
-            c = (centre[j, i, 0], centre[j, i, 1], centre[j, i, 2], alpha[j, i])
+            c = (centre[y, i, 0], centre[y, i, 1], centre[y, i, 2], alpha[y, i])
             r, g, b, a = c
             first = 1
         u, v = 0, -1  # grid cell of sample s >= 1: (s - 1) // n, (s - 1) % n
@@ -116,21 +118,23 @@ def render_row(S, j, n, pov, refine, threshold, W, centre, rgb, alpha, ids, cnt)
             g += g2
             b += b2
             a += a2
-        rgb[j, i, 0], rgb[j, i, 1], rgb[j, i, 2] = r * k, g * k, b * k
-        alpha[j, i] = a * k
+        rgb[y, i, 0], rgb[y, i, 1], rgb[y, i, 2] = r * k, g * k, b * k
+        alpha[y, i] = a * k
         if not refine:
-            ids[j, i] = oid
+            ids[y, i] = oid
 
 
 @jit
 def render_rows(S, row0, row1, n, pov, refine, threshold, W, centre, rgb, alpha, ids,
                 counters):
-    """Rows [row0, row1) (see render_row) with the scratch W of make_work; counters has one
-    row per image row. Serial and nogil: `render` runs several calls at once, one per thread
-    (see render._rows), each thread with its own W."""
+    """Image rows [row0, row1) (see render_row), stored from buffer row row0 - S_ROW0 on,
+    with the scratch W of make_work; counters has one row per row rendered. Serial and
+    nogil: `render` runs several calls at once, one per thread (see render._rows), each
+    thread with its own W."""
+    base = int(S.settings[S_ROW0])
     for jj in range(row1 - row0):
-        render_row(S, row0 + jj, n, pov, refine, threshold, W, centre, rgb, alpha, ids,
-                   counters[jj])
+        render_row(S, row0 + jj, row0 + jj - base, n, pov, refine, threshold, W, centre, rgb,
+                   alpha, ids, counters[jj])
 
 
 @internal
@@ -142,18 +146,21 @@ def aa_distance(a0, a1, a2, b0, b1, b2):
 
 
 @internal
-def corner_row(S, j, W, corners, cnt):
-    """Adaptive pass 1: samples at the pixel corners (i, j) of corner-grid row j."""
+def corner_row(S, j, y, W, corners, cnt):
+    """Adaptive pass 1: samples at the pixel corners (i, j) of corner-grid row j, stored in
+    row y."""
     for i in range(corners.shape[1]):
         r, g, b, a, _ = sample_call(S, float(i), float(j), W, cnt, False)
-        corners[j, i, 0], corners[j, i, 1], corners[j, i, 2], corners[j, i, 3] = r, g, b, a
+        corners[y, i, 0], corners[y, i, 1], corners[y, i, 2], corners[y, i, 3] = r, g, b, a
 
 
 @jit
 def corner_rows(S, row0, row1, W, corners, counters):
-    """Rows [row0, row1) of the (H + 1) x (W + 1) corner grid, with the scratch W."""
+    """Rows [row0, row1) of the (H + 1) x (W + 1) corner grid, stored from row
+    row0 - S_ROW0 on, with the scratch W."""
+    base = int(S.settings[S_ROW0])
     for jj in range(row1 - row0):
-        corner_row(S, row0 + jj, W, corners, counters[jj])
+        corner_row(S, row0 + jj, row0 + jj - base, W, corners, counters[jj])
 
 
 @internal
@@ -171,8 +178,9 @@ def differ(cache, x0, y0, x1, y1, threshold):
 
 
 @internal_alloc
-def adaptive_row(S, j, depth, threshold, W, corners, rgb, alpha, ids, cnt):
-    """Adaptive pass 2 (POV-Ray's method 2) over row j: each pixel square is split
+def adaptive_row(S, j, y, depth, threshold, W, corners, rgb, alpha, ids, cnt):
+    """Adaptive pass 2 (POV-Ray's method 2) over image row j (buffer row y, its corners in
+    corner rows y and y + 1): each pixel square is split
     recursively, down to 2^(depth-1) cells a side, wherever two of its corners differ by
     >= threshold; a leaf is the mean of its corners, a square the mean of its sub-squares."""
     m = 1 << (depth - 1)
@@ -184,7 +192,7 @@ def adaptive_row(S, j, depth, threshold, W, corners, rgb, alpha, ids, cnt):
         for a in (0, m):
             for b in (0, m):
                 for k in range(4):
-                    cache[b, a, k] = corners[j + b // m, i + a // m, k]
+                    cache[b, a, k] = corners[y + b // m, i + a // m, k]
         acc[:] = 0.0
         sq[0, 0], sq[0, 1], sq[0, 2], sq[0, 3] = 0, 0, m, 0
         top = 1
@@ -207,15 +215,17 @@ def adaptive_row(S, j, depth, threshold, W, corners, rgb, alpha, ids, cnt):
             for (cx, cy) in ((x0, y0), (x1, y0), (x0, y1), (x1, y1)):
                 for k in range(4):
                     acc[k] += wgt * cache[cy, cx, k]
-        rgb[j, i, 0], rgb[j, i, 1], rgb[j, i, 2] = acc[0], acc[1], acc[2]
-        alpha[j, i] = acc[3]
-        ids[j, i] = sample_call(S, i + 0.5, j + 0.5, W, cnt, True)[4]
+        rgb[y, i, 0], rgb[y, i, 1], rgb[y, i, 2] = acc[0], acc[1], acc[2]
+        alpha[y, i] = acc[3]
+        ids[y, i] = sample_call(S, i + 0.5, j + 0.5, W, cnt, True)[4]
 
 
 @jit_alloc
 def adaptive_rows(S, row0, row1, depth, threshold, W, corners, rgb, alpha, ids, counters):
+    base = int(S.settings[S_ROW0])
     for jj in range(row1 - row0):
-        adaptive_row(S, row0 + jj, depth, threshold, W, corners, rgb, alpha, ids, counters[jj])
+        adaptive_row(S, row0 + jj, row0 + jj - base, depth, threshold, W, corners, rgb, alpha,
+                     ids, counters[jj])
 
 
 def n_counters() -> int:
