@@ -75,10 +75,10 @@ def closest(o, d, tmax):
 
 
 @njit(**JIT)
-def offset(P, ng, toward, o):
-    """P (found by a ray from o) moved off its surface, as renderer's offset_point."""
-    reach = max(max(abs(P[0]), max(abs(P[1]), abs(P[2]))), max(abs(o[0]), max(abs(o[1]), abs(o[2]))))
-    eps = OFFSET_REL * (1.0 + reach)
+def offset(P, ng, toward):
+    """P moved off its surface, as renderer's offset_point: the floor is the scene's unit
+    (1) + the camera's largest coordinate (6)."""
+    eps = OFFSET_REL * (7.0 + max(abs(P[0]), max(abs(P[1]), abs(P[2]))))
     if ng[0] * toward[0] + ng[1] * toward[1] + ng[2] * toward[2] < 0.0:
         eps = -eps
     return (P[0] + ng[0] * eps, P[1] + ng[1] * eps, P[2] + ng[2] * eps)
@@ -158,7 +158,7 @@ def render(w, h, out, stack):
                     cl = N[0] * L[0] + N[1] * L[1] + N[2] * L[2]
                     if cl >= EPSILON:
                         rays += 1
-                        _, blocker = closest(offset(P, ng, L, o), L, dist - SHADOW_TOLERANCE)
+                        _, blocker = closest(offset(P, ng, L), L, dist - SHADOW_TOLERANCE)
                         if blocker != MIRROR:  # the glass (filter 1) lets all light through
                             k = cl * dif * (0.0 if p == GLASS else 1.0)
                             c0 += wr * pig[0] * k
@@ -189,12 +189,12 @@ def render(w, h, out, stack):
                             T = (eta * d[0] + tt * N[0], eta * d[1] + tt * N[1],
                                  eta * d[2] + tt * N[2])
                             ft = 1.0 - refl  # conserve_energy
-                            stack[sp, 0], stack[sp, 1], stack[sp, 2] = offset(P, ng, T, o)
+                            stack[sp, 0], stack[sp, 1], stack[sp, 2] = offset(P, ng, T)
                             stack[sp, 3], stack[sp, 4], stack[sp, 5] = T
                             stack[sp, 6], stack[sp, 7], stack[sp, 8] = wr * ft, wg * ft, wb * ft
                             stack[sp, 9], stack[sp, 10] = level, 1.0 - inside
                             sp += 1
-                    stack[sp, 0], stack[sp, 1], stack[sp, 2] = offset(P, ng, R, o)
+                    stack[sp, 0], stack[sp, 1], stack[sp, 2] = offset(P, ng, R)
                     stack[sp, 3], stack[sp, 4], stack[sp, 5] = R
                     stack[sp, 6], stack[sp, 7], stack[sp, 8] = wr * refl, wg * refl, wb * refl
                     stack[sp, 9], stack[sp, 10] = level, inside

@@ -50,11 +50,12 @@ jit_internal = functools.partial(numba.njit, _nrt=False, **_NO_WRAPPERS, **JIT_F
 jit_alloc_internal = functools.partial(numba.njit, **_NO_WRAPPERS, **JIT_FLAGS)
 
 # ------------------------------------------------------------------------------ tolerances
-# Secondary-ray origins move this far along the geometric normal, relative to the scene's
-# unit (min(1, its size): pack.S_UNIT) + the largest coordinate of the hit point, of the
-# primitive or of the ray's origin: float64 hit points are good to ~1e-15 of that, so this
-# clears self-hits with a margin of 100 (pbrt-v4's bounds have none) and stays far below any
-# modelled feature. It was 1e-10, which at 1e9 from the origin moved rays 0.1.
+# Secondary-ray origins move this far along the geometric normal, relative to the offsets'
+# floor (pack.S_OFFSET_FLOOR: the scene's unit, min(1, its size), + the camera's distance
+# from the origin) + the largest coordinate of the hit point or of the primitive: float64
+# hit points are good to ~1e-15 of that, so this clears self-hits with a margin of 100
+# (pbrt-v4's bounds have none) and stays far below any modelled feature. It was 1e-10,
+# which at 1e9 from the origin moved rays 0.1.
 OFFSET_REL = 1e-13
 # The torus hit comes from a quartic whose roots are good to ~1e-10 of its size near
 # tangency: its rays move this much of its size (in its own space) further.

@@ -92,9 +92,11 @@ S_ORDERED_SHADOWS = 13
 S_SHADOW_TOL, S_MAX_DIST = 14, 15
 # The first of the instance slot rows (SLOT_THREADS pairs) in prim_f / prim_i; -1: none.
 S_SLOTS = 16
-# The scene's unit, min(1, its size): the floor of relative ray offsets (config.OFFSET_REL),
-# 1 for scenes of unit size and up, the size itself for smaller ones.
-S_UNIT = 17
+# The floor of relative ray offsets (config.OFFSET_REL): the scene's unit, min(1, its size)
+# (1 for scenes of unit size and up, the size itself for smaller ones), + how far from the
+# origin camera rays start (a hit found by a ray from far away is off by the rounding of
+# that distance; every other ray starts at a hit point, whose coordinates the offset has).
+S_OFFSET_FLOOR = 17
 # The image row of the first row of the buffers a kernel call writes (render's bands): rows
 # are traced at their place in the whole image, and stored that many rows up.
 S_ROW0 = 18
@@ -935,7 +937,12 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     size = scene_scale(scene, pk)
     settings[S_SHADOW_TOL] = SHADOW_TOLERANCE * min(1.0, size)
     settings[S_MAX_DIST] = MAX_DISTANCE * max(1.0, size / MAX_DISTANCE_SCENE)
-    settings[S_UNIT] = min(1.0, size)
+    # (an orthographic camera's rays start anywhere on its image plane: half its right and up
+    # vectors from the location)
+    reach = np.abs(scene.camera.location).max() + (
+        0.5 * (np.abs(right).max() + np.abs(up).max()) if scene.camera.kind == "orthographic"
+        else 0.0)
+    settings[S_OFFSET_FLOOR] = min(1.0, size) + reach
 
     tex_info, tex_data = texture_arrays(pk.textures)
 

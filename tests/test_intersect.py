@@ -461,7 +461,7 @@ def test_spawned_rays_never_rehit_their_surface(name, scale, offset):
                 if abs(np.dot(v, ng)) < 1e-3:
                     continue  # (a grazing ray may cross a neighbouring face legitimately)
                 outward = np.dot(v, ng) > 0
-                o2 = K.offset_origin(S, 0, P, ng, tuple(v), ow)
+                o2 = K.offset_origin(S, 0, P, ng, tuple(v))
                 again = [u for u in kernel_hits(S, 0, o2, tuple(v)) if u > 0]
                 if outward and name != "triangle":
                     assert again == [], (P, v, again)

@@ -124,10 +124,10 @@ def stability_reference():
     (1e-6, (0.0, 0.0, 0.0), 0.01), (1e-4, (0.0, 0.0, 0.0), 0.01),
     (1e5, (0.0, 0.0, 0.0), 0.01), (1e6, (0.0, 0.0, 0.0), 0.01),
     (1.0, (1e6, 0.0, 0.0), 0.01), (1.0, (1e7, -3e6, 5e6), 0.01),
-    # Before the offsets' OFFSET_REL went from 1e-10 to 1e-13 (with the ray's origin in the
-    # magnitude), 1e7 gave mean 0.015 and 1e9 mean 0.39, p99 6.4: glass, mirror and torus
-    # rays moved 0.1 at 1e9. Now 0.0056 / 0.023 at 1e9, for every kind, not only spheres,
-    # planes and boxes.
+    # Before the offsets' OFFSET_REL went from 1e-10 to 1e-13 (with the camera's distance
+    # from the origin in their floor), 1e7 gave mean 0.015 and 1e9 mean 0.39, p99 6.4:
+    # glass, mirror and torus rays moved 0.1 at 1e9. Now 0.005 / 0.10 at 1e9, for every
+    # kind, not only spheres, planes and boxes.
     (1.0, (1e9, -3e8, 5e8), 0.01),
 ], ids=["1e-6", "1e-4", "1e5", "1e6", "offset 1e6", "offset 1e7", "offset 1e9"])
 def test_stability_table(stability_reference, scale, offset, max_mean):
@@ -146,8 +146,8 @@ def test_stability_table(stability_reference, scale, offset, max_mean):
 
 def test_a_distant_camera_sees_what_a_near_one_does(stability_reference):
     """The camera pushed back along its view, its angle narrowed to frame the same scene:
-    hit points found from far away are off by rounding of the ray's origin, and the
-    offsets follow it. 3e5 times as far against 1e4 times (where perspective is all but gone:
+    hit points found from far away are off by rounding of the camera's distance, and the
+    offsets' floor has it (pack.S_OFFSET_FLOOR). 3e5 times as far against 1e4 times (where perspective is all but gone:
     0.008 of it remains) gave mean 0.014, p99 0.26 before they did; now 0.008 and 0.05.
     (Much farther, POV-Ray's MAX_DISTANCE of 1e7 cuts the ground off, as it does there.)"""
     import math

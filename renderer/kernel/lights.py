@@ -36,12 +36,11 @@ def interior_index(ilist, n, obj):
 
 
 @internal(inline='always')
-def shadow_filter(S, prim0, P, ng, L, dist, ilist0, nint0, W, cnt, o0):
+def shadow_filter(S, prim0, P, ng, L, dist, ilist0, nint0, W, cnt):
     """Light fraction reaching P from distance `dist` along L: 0 behind any opaque occluder,
     else the product of `pig * filter + transmit` at every surface crossed (no refraction).
-    In one unordered pass unless an interior fade needs the crossings in order. P was found
-    by a ray from o0."""
-    o = offset_origin(S, prim0, P, ng, L, o0)
+    In one unordered pass unless an interior fade needs the crossings in order."""
+    o = offset_origin(S, prim0, P, ng, L)
     remaining = dist - S.settings[S_SHADOW_TOL]
     if not F_INTERIOR_FADE or S.settings[S_ORDERED_SHADOWS] == 0.0:
         cnt[C_SHADOW] += 1
@@ -86,7 +85,7 @@ def shadow_filter(S, prim0, P, ng, L, dist, ilist0, nint0, W, cnt, o0):
         f = hadamard(f, fil)
         if max3(f) <= 0.0:
             return (0.0, 0.0, 0.0)
-        o = offset_origin(S, prim, Q, gq, L, o)
+        o = offset_origin(S, prim, Q, gq, L)
         remaining -= t
     return f
 
@@ -102,7 +101,7 @@ def hash_uniform(seed, a, b, c):
 
 
 @internal(inline='always')
-def area_shadow(S, l, prim, P, ng, ilist, nint, W, cnt, o0):
+def area_shadow(S, l, prim, P, ng, ilist, nint, W, cnt):
     """POV-Ray's area light: the shadow fraction over its n1 x n2 samples with its recursive
     averaging weights (precomputed in pack); jitter from a hash of the seed, the sample and
     the shading point, so it is the same on every run and with any thread count."""
@@ -131,8 +130,7 @@ def area_shadow(S, l, prim, P, ng, ilist, nint, W, cnt, o0):
                 q = madd(q, a2, fv / (n2 - 1) - 0.5)
             to = sub(q, P)
             dist = math.sqrt(dot(to, to))
-            f = shadow_filter(S, prim, P, ng, mul(to, 1.0 / dist), dist, ilist, nint, W, cnt,
-                              o0)
+            f = shadow_filter(S, prim, P, ng, mul(to, 1.0 / dist), dist, ilist, nint, W, cnt)
             total = madd(total, f, w)
     return total
 

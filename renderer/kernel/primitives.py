@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from renderer.config import OFFSET_REL
-from renderer.pack import I_HASX, I_KIND, S_UNIT, X_OFW, X_SCALE, X_WFO
+from renderer.pack import I_HASX, I_KIND, S_OFFSET_FLOOR, X_OFW, X_SCALE, X_WFO
 from renderer.shapes import K_PLANE, K_SPHERE
 from renderer.shapes.sphere import sphere_project
 from renderer.vec import dot, madd, max_abs, normalize, xform_normal, xform_point, xform_vector
@@ -127,14 +127,13 @@ def kind_error(pf, pi, i, v):
 
 
 @internal
-def offset_point(pf, pi, i, P, ng, toward, unit, reach):
+def offset_point(pf, pi, i, P, ng, toward, floor):
     """P moved off the surface along the geometric normal, to the side `toward` points to,
-    by OFFSET_REL of the scene's unit (pack.S_UNIT) + the coordinates of P, of the
-    primitive and of the ray that found P (`reach`: o + t*d is off by rounding of |o| and
-    t|d|; docs/robustness.md 1), plus what its kind's hits may be off by in its own
+    by OFFSET_REL of the offsets' floor (pack.S_OFFSET_FLOOR: the scene's unit + how far the
+    camera's rays start from the origin) + the coordinates of P and of the primitive
+    (docs/robustness.md 1), plus what its kind's hits may be off by in its own
     space (offset_object, the torus's), moved into world space: no fixed epsilon."""
-    eps = OFFSET_REL * (unit + max(max(max_abs(P), reach), pf[i, X_SCALE])) \
-        + kind_error(pf, pi, i, ng)
+    eps = OFFSET_REL * (floor + max(max_abs(P), pf[i, X_SCALE])) + kind_error(pf, pi, i, ng)
     if dot(ng, toward) < 0.0:
         eps = -eps
     return madd(P, ng, eps)
@@ -156,7 +155,6 @@ def leaving_prim(pi, prim, ng, v):
 
 
 @internal(inline='always')
-def offset_origin(S, i, P, ng, toward, o):
-    """`offset_point` of P, found by a ray from o."""
-    return offset_point(S.prim_f, S.prim_i, np.int64(i), P, ng, toward, S.settings[S_UNIT],
-                        max_abs(o))
+def offset_origin(S, i, P, ng, toward):
+    return offset_point(S.prim_f, S.prim_i, np.int64(i), P, ng, toward,
+                        S.settings[S_OFFSET_FLOOR])

@@ -117,7 +117,7 @@ def trace(S, o, d, W, cnt, id_only):
         N = neg(ns) if dot(ns, d) > 0.0 else ns
         pig = pigment_at(S, prim, P)
         mat = S.prim_i[prim, I_MAT]
-        C = add(C, hadamard(w, shade_local(S, prim, P, ng, N, d, pig, cur, nint, W, cnt, o)))
+        C = add(C, hadamard(w, shade_local(S, prim, P, ng, N, d, pig, cur, nint, W, cnt)))
         if not (F_REFLECTION or F_TRANSPARENCY):
             continue
         cos_i = min(1.0, -dot(d, N))
@@ -176,12 +176,12 @@ def trace(S, o, d, W, cnt, id_only):
                             cur, nint
                     else:
                         D, cont, rk = T, 0, R_REFRACTED
-                o2 = offset_origin(S, prim, P, ng, D, o)
+                o2 = offset_origin(S, prim, P, ng, D)
                 sp = push(W, sp, o2, D, wt, tw, level, cont, rk, leaving(S, prim, ng, D), lst,
                           nl, cnt)
         if F_REFLECTION and not tir and max3(refl) > 0.0:
             R = reflect(d, N)  # unit to a few ulps (d and N are): no normalising needed
-            o2 = offset_origin(S, prim, P, ng, R, o)
+            o2 = offset_origin(S, prim, P, ng, R)
             sp = push(W, sp, o2, R, hadamard(w, refl), wscalar * refl_w, level, 0,
                       R_REFLECTED, leaving(S, prim, ng, R), cur, nint, cnt)
     return C[0], C[1], C[2], covered, obj_id

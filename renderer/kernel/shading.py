@@ -21,11 +21,10 @@ from .flags import (F_AREA, F_BRILLIANCE, F_EMISSION, F_FRESNEL, F_METALLIC, F_P
 from .lights import area_shadow, interior_index, light_ray, shadow_filter
 
 @internal(inline='always')
-def shade_local(S, prim, P, ng, N, V, pig, ilist, nint, W, cnt, o):
+def shade_local(S, prim, P, ng, N, V, pig, ilist, nint, W, cnt):
     """Ambient, emission and every light's diffuse and highlights at P (docs/pov-semantics.md 3.3):
     highlights are not multiplied by the pigment (unless metallic) nor by opacity, and a
-    light with N.L < 1e-10 adds nothing at all. P was found by a ray from o (shadow rays'
-    offsets follow both)."""
+    light with N.L < 1e-10 adds nothing at all."""
     m = S.mat_f
     mat = S.prim_i[prim, I_MAT]
     rgb = (pig[0], pig[1], pig[2])
@@ -47,9 +46,9 @@ def shade_local(S, prim, P, ng, N, V, pig, ilist, nint, W, cnt, o):
         shadowless = F_SHADOWLESS and S.light_f[l, LF_SHADOWLESS] != 0.0
         if not shadowless and dist > 0.0:
             if F_AREA and S.light_i[l, LI_KIND] == L_AREA:
-                Lc = hadamard(Lc, area_shadow(S, l, prim, P, ng, ilist, nint, W, cnt, o))
+                Lc = hadamard(Lc, area_shadow(S, l, prim, P, ng, ilist, nint, W, cnt))
             else:
-                Lc = hadamard(Lc, shadow_filter(S, prim, P, ng, L, dist, ilist, nint, W, cnt, o))
+                Lc = hadamard(Lc, shadow_filter(S, prim, P, ng, L, dist, ilist, nint, W, cnt))
             if max3(Lc) <= 0.0:
                 continue
         # Diffuse, with brilliance.
