@@ -1,7 +1,9 @@
 """Instanced meshes: N placements of one mesh (`object pot = mesh { file ... }`, then N
 `use pot { rotate ... translate ... pigment ... }`), whitted against POV-Ray on the
 translation, and against the same placements written as N separate meshes (which whitted
-expands: each one's triangles packed into world space).
+expands: each one's triangles packed into world space). With --union, the object placed is
+a union of eight primitives of six kinds (a toy) instead of a mesh, and the expanded form
+writes the union out in each placement.
 
 The mesh is the Utah teapot from ../shared/meshes/ (6,320 triangles) where that folder is
 present, else a generated sphere of about as many. For each N, whole process at --width x
@@ -15,6 +17,7 @@ turn, with each process's peak memory:
 
     python bench/bench_instances.py                    # N = 10, 100, 1000, 10000
     python bench/bench_instances.py --counts 100 --runs 1
+    python bench/bench_instances.py --union            # the toy, N = 10 ... 10000
 
 Both renderers run on 2 threads.
 """
@@ -41,8 +44,22 @@ TEAPOT = ROOT.parent / "shared" / "meshes" / "teapot.obj"
 LIMIT = 1_000_000  # lang.build.MAX_EXPANDED_PRIMITIVES
 
 
-def scene_text(mesh: str, n: int, instanced: bool, seed: int = 1) -> str:
-    """N placements on a square grid, each turned and coloured at random."""
+TOY = """union {
+  sphere { center <0, 1.1, 0> radius 0.45 }
+  box { corner1 <-0.5, 0.01, -0.5> corner2 <0.5, 0.6, 0.5> rotate <0, 30, 0>
+        material { pigment rgb <0.9, 0.8, 0.2> finish { phong 0.6 } } }
+  cylinder { base <0, 0.62, 0> cap <0, 0.72, 0> radius 0.3 scale <1.2, 1, 0.8> }
+  torus { major 0.35 minor 0.08 translate <0, 1.6, 0> }
+  cone { base <0.6, 0.01, 0> base_radius 0.2 cap <0.6, 0.5, 0> cap_radius 0.05 }
+  cone { base <-0.6, 0.01, 0> base_radius 0.2 cap <-0.6, 0.5, 0> cap_radius 0.05 }
+  disc { center <0, 0.75, 0> normal y radius 0.35 }
+  sphere { center <0, 1.1, -0.4> radius 0.12 material { pigment rgb 0.1 } }
+}"""
+
+
+def scene_text(mesh: str | None, n: int, instanced: bool, seed: int = 1) -> str:
+    """N placements on a square grid, each turned and coloured at random (mesh None: the
+    toy union)."""
     rng = random.Random(seed)
     side = max(1, round(n ** 0.5 + 0.4999))
     span = 4.0 * side
@@ -51,14 +68,15 @@ def scene_text(mesh: str, n: int, instanced: bool, seed: int = 1) -> str:
              f"light point {{ location <{span:.1f}, {2 * span + 10:.1f}, {-span:.1f}> color rgb 1 }}",
              "plane { normal y offset 0 pigment { color rgb 0.8 } }"]
     if instanced:
-        lines.append(f'object pot = mesh {{ file "{mesh}" }}')
+        lines.append(f'object pot = mesh {{ file "{mesh}" }}' if mesh else f"object pot = {TOY}")
     for k in range(n):
         x, z = (k % side - side / 2) * 4.0, (k // side - side / 2) * 4.0
         place = (f"rotate <0, {rng.uniform(0, 360):.1f}, 0> translate <{x:.1f}, 0, {z:.1f}> "
                  f"pigment {{ color rgb <{rng.random():.2f}, {rng.random():.2f}, "
                  f"{rng.random():.2f}> }}")
         lines.append(f"use pot {{ {place} }}" if instanced else
-                     f'mesh {{ file "{mesh}" {place} }}')
+                     f'mesh {{ file "{mesh}" {place} }}' if mesh else
+                     f"{TOY[:-1]} {place} }}")
     return "\n".join(lines) + "\n"
 
 
@@ -85,16 +103,20 @@ def main(argv=None) -> int:
     ap.add_argument("--width", type=int, default=320)
     ap.add_argument("--height", type=int, default=240)
     ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--union", action="store_true", help="place a union of primitives")
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory(prefix="bench_instances_") as tmp:
         tmp = Path(tmp)
-        if TEAPOT.is_file():
+        if args.union:
+            mesh, triangles, what = None, 8, "a union of 8 primitives"
+        elif TEAPOT.is_file():
             mesh, triangles = str(TEAPOT), sum(1 for line in open(TEAPOT) if line.startswith("f "))
             what = "the Utah teapot"
         else:
             mesh, triangles = str(tmp / "sphere.obj"), sphere_obj(tmp / "sphere.obj", 6320)
             what = "a generated sphere"
-        print(f"{what}, {triangles:,} triangles; {args.width}x{args.height}, whole process, "
+        print(f"{what}, {triangles:,} {'primitives' if args.union else 'triangles'}; "
+              f"{args.width}x{args.height}, whole process, "
               f"median of {args.runs} in turn; peak memory of each process")
         size = ["--width", str(args.width), "--height", str(args.height)]
         for n in args.counts:
@@ -119,7 +141,7 @@ def main(argv=None) -> int:
             phases = ", ".join(f"{k} {v:.2f}" for k, v in a[2].items())
             flat_s = (f"expanded {b[0]:.2f} s, {b[1]:.0f} MB" if b else
                       f"expanded refused ({n * triangles:,} triangles > {LIMIT:,})")
-            print(f"N = {n:>6,} ({n * triangles:>11,} triangles placed): instanced "
+            print(f"N = {n:>6,} ({n * triangles:>11,} primitives placed): instanced "
                   f"{a[0]:.2f} s, {a[1]:.0f} MB ({phases}); {flat_s}; povray {c[0]:.2f} s, "
                   f"{c[1]:.0f} MB; ratio instanced/povray {a[0] / c[0]:.2f}", flush=True)
     return 0

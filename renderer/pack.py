@@ -48,10 +48,11 @@ N_OP, N_FLAGS, N_PARENT, N_END, N_PRIM = range(5)
 # instance of a shared mesh (its index: the instance's row of prim_f / prim_i, see
 # `_Packer.mesh_instance`).
 ITEM_PRIM, ITEM_CSG, ITEM_INSTANCE = 0, 1, 2
-# A mesh placed at the top level this many times or more is instanced: its triangles are
-# packed once, in its own space, under a hierarchy of their own, and each placement is one
-# item that transforms rays into that space (a mesh placed once keeps its triangles in world
-# space, which costs no transform per ray).
+# A mesh, or a named union of primitives (`instanceable`), placed at the top level this many
+# times or more is instanced: its primitives are packed once, in its own space, under a
+# hierarchy of their own, and each placement is one item that transforms rays into that
+# space (a shape placed once keeps its primitives in world space, which costs no transform
+# per ray).
 INSTANCE_FROM = 2
 # Rows at the end of prim_f / prim_i that the kernel fills with an instanced triangle as seen
 # in world space (the triangle's parameters under its instance's transform and material),
@@ -196,6 +197,17 @@ class _Block:
         return np.broadcast_to(np.asarray(getattr(self, name), np.int64), len(self.params))
 
 
+@dataclass
+class _Definition:
+    """An instanced union's primitives, rows start.. (dicts in _Packer.prims, not items),
+    and their bounds in its own space (for its hierarchy)."""
+
+    start: int
+    kind: int  # (its first primitive's: what the slot rows start as)
+    lo: np.ndarray
+    hi: np.ndarray
+
+
 # Plain spheres (no transform, no inverse, not in CSG) in a run at least this long are
 # packed as one block (a run shorter keeps the per-object path, and the direct loops).
 SPHERE_BLOCK_FROM = 256
@@ -229,7 +241,9 @@ class _Packer:
         # packed (by that id()) the shape (which keeps the id alive), the block of its
         # triangles and their bounds in its own space.
         self.instanced: set[int] = set()
-        self.definitions: dict[int, tuple[ir.Mesh, _Block, np.ndarray, np.ndarray]] = {}
+        self.definitions: dict[int, tuple] = {}  # (shape, _Block or _Definition, lo, hi)
+        self.defining: list[int] | None = None  # a definition's primitives while packed
+        self.camera = np.zeros(3)  # (a placement around the camera is not instanced)
 
     # ---- materials and pigments
     def canon(self, x) -> int:
@@ -338,6 +352,9 @@ class _Packer:
         shape = obj.shape
         if isinstance(shape, ir.Csg):
             op = _OPS[shape.op]
+            if (op == OP_UNION and parent_node is None and id(shape) in self.instanced
+                    and self.union_instance(shape, m, mat, owner, top, flags)):
+                return
             if op == OP_UNION and parent_node is None:
                 for child in shape.children:  # flattened: every surface is kept anyway
                     self.walk(child, m, (mat, owner), None, top, flags)
@@ -424,6 +441,8 @@ class _Packer:
             self.nodes[node]["prim"] = pi
             self.nodes[node]["end"] = node + 1
             prim["node"] = node
+        elif self.defining is not None:
+            self.defining.append(pi)
         else:
             self.add_item(ITEM_PRIM, pi, flags)
 
@@ -447,25 +466,72 @@ class _Packer:
         """A placement of an instanced mesh: one item, whose row holds the placement's
         transform and material. The mesh's triangles are packed once, untransformed, by the
         first placement (a block that is not an item: the kernel reaches it through its
-        instances, and pack gives it a hierarchy of its own)."""
+        instances, and pack gives it a hierarchy of its own); their material is the
+        placement's (-1)."""
         if id(shape) not in self.definitions:
             kind, params, los, his = _mesh_rows(*meshfile.triangles(shape), EYE4)
-            block = _Block(self.n_prims, kind, params, los, his, mat, owner[0], owner[1], top,
+            block = _Block(self.n_prims, kind, params, los, his, -1, owner[0], owner[1], top,
                            flags, placed=False)
             self.n_prims += len(params)
             self.blocks.append(block)
             self.definitions[id(shape)] = (shape, block, los.min(axis=0), his.max(axis=0))
-        _, block, lo, hi = self.definitions[id(shape)]
+        self.placement(shape, m, mat, owner, top, flags)
+
+    def union_instance(self, shape: ir.Csg, m, mat, owner, top, flags) -> bool:
+        """A placement of an instanced union (`instanceable`), as `mesh_instance`: its
+        primitives packed once, in its own space, by the first placement; each keeps a
+        material of its own, or takes the placement's (-1). False, and nothing placed, where
+        the placement's bounds hold the camera (which must then learn the interiors it is
+        in, from the primitives themselves: the caller packs them one by one)."""
+        if id(shape) not in self.definitions:
+            start, self.defining = self.n_prims, []
+            try:
+                self.define(shape, EYE4, -1, top)
+            finally:
+                prims, self.defining = self.defining, None
+            los = np.array([self.prims[i]["lo"] for i in prims])
+            his = np.array([self.prims[i]["hi"] for i in prims])
+            d = _Definition(start, self.prims[start]["kind"], los, his)
+            self.definitions[id(shape)] = (shape, d, los.min(axis=0), his.max(axis=0))
+        _, _, lo, hi = self.definitions[id(shape)]
         identity = m is EYE4 or _is_identity(m)
-        if not identity and np.linalg.det(m[:3, :3]) == 0.0:
-            raise error_at(shape.pos, "singular transform (a scale of zero?)")
         if not identity:
             lo, hi = _world_bounds(m, lo, hi)
-        prim = dict(kind=block.kind, p=np.zeros(18), hasx=0 if identity else 1,
+        if np.all(lo <= self.camera) and np.all(self.camera <= hi):
+            return False
+        self.placement(shape, m, mat, owner, top, flags, (identity, lo, hi))
+        return True
+
+    def define(self, shape: ir.Csg, m, mat, top):
+        """The primitives of an instanceable union under m (in its own space), in order;
+        `mat` the material they inherit (-1: the placement's)."""
+        for child in shape.children:
+            cm = m @ _np(compose(child.transforms)) if child.transforms else m
+            cmat = self.material(child.material) if child.material is not None else mat
+            if isinstance(child.shape, ir.Csg):
+                self.define(child.shape, cm, cmat, top)
+            else:
+                kind, params, local_m, lo, hi = _primitive(child.shape)
+                self.leaf_row(kind, params, local_m, lo, hi, cm, cmat, (-1, -1), None, top, 0,
+                              child.shape.pos)
+
+    def placement(self, shape, m, mat, owner, top, flags, placed=None):
+        """One item placing instanced `shape` (its definition packed) under m; `placed`:
+        (whether m is the identity, the placement's bounds) where already known."""
+        _, definition, lo, hi = self.definitions[id(shape)]
+        if placed is None:
+            identity = m is EYE4 or _is_identity(m)
+            if not identity:
+                lo, hi = _world_bounds(m, lo, hi)
+        else:
+            identity, lo, hi = placed
+        if not identity and np.linalg.det(m[:3, :3]) == 0.0:
+            raise error_at(shape.pos, "singular transform (a scale of zero?)")
+        prim = dict(kind=definition.kind, p=np.zeros(18), hasx=0 if identity else 1,
                     ofw=EYE_ROWS if identity else _rows(np.linalg.inv(m)),
                     wfo=EYE_ROWS if identity else _rows(m), mat=mat, interior=owner[0],
                     pattern=owner[1], object=top, flags=flags, node=-1, lo=lo, hi=hi,
-                    definition=block)
+                    definition=definition)
         pi = self.n_prims
         self.prims[pi] = prim
         self.n_prims += 1
@@ -584,11 +650,12 @@ def _mesh_rows(v, faces, nrm, nfaces, m):
 
 
 def mesh_placements(objects) -> dict[int, int]:
-    """How many times each mesh (by the id() of its shape) is placed at the top level,
-    through the unions and groups the packer flattens: `use` shares the shape, so these are
-    the meshes worth instancing. Counted per shape, not per path (a union of two uses of a
-    union of two uses ... is counted in linear time)."""
+    """How many times each mesh, and each `instanceable` union (by the id() of its shape),
+    is placed at the top level, through the unions and groups the packer flattens: `use`
+    shares the shape, so these are the shapes worth instancing. Counted per shape, not per
+    path (a union of two uses of a union of two uses ... is counted in linear time)."""
     memo: dict[int, dict[int, int]] = {}
+    able: dict[int, bool] = {}
 
     def count(shape) -> dict[int, int]:
         hit = memo.get(id(shape))
@@ -598,6 +665,8 @@ def mesh_placements(objects) -> dict[int, int]:
         if isinstance(shape, ir.Mesh):
             out[id(shape)] = 1
         elif isinstance(shape, ir.Csg) and _OPS[shape.op] == OP_UNION:
+            if instanceable(shape, able):
+                out[id(shape)] = 1
             for child in shape.children:
                 for k, n in count(child.shape).items():
                     out[k] = out.get(k, 0) + n
@@ -609,6 +678,37 @@ def mesh_placements(objects) -> dict[int, int]:
         for k, n in count(obj.shape).items():
             total[k] = total.get(k, 0) + n
     return total
+
+
+def instanceable(shape: ir.Csg, memo: dict[int, bool]) -> bool:
+    """Can this union be instanced, its placements rendering as its copies would? Its
+    primitives (through nested unions) must be bounded, of kinds packed one row each (not
+    meshes or prisms, no CSG but unions), neither inverse nor no_shadow, and any material
+    given inside it opaque with one colour: the instance's row carries one interior, one
+    pattern space and one set of flags, the placement's, for all of them (an opaque,
+    uniform material never reads its interior or its pattern space)."""
+    hit = memo.get(id(shape))
+    if hit is not None:
+        return hit
+    ok = True
+    for child in shape.children:
+        c = child.shape
+        if child.inverse or child.no_shadow:
+            ok = False
+        elif child.material is not None and not (
+                isinstance(child.material.pigment, ir.Solid)
+                and not _maybe_transparent(child.material.pigment)):
+            ok = False
+        elif isinstance(c, ir.Csg):
+            ok = _OPS[c.op] == OP_UNION and instanceable(c, memo)
+        elif isinstance(c, (ir.Mesh, ir.Prism)) or type(c) not in BY_IR:
+            ok = False
+        else:
+            ok = _primitive(c)[3] is not None
+        if not ok:
+            break
+    memo[id(shape)] = ok
+    return ok
 
 
 def _primitive(shape):
@@ -820,6 +920,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     width, height = image_size(scene.settings, width, height)
     pk = _Packer()
     pk.instanced = {k for k, n in mesh_placements(scene.objects).items() if n >= INSTANCE_FROM}
+    pk.camera = np.array(scene.camera.location, float)
     run: list[tuple[int, ir.Object]] = []
     for top, obj in enumerate(scene.objects):
         if isinstance(obj.shape, ir.Sphere) and not obj.transforms and not obj.inverse:

@@ -187,3 +187,81 @@ def test_meshes_of_one_file_are_one_mesh_and_fmt_keeps_the_scene_within_the_limi
     assert shapes[0] is shapes[2] and shapes[0] is not shapes[1]
     S = P.pack(flat, 16, 12)
     assert (S.item_i[:, 0] == P.ITEM_INSTANCE).sum() == 2
+
+
+# A named union of several kinds (a leaf with a transform of its own, one with its own
+# opaque material, a nested union), placed five times: opaque, mirror, glass (refraction and
+# shadows through it), a checker that moves with its placement, no_shadow. (The floor is
+# just below the toys: faces that coincide with it would be a tie between two surfaces,
+# which the order of the tests decides, and that order is not the copies'.)
+UNION_SCENE = """
+settings { image 96 72 background rgb <0.2, 0.3, 0.4> max_trace_level 6 }
+camera { location <0, 3.5, -9> look_at <0, 0.8, 0> angle 55 }
+light point { location <-4, 8, -6> color rgb 1 }
+light point { location <5, 6, -3> color rgb 0.4 }
+plane { normal y offset -0.01 material { pigment checker { rgb 0.8, rgb 0.45 } } }
+object Toy = union {
+  sphere { center <0, 1.1, 0> radius 0.45 }
+  box { corner1 <-0.5, 0, -0.5> corner2 <0.5, 0.6, 0.5> rotate <0, 30, 0>
+        material { pigment rgb <0.9, 0.8, 0.2> finish { phong 0.6 } } }
+  cylinder { base <0, 0.62, 0> cap <0, 0.72, 0> radius 0.3 scale <1.2, 1, 0.8> }
+  union { torus { major 0.35 minor 0.08 translate <0, 1.6, 0> }
+          cone { base <0.6, 0, 0> base_radius 0.2 cap <0.6, 0.5, 0> cap_radius 0.05 } }
+}
+use Toy { translate <-3, 0, 0> material { pigment rgb <0.9, 0.3, 0.2> finish { phong 0.5 } } }
+use Toy { rotate <0, 40, 0> translate <-1, 0, 1> material { pigment rgb 1 finish { reflection 0.7 diffuse 0.1 } } }
+use Toy { scale 1.3 translate <1.2, 0, 0.5> material { pigment rgbf <1, 1, 1, 0.9>
+          finish { ambient 0 diffuse 0 reflection { 0, 1 fresnel } } interior { ior 1.5 } } }
+use Toy { rotate <20, 0, 10> translate <3.2, 0.3, -1> material { pigment checker { rgb <0.2, 0.2, 0.9>, rgb 1 scale 0.25 } } }
+use Toy { scale <0.6, 1.4, 0.6> translate <0, 0, -2.5> no_shadow material { pigment rgb <0.3, 0.8, 0.4> } }
+"""
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_a_named_union_is_instanced_and_renders_as_its_copies(threads):
+    """Each placement of the union is one item over one set of primitives in its own
+    space (the leaves' transforms composed with the placement's when hit): 5 items and 5
+    + 1 primitive rows where the copies take 5 x 5 + 1. The image is the copies' (equal
+    here to the last bit)."""
+    scene = lang.parse_text(UNION_SCENE, "toys.scene")
+    S = P.pack(scene)
+    assert (S.item_i[:, 0] == P.ITEM_INSTANCE).sum() == 5
+    assert S.prim_f.shape[0] == 5 + 5 + 1 + 2 * P.SLOT_THREADS
+    a, b = render_both(scene, threads=threads)
+    assert_same(a, b)
+    assert {1, 2, 3, 4, 5} <= set(np.unique(a.object_ids).tolist())  # every placement in view
+
+
+@pytest.mark.parametrize("child", [
+    "sphere { center <0, 1, 0> radius 0.3 material { pigment rgbf <1, 1, 1, 0.5> } }",
+    "sphere { center <0, 1, 0> radius 0.3 material { pigment checker { rgb 1, rgb 0 } } }",
+    "sphere { center <0, 1, 0> radius 0.3 no_shadow }",
+    "sphere { center <0, 1, 0> radius 0.3 inverse }",
+    "plane { normal y offset 3 }",
+    "difference { box { corner1 <0, 0, 0> corner2 <1, 1, 1> } sphere { center <0, 1, 0> radius 0.5 } }",
+    "prism { height1 0 height2 1 points { <0, 0>, <1, 0>, <0, 1>, <0, 0> } }",
+    "mesh { vertices { <0, 0, 0>, <1, 0, 0>, <0, 1, 0> } faces { <0, 1, 2> } }",
+], ids=["transparent", "patterned", "no_shadow", "inverse", "unbounded", "csg", "prism", "mesh"])
+def test_a_union_that_cannot_be_instanced_is_expanded(child):
+    """What one instance row cannot carry for every placement (an interior, a pattern
+    space, flags of a primitive's own), or what is not one row a primitive: the copies
+    are packed, as before (the nested union, instanceable itself, is instanced: 5 items;
+    and so is the mesh, placed 5 times)."""
+    text = UNION_SCENE.replace("  sphere { center <0, 1.1, 0> radius 0.45 }\n",
+                               f"  sphere {{ center <0, 1.1, 0> radius 0.45 }}\n  {child}\n")
+    S = P.pack(lang.parse_text(text, "toys.scene"))
+    kinds = S.item_i[:, 0]
+    assert (kinds == P.ITEM_INSTANCE).sum() == (10 if child.startswith("mesh") else 5)
+    assert (kinds == P.ITEM_PRIM).sum() >= 1 + 5 * 3  # the copies of the outer union
+
+
+def test_a_placement_around_the_camera_is_expanded():
+    """The camera inside a placement's bounds must learn the interiors it is in from the
+    primitives themselves: that placement is packed as copies, the others are instanced."""
+    text = UNION_SCENE.replace("use Toy { translate <-3, 0, 0>",
+                               "use Toy { scale 30 translate <0, 0, -9>")
+    scene = lang.parse_text(text, "toys.scene")
+    S = P.pack(scene)
+    assert (S.item_i[:, 0] == P.ITEM_INSTANCE).sum() == 4
+    a, b = render_both(scene)
+    assert_same(a, b)

@@ -12,7 +12,7 @@ from renderer.bvh import node_slab
 from renderer.optics import transmitted
 from renderer.pack import (I_FLAGS, I_HASX, I_INTERIOR, I_KIND, I_MAT, I_NODE, I_OBJECT,
                            I_PATTERN, ITEM_CSG, ITEM_INSTANCE, M_OPAQUE, M_PIGMENT, N_PRIM_F,
-                           P_SOLID, X_OFW)
+                           P_SOLID, X_OFW, X_SCALE, X_WFO)
 from renderer.shapes import K_PLANE, K_SPHERE
 from renderer.shapes.plane import plane_hits
 from renderer.shapes.sphere import sphere_hits
@@ -23,7 +23,7 @@ from .csg import NEAR, csg_closest, csg_hits, csg_keep, csg_keep_near
 from .flags import (F_BVH, F_CSG, F_GENERIC, F_INSTANCE, F_NO_SHADOW, F_PLANE, F_SPHERE,
                     F_TRANSPARENCY, internal)
 from .pigments import pigment_at
-from .primitives import hit_point, prim_hits, prim_hits_object, ray_to_object
+from .primitives import hit_point, prim_hits, ray_to_object
 from .scratch import (BVH_STACK, MESH_STACK_AT, SLOT_SHADOW, W_BVH_STACK, W_HIT_PRIM,
                       W_HIT_T, W_NODE_VAL)
 
@@ -175,23 +175,43 @@ def in_world(S, t, p, it, W, slot):
 
 @internal
 def instance_slot(pf, pi, inst, p, row):
-    """Fill slot row `row` with triangle p of an instanced mesh as instance `inst` places it:
-    the triangle's parameters (in the mesh's space), the instance's transforms, scale,
-    material, interior, pattern space, object and flags. Everything after the hit (normals,
-    pigments, shading, ray offsets) then reads the row as any transformed primitive's."""
+    """Fill slot row `row` with primitive p of an instanced definition (a mesh's triangle,
+    or a primitive of a named union, in the definition's space) as instance `inst` places
+    it: p's parameters, its transform composed with the instance's, its own material or
+    (I_MAT -1) the instance's, and the instance's interior, pattern space, object and flags.
+    Everything after the hit (normals, pigments, shading, ray offsets) then reads the row
+    as any transformed primitive's."""
     for c in range(18):
         pf[row, c] = pf[p, c]
-    for c in range(X_OFW, N_PRIM_F):
-        pf[row, c] = pf[inst, c]
+    if pi[p, I_HASX]:
+        compose_rows(pf, row, X_WFO, pf, inst, X_WFO, pf, p, X_WFO)
+        compose_rows(pf, row, X_OFW, pf, p, X_OFW, pf, inst, X_OFW)
+        pf[row, X_SCALE] = pf[inst, X_SCALE]
+        pi[row, I_HASX] = 1
+    else:
+        for c in range(X_OFW, N_PRIM_F):
+            pf[row, c] = pf[inst, c]
+        pi[row, I_HASX] = pi[inst, I_HASX]
     pi[row, I_KIND] = pi[p, I_KIND]
-    pi[row, I_HASX] = pi[inst, I_HASX]
-    pi[row, I_MAT] = pi[inst, I_MAT]
+    pi[row, I_MAT] = pi[p, I_MAT] if pi[p, I_MAT] >= 0 else pi[inst, I_MAT]
     pi[row, I_INTERIOR] = pi[inst, I_INTERIOR]
     pi[row, I_OBJECT] = pi[inst, I_OBJECT]
     pi[row, I_FLAGS] = pi[inst, I_FLAGS]
     pi[row, I_PATTERN] = pi[inst, I_PATTERN]
     pi[row, I_NODE] = -1
     return row
+
+
+@internal
+def compose_rows(out, r, c, a, i, ca, b, j, cb):
+    """out[r, c:c+12] = A B, the 3x4 row-major affine matrices A = a[i, ca:ca+12] and
+    B = b[j, cb:cb+12] (B applied first)."""
+    for y in range(3):
+        a0, a1, a2, a3 = a[i, ca + 4 * y], a[i, ca + 4 * y + 1], a[i, ca + 4 * y + 2], \
+            a[i, ca + 4 * y + 3]
+        for x in range(4):
+            v = a0 * b[j, cb + x] + a1 * b[j, cb + 4 + x] + a2 * b[j, cb + 8 + x]
+            out[r, c + 4 * y + x] = v + a3 if x == 3 else v
 
 
 @internal
@@ -205,7 +225,8 @@ def instance_walk(S, inst, o, d, tmin, tmax, W, cnt, shadow):
       filters on (tmin, tmax), in any order; 0 at the first crossing of an opaque instance
       (an any-hit walk). (`shadow` is a value, not a literal: one compile serves both.)"""
     mat = S.prim_i[inst, I_MAT]
-    opaque = not F_TRANSPARENCY or S.mat_f[mat, M_OPAQUE] != 0.0
+    opaque = not F_TRANSPARENCY or S.mat_f[mat, M_OPAQUE] != 0.0  # (a primitive's own
+    # material, where it has one, is opaque: pack.instanceable)
     wo, wd = o, d
     o, d = ray_to_object(S, inst, o, d)
     inv = (1.0 / d[0], 1.0 / d[1], 1.0 / d[2])
@@ -222,7 +243,7 @@ def instance_walk(S, inst, o, d, tmin, tmax, W, cnt, shadow):
             continue
         for k in range(a, a + n):
             p = S.bvh_items[k]
-            m, t0, t1, t2, t3 = prim_hits_object(S, p, o, d)
+            m, t0, t1, t2, t3 = prim_hits(S, p, o, d)  # (in the definition's space)
             kind = S.prim_i[p, I_KIND]
             cnt[C_TESTS + kind] += 1
             for t in (t0, t1, t2, t3):
@@ -231,7 +252,7 @@ def instance_walk(S, inst, o, d, tmin, tmax, W, cnt, shadow):
                     if not shadow:
                         best_t, best_p = t, np.int64(p)
                         break
-                    if opaque:
+                    if opaque or S.prim_i[p, I_MAT] >= 0:
                         return INF, best_p, (0.0, 0.0, 0.0)
                     f = hadamard(f, instance_crossing(S, np.int64(inst), np.int64(p),
                                                       np.int64(stack[SLOT_SHADOW]), wo, wd, t))
