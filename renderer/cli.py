@@ -207,6 +207,13 @@ def _render_streamed(scene, options, rows, out, args, width, height, half):
 
 
 def _warn(info, over, half_max) -> None:
+    if info.get("unresolved_objects"):
+        from renderer.pack import RESOLVE_REL
+        print(f"warning: {info['unresolved_objects']:,} objects are smaller than "
+              f"{RESOLVE_REL:g} of their distance from the origin (the smallest "
+              f"{info['unresolved_ratio']:.1e} of it): float64 cannot place their surfaces "
+              "that finely, so they may render wrong; move the scene nearer the origin",
+              file=sys.stderr)
     if over:
         print(f"warning: {over:,} values exceed half float's largest "
               f"({half_max:g}) and are clamped to it; --float writes 32-bit floats",

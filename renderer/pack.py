@@ -101,7 +101,15 @@ S_OFFSET_FLOOR = 17
 # The image row of the first row of the buffers a kernel call writes (render's bands): rows
 # are traced at their place in the whole image, and stored that many rows up.
 S_ROW0 = 18
-N_SETTINGS = 19
+# Top-level items smaller than RESOLVE_REL of their distance from the origin (see pack), and
+# the smallest such ratio: read by render for a warning, not by the kernel.
+S_TINY, S_TINY_RATIO = 19, 20
+N_SETTINGS = 21
+# float64 places a surface to about 1e-16 of its coordinates, and the ray offsets and CSG
+# probes are 1e-13 and 1e-12 of them: an object smaller than this share of its distance from
+# the origin renders wrong (the stability scene, objects 0.4 to 1.7 across, is right at 1e9
+# from the origin, mean dE00 0.006, and wrong at 1e10, 0.028, and at 1e11, 0.16).
+RESOLVE_REL = 1e-10
 
 # Primitive columns: floats (prim_f) and ints (prim_i).
 X_OFW, X_WFO = 18, 30          # object_from_world, world_from_object (3x4 row-major each)
@@ -896,6 +904,19 @@ def _near_camera(item_kind, box_lo, box_hi, p) -> np.ndarray:
 
 
 # ------------------------------------------------------------------------------- pack()
+def _unresolved(lo: np.ndarray, hi: np.ndarray) -> tuple[int, float]:
+    """(how many of these boxes are smaller, across, than RESOLVE_REL of their distance
+    from the origin; the smallest such size / distance, or 1)."""
+    if not len(lo):
+        return 0, 1.0
+    size = np.sqrt(((hi - lo) ** 2).sum(axis=1))
+    far = np.maximum(np.abs(lo).max(axis=1), np.abs(hi).max(axis=1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(far > 0.0, size / far, np.inf)
+    small = (ratio < RESOLVE_REL) & (size > 0.0)
+    return int(small.sum()), float(ratio[small].min()) if small.any() else 1.0
+
+
 def texture_arrays(textures) -> tuple[np.ndarray, np.ndarray]:
     """(tex_info, tex_data) for `read_texture`'s (texels, encoding) pairs. tex_data is bytes:
     image.texel_tables (float32, 2 x 256) first, then each texture as stored (uint8 RGBA, or
@@ -936,6 +957,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     box_lo, box_hi = pk.item_boxes()
     finite_lo = _rows_all(np.isfinite(box_lo))
     ok = finite_lo & _rows_all(np.isfinite(box_hi)) & _rows_all(box_lo <= box_hi)
+    tiny, tiny_ratio = _unresolved(box_lo[ok], box_hi[ok])
     empty = finite_lo & _rows_all(box_lo > box_hi)  # an empty intersection: dropped
     bounded, unbounded = np.flatnonzero(ok).tolist(), np.flatnonzero(~ok & ~empty).tolist()
     lo, hi = box_lo[ok], box_hi[ok]
@@ -1044,6 +1066,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
         0.5 * (np.abs(right).max() + np.abs(up).max()) if scene.camera.kind == "orthographic"
         else 0.0)
     settings[S_OFFSET_FLOOR] = min(1.0, size) + reach
+    settings[S_TINY], settings[S_TINY_RATIO] = tiny, tiny_ratio
 
     tex_info, tex_data = texture_arrays(pk.textures)
 

@@ -420,6 +420,8 @@ class _Job:
         info = st.summarize(self.total)
         info["nonfinite_values"] = self.nonfinite
         info["clamped_values"] = self.clamped
+        info["unresolved_objects"] = int(S.settings[P.S_TINY])
+        info["unresolved_ratio"] = float(S.settings[P.S_TINY_RATIO])
         info.update(width=width, height=height, antialias=self.method, features=self.names,
                     kernel=K.__name__, kernel_compiled=bool(self.compiled_now),
                     kernel_served=self.served, kernel_decision=self.decision,

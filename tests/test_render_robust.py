@@ -163,3 +163,28 @@ def test_a_distant_camera_sees_what_a_near_one_does(stability_reference):
 
     de = delta_e_map(from_afar(1e4), from_afar(3e5))
     assert de.mean() <= 0.01 and np.percentile(de, 99) <= 0.1, (de.mean(), np.percentile(de, 99))
+
+
+def test_a_scene_beyond_float64_says_so(stability_reference, tmp_path):
+    """At 1e11 from the origin the stability scene renders wrong (mean dE00 0.16): its
+    objects are counted as too small for their distance (pack.RESOLVE_REL), and `whitted
+    render` warns in one line; at 1e9, where it renders right, nothing is said."""
+    import subprocess
+    import sys
+    from lang import fmt
+    sc, ref = stability_reference
+    assert ref.stats["unresolved_objects"] == 0
+    near = render(moved(sc, 1.0, (1e9, -3e8, 5e8)), kernel="all")
+    assert near.stats["unresolved_objects"] == 0
+    far = moved(sc, 1.0, (1e11, -3e10, 5e10))
+    got = render(far, kernel="all")
+    n = got.stats["unresolved_objects"]  # every bounded one: spheres, box, CSG, torus, triangles
+    assert n >= 8 and got.stats["unresolved_ratio"] < 1e-10
+    path = tmp_path / "far.scene"
+    path.write_text(fmt.format_scene(far))
+    r = subprocess.run([sys.executable, "-m", "lang.cli", "render", str(path), "-o",
+                        str(tmp_path / "far.png"), "--quiet", "--kernel", "all"],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0
+    lines = [line for line in r.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and f"{n} objects are smaller than 1e-10 of their distance" in lines[0]
