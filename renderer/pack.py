@@ -692,9 +692,10 @@ def instanceable(shape: ir.Csg, memo: dict[int, bool]) -> bool:
     """Can this union be instanced, its placements rendering as its copies would? Its
     primitives (through nested unions) must be bounded, of kinds packed one row each (not
     meshes or prisms, no CSG but unions), neither inverse nor no_shadow, and any material
-    given inside it opaque with one colour: the instance's row carries one interior, one
-    pattern space and one set of flags, the placement's, for all of them (an opaque,
-    uniform material never reads its interior or its pattern space)."""
+    given inside it opaque with one colour and no Fresnel reflection: the instance's row
+    carries one interior, one pattern space and one set of flags, the placement's, for all
+    of them (such a material never reads its interior, whose ior Fresnel reflection would
+    take, nor its pattern space)."""
     hit = memo.get(id(shape))
     if hit is not None:
         return hit
@@ -705,7 +706,8 @@ def instanceable(shape: ir.Csg, memo: dict[int, bool]) -> bool:
             ok = False
         elif child.material is not None and not (
                 isinstance(child.material.pigment, ir.Solid)
-                and not _maybe_transparent(child.material.pigment)):
+                and not _maybe_transparent(child.material.pigment)
+                and not child.material.finish.reflection.fresnel):
             ok = False
         elif isinstance(c, ir.Csg):
             ok = _OPS[c.op] == OP_UNION and instanceable(c, memo)

@@ -235,13 +235,14 @@ def test_a_named_union_is_instanced_and_renders_as_its_copies(threads):
 @pytest.mark.parametrize("child", [
     "sphere { center <0, 1, 0> radius 0.3 material { pigment rgbf <1, 1, 1, 0.5> } }",
     "sphere { center <0, 1, 0> radius 0.3 material { pigment checker { rgb 1, rgb 0 } } }",
+    "sphere { center <0, 1, 0> radius 0.3 material { finish { reflection { 0, 1 fresnel } } } }",
     "sphere { center <0, 1, 0> radius 0.3 no_shadow }",
     "sphere { center <0, 1, 0> radius 0.3 inverse }",
     "plane { normal y offset 3 }",
     "difference { box { corner1 <0, 0, 0> corner2 <1, 1, 1> } sphere { center <0, 1, 0> radius 0.5 } }",
     "prism { height1 0 height2 1 points { <0, 0>, <1, 0>, <0, 1>, <0, 0> } }",
     "mesh { vertices { <0, 0, 0>, <1, 0, 0>, <0, 1, 0> } faces { <0, 1, 2> } }",
-], ids=["transparent", "patterned", "no_shadow", "inverse", "unbounded", "csg", "prism", "mesh"])
+], ids=["transparent", "patterned", "fresnel", "no_shadow", "inverse", "unbounded", "csg", "prism", "mesh"])
 def test_a_union_that_cannot_be_instanced_is_expanded(child):
     """What one instance row cannot carry for every placement (an interior, a pattern
     space, flags of a primitive's own), or what is not one row a primitive: the copies
