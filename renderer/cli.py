@@ -96,7 +96,6 @@ def render_once(args, quiet: bool, freeze: bool = True):
     objects of every parse)."""
     out = Path(args.output)
     ext = out.suffix.lower()
-    from renderer.image import INTEGER_FORMATS
 
     # Start-up (Numba's imports, lark's, the parse) makes some 90,000 container objects that
     # live to the end, and almost no garbage; the cyclic collector walked them again and
@@ -149,10 +148,7 @@ def render_once(args, quiet: bool, freeze: bool = True):
             img = render(scene, **options)
             over = img.count_over(HALF_MAX) if half else 0
             t = time.perf_counter()
-            if ext in INTEGER_FORMATS:
-                img.save(out, bits=args.bits or 8, alpha=args.alpha)
-            else:
-                img.save(out, float32=args.float, alpha=args.alpha)
+            img.save(out, **_save_options(args, ext))
             if args.ids is not None:
                 img.save_ids(args.ids)
             info = dict(img.stats)
@@ -182,11 +178,9 @@ def _render_streamed(scene, options, rows, out, args, width, height, half):
     """Render in bands of `rows` rows, each written to the image (and ids) file as it comes:
     (statistics, values over half float's range, seconds spent writing)."""
     import contextlib
-    from renderer.image import HALF_MAX, IDS_FORMAT, INTEGER_FORMATS, file_format, image_stream
+    from renderer.image import HALF_MAX, IDS_FORMAT, file_format, image_stream
     from renderer.render import render_bands
-    integer = out.suffix.lower() in INTEGER_FORMATS
-    fmt = file_format(out, bits=(args.bits or 8) if integer else None,
-                      float32=False if integer else args.float, alpha=args.alpha)
+    fmt = file_format(out, **_save_options(args, out.suffix.lower()))
     bands = render_bands(scene, rows, **options)  # (errors in the scene come out here)
     over, written = 0, 0.0
     t = time.perf_counter()
@@ -204,6 +198,14 @@ def _render_streamed(scene, options, rows, out, args, width, height, half):
             written += time.perf_counter() - t
         t = time.perf_counter()
     return dict(band.stats), over, written + time.perf_counter() - t
+
+
+def _save_options(args, ext: str) -> dict:
+    """The keywords of Image.save (and image.file_format) the options ask for."""
+    from renderer.image import INTEGER_FORMATS
+    if ext in INTEGER_FORMATS:
+        return dict(bits=args.bits or 8, alpha=args.alpha)
+    return dict(float32=args.float, alpha=args.alpha)
 
 
 def _warn(info, over, half_max) -> None:

@@ -483,7 +483,7 @@ class _Packer:
             self.n_prims += len(params)
             self.blocks.append(block)
             self.definitions[id(shape)] = (shape, block, los.min(axis=0), his.max(axis=0))
-        self.placement(shape, m, mat, owner, top, flags)
+        self.placement(shape, m, mat, owner, top, flags, self.placed_bounds(shape, m))
 
     def union_instance(self, shape: ir.Csg, m, mat, owner, top, flags) -> bool:
         """A placement of an instanced union (`instanceable`), as `mesh_instance`: its
@@ -501,13 +501,10 @@ class _Packer:
             his = np.array([self.prims[i]["hi"] for i in prims])
             d = _Definition(start, self.prims[start]["kind"], los, his)
             self.definitions[id(shape)] = (shape, d, los.min(axis=0), his.max(axis=0))
-        _, _, lo, hi = self.definitions[id(shape)]
-        identity = m is EYE4 or _is_identity(m)
-        if not identity:
-            lo, hi = _world_bounds(m, lo, hi)
-        if np.all(lo <= self.camera) and np.all(self.camera <= hi):
+        placed = self.placed_bounds(shape, m)
+        if np.all(placed[1] <= self.camera) and np.all(self.camera <= placed[2]):
             return False
-        self.placement(shape, m, mat, owner, top, flags, (identity, lo, hi))
+        self.placement(shape, m, mat, owner, top, flags, placed)
         return True
 
     def define(self, shape: ir.Csg, m, mat, top):
@@ -523,16 +520,17 @@ class _Packer:
                 self.leaf_row(kind, params, local_m, lo, hi, cm, cmat, (-1, -1), None, top, 0,
                               child.shape.pos)
 
-    def placement(self, shape, m, mat, owner, top, flags, placed=None):
-        """One item placing instanced `shape` (its definition packed) under m; `placed`:
-        (whether m is the identity, the placement's bounds) where already known."""
-        _, definition, lo, hi = self.definitions[id(shape)]
-        if placed is None:
-            identity = m is EYE4 or _is_identity(m)
-            if not identity:
-                lo, hi = _world_bounds(m, lo, hi)
-        else:
-            identity, lo, hi = placed
+    def placed_bounds(self, shape, m):
+        """(whether m is the identity, the bounds of instanced `shape` placed under m)."""
+        _, _, lo, hi = self.definitions[id(shape)]
+        identity = m is EYE4 or _is_identity(m)
+        return (identity, lo, hi) if identity else (identity, *_world_bounds(m, lo, hi))
+
+    def placement(self, shape, m, mat, owner, top, flags, placed):
+        """One item placing instanced `shape` (its definition packed) under m, with
+        `placed_bounds`."""
+        definition = self.definitions[id(shape)][1]
+        identity, lo, hi = placed
         if not identity and np.linalg.det(m[:3, :3]) == 0.0:
             raise error_at(shape.pos, "singular transform (a scale of zero?)")
         prim = dict(kind=definition.kind, p=np.zeros(18), hasx=0 if identity else 1,
@@ -657,7 +655,7 @@ def _mesh_rows(v, faces, nrm, nfaces, m):
     return kind, params, los, his
 
 
-def mesh_placements(objects) -> dict[int, int]:
+def instance_placements(objects) -> dict[int, int]:
     """How many times each mesh, and each `instanceable` union (by the id() of its shape),
     is placed at the top level, through the unions and groups the packer flattens: `use`
     shares the shape, so these are the shapes worth instancing. Counted per shape, not per
@@ -942,7 +940,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
          alpha: bool = False) -> Packed:
     width, height = image_size(scene.settings, width, height)
     pk = _Packer()
-    pk.instanced = {k for k, n in mesh_placements(scene.objects).items() if n >= INSTANCE_FROM}
+    pk.instanced = {k for k, n in instance_placements(scene.objects).items() if n >= INSTANCE_FROM}
     pk.camera = np.array(scene.camera.location, float)
     run: list[tuple[int, ir.Object]] = []
     for top, obj in enumerate(scene.objects):

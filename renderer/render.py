@@ -241,7 +241,7 @@ def render_bands(scene: ir.Scene | str | os.PathLike, band_rows: int,
     """`render`, band_rows image rows at a time, top to bottom: each band an `Image` of its
     rows, whose `.stats` are those of the render so far (the last band's: the whole
     render's). Only one band's buffers are alive at a time, so an image far larger than
-    memory can be streamed to a file (`image.ImageStream`). The pixels, ids and statistics
+    memory can be streamed to a file (`image.image_stream`). The pixels, ids and statistics
     are those of `render` exactly: rows are traced at their place in the whole image, and
     the rows around a band that anti-aliasing compares with are traced again, not counted
     twice."""

@@ -225,8 +225,8 @@ def instance_walk(S, inst, o, d, tmin, tmax, W, cnt, shadow):
       filters on (tmin, tmax), in any order; 0 at the first crossing of an opaque instance
       (an any-hit walk). (`shadow` is a value, not a literal: one compile serves both.)"""
     mat = S.prim_i[inst, I_MAT]
-    opaque = not F_TRANSPARENCY or S.mat_f[mat, M_OPAQUE] != 0.0  # (a primitive's own
-    # material, where it has one, is opaque: pack.instanceable)
+    # (a primitive's own material, where it has one, is opaque: pack.instanceable)
+    opaque = not F_TRANSPARENCY or S.mat_f[mat, M_OPAQUE] != 0.0
     wo, wd = o, d
     o, d = ray_to_object(S, inst, o, d)
     inv = (1.0 / d[0], 1.0 / d[1], 1.0 / d[2])
