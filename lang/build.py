@@ -196,6 +196,9 @@ class _Frame:
     path: Path | None
 
 
+_ONE = _Extent(1, 0)  # a primitive placed in its own frame (no transforms inside)
+
+
 @dataclasses.dataclass
 class _Binding:
     kind: str  # value | material | object
@@ -903,19 +906,24 @@ class _Builder:
         errors = False
         for item in block.items:
             try:
-                if isinstance(item, Param) and item.name in TRANSFORMS:
-                    transforms.append(self.transform(item))
-                elif isinstance(item, Param) and item.name in FLAGS:
-                    if item.name in flags:
-                        self.fail(item.pos, f"'{item.name}' given twice in {kind}")
-                    flags[item.name] = self.flag(item)
-                elif isinstance(item, Block) and item.kind in ("material", "material_ref"):
+                if isinstance(item, Param):
+                    if item.name in TRANSFORMS:
+                        transforms.append(self.transform(item))
+                    elif item.name in FLAGS:
+                        if item.name in flags:
+                            self.fail(item.pos, f"'{item.name}' given twice in {kind}")
+                        flags[item.name] = self.flag(item)
+                    else:
+                        own.append(item)
+                elif not isinstance(item, Block):
+                    own.append(item)
+                elif item.kind in ("material", "material_ref"):
                     if mats:
                         self.fail(item.pos, f"'material' given twice in {kind} (first at {self.at(mats[0].pos)})")
                     mats.append(item)
-                elif isinstance(item, Block) and item.kind in ("pigment", "finish", "interior"):
+                elif item.kind in ("pigment", "finish", "interior"):
                     overrides.append(item)
-                elif isinstance(item, Block) and item.kind in OBJECT_KINDS:
+                elif item.kind in OBJECT_KINDS:
                     children.append(self.object(item))
                 else:
                     own.append(item)
@@ -948,6 +956,8 @@ class _Builder:
     # ------------------------------------------------------------------ expanded size
     def extent(self, shape) -> _Extent:
         """What `shape` expands to; computed once per shape, which every use shares."""
+        if not isinstance(shape, (Csg, Mesh, Cylinder, Cone)):
+            return _ONE  # (not remembered: 100,000 spheres would be 100,000 entries)
         hit = self.extents.get(id(shape))
         if hit is not None:
             return hit[1]

@@ -17,40 +17,18 @@ it one (the keywords the parser state accepts there), and a value followed by `-
 
 from __future__ import annotations
 
-import re
 from array import array
-from bisect import bisect_right
-from itertools import accumulate, repeat
-from operator import add, itemgetter, sub
+
+import numpy as np
 
 from lang.ir import Pos
 from lang.syntax import Block, Expr, Param, Stmt
+from lang.tokens import tokens
 
 
 class Fallback(Exception):
     """The text is not one this parser reads: lark parses it instead (and reports why)."""
 
-
-# The grammar's terminals, in the order lark's lexer tries them (comments before '/', a
-# number before '.'), each after the whitespace before it; the last alternative is a
-# character no terminal matches. One findall splits the whole text (in C: a loop over
-# matches in Python cost more than the parsing).
-_TOKEN = re.compile(r"""([ \t\f\r\n]*)(
-    //[^\n]*|/\*[\s\S]*?\*/
-  | (?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?
-  | [A-Za-z_][A-Za-z0-9_]*
-  | "[^"\n]*"
-  | [{}<>()\[\],=+\-*/.]
-  | \Z
-  | [\s\S]
-)""", re.X)
-# A token's kind from its first character: n number, w word, s string, or the punctuation
-# itself; '.', '/' and '"' need more (a number, a comment, a string or a lone quote).
-_KIND = {**{c: "n" for c in "0123456789"},
-         **{c: "w" for c in "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz_"},
-         **{c: c for c in "{}<>()[],=+-*"}}
-_BRACES = {"{": 1, "}": -1}
-_BRACKETS = {"(": 1, "<": 1, "[": 1, ")": -1, ">": -1, "]": -1}
 
 _new_tuple = tuple.__new__  # Pos without its Python-level __new__: one a token
 _SUMS = {"+": "add", "-": "sub"}
@@ -132,39 +110,22 @@ def statements(text: str, filename: str, max_nesting: int):
 
 class _Parser:
     def __init__(self, text: str, filename: str, max_nesting: int):
-        pieces = _TOKEN.findall(text)
-        while pieces and not pieces[-1][1]:
-            pieces.pop()  # the end of the text
-        spaces, values = (list(x) for x in zip(*pieces)) if pieces else ([], [])
-        del pieces
-        ends = list(accumulate(map(add, map(len, spaces), map(len, values))))
-        del spaces
-        kinds = list(map(_KIND.get, map(itemgetter(0), values)))
-        comments = False
-        for i, kind in enumerate(kinds):
-            if kind is None:
-                v = values[i]
-                if v[0] == ".":
-                    kinds[i] = "n" if len(v) > 1 else "."
-                elif v[0] == '"' and len(v) > 1:
-                    kinds[i] = "s"
-                elif v[0] == "/":
-                    comments |= len(v) > 1
-                    kinds[i] = "comment" if len(v) > 1 else "/"
-                else:
-                    raise Fallback  # a character the language does not have
-        if comments:
-            keep = [i for i, kind in enumerate(kinds) if kind != "comment"]
-            kinds, values, ends = ([x[i] for i in keep] for x in (kinds, values, ends))
-        for depth in (_BRACES, _BRACKETS):  # too deep: lark's error
-            if max(accumulate(map(depth.get, kinds, repeat(0))), default=0) > max_nesting:
-                raise Fallback
-        # (An array, not a list: a list's int objects would cost 28 bytes a token more.)
-        self.starts = array("q", map(sub, ends, map(len, values)))
-        del ends
-        self.starts.append(len(text))
-        # The offset of each newline, -1 first: line k (from 1) starts after line_end[k - 1].
-        self.line_end = [-1] + [m.start() for m in re.finditer("\n", text)]
+        kinds, values, starts, depth = tokens(text)
+        if None in kinds:
+            raise Fallback  # a character the language does not have
+        if depth > max_nesting:
+            raise Fallback  # too deep: lark's error
+        # Each token's line and column (from 1), at once: 32-bit arrays, not lists, whose
+        # int objects would cost 28 bytes a token more.
+        at = np.frombuffer(starts, np.int64)
+        at = np.append(at, len(text))  # (where "$END" is)
+        line_end = np.flatnonzero(np.frombuffer(text.encode("utf-32-le"), np.uint32) == 10) \
+            if not text.isascii() else np.flatnonzero(np.frombuffer(text.encode("ascii"),
+                                                                     np.uint8) == 10)
+        line = np.searchsorted(line_end, at, side="left")  # newlines before each token
+        col = at - np.concatenate(([-1], line_end))[line]
+        self.lines = array("i", (line + 1).astype(np.int32).tobytes())
+        self.cols = array("i", col.astype(np.int32).tobytes())
         kinds.append("$END")
         values.append("")
         self.k, self.v = kinds, values
@@ -174,9 +135,7 @@ class _Parser:
     # ------------------------------------------------------------------ tokens
     def pos(self, i: int) -> Pos:
         # Made when asked (a position a token would cost more memory than the tree).
-        start = self.starts[i]
-        line = bisect_right(self.line_end, start - 1)  # lines that end before it, plus one
-        return _new_tuple(Pos, (self.file, line, start - self.line_end[line - 1]))
+        return _new_tuple(Pos, (self.file, self.lines[i], self.cols[i]))
 
     def expect(self, kind: str) -> int:
         i = self.i
@@ -515,14 +474,40 @@ class _Parser:
             # A vector, or `rgb` of one: when nothing follows that continues the value, it
             # is the whole value (what the descent below would return, a few calls sooner).
             if k[i] == "<":
-                value = self.atom()
+                value = self.literal_vector(i) or self.atom()
             else:
                 self.i = i + 1
-                value = Expr("color", self.pos(i), (self.v[i], self.atom()))
+                value = Expr("color", self.pos(i),
+                             (self.v[i], self.literal_vector(i + 1) or self.atom()))
             if k[self.i] not in _CONTINUES:
                 return value
             self.i = i  # `<...> * 2`, `rgb <...>.x`: the general rules decide
         return self.binary(self.product, _SUMS)
+
+    def literal_vector(self, i: int) -> Expr | None:
+        """`<n, -n, ...>` at i, every component a number or a negated number, read without
+        the descent (the Exprs that `atom` would make); None for any other vector."""
+        k, v = self.k, self.v
+        j = i + 1
+        items = []
+        while True:
+            if k[j] == "n":
+                items.append(Expr("number", self.pos(j), v[j]))
+                j += 1
+            elif k[j] == "-" and k[j + 1] == "n":
+                items.append(Expr("neg", self.pos(j), (Expr("number", self.pos(j + 1), v[j + 1]),)))
+                j += 2
+            else:
+                return None
+            if k[j] == ">":
+                break
+            if k[j] != ",":
+                return None
+            j += 1
+        if len(items) < 2:
+            return None
+        self.i = j + 1
+        return Expr("vector", self.pos(i), tuple(items))
 
     def product(self) -> Expr:
         return self.binary(self.unary, _PRODUCTS)

@@ -159,16 +159,6 @@ def _is_identity(m) -> bool:
     return bool(np.array_equal(m, EYE4))
 
 
-def _key(x):
-    """An IR value as a dictionary key: itself (frozen dataclasses compare by value, source
-    positions aside), or its identity where it cannot be hashed."""
-    try:
-        hash(x)
-        return x
-    except TypeError:
-        return id(x)
-
-
 def _box_corners(lo, hi):
     return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
                      for z in (lo[2], hi[2])], float)
@@ -180,6 +170,7 @@ def _world_bounds(m, lo, hi):
 
 
 INF3 = (np.full(3, -np.inf), np.full(3, np.inf))
+_ZERO5, _ZERO3 = (0.0,) * 5, (0.0,) * 3  # a solid pigment's colour and direction to begin with
 
 
 # --------------------------------------------------------------------------------- packer
@@ -233,7 +224,9 @@ class _Packer:
         # Items in scene order: (kind 0 prim / 1 csg, index, flags), or a _Block's triangles.
         self.items: list = []
         self.mats: dict[tuple, int] = {}
-        self.mat_rows: list[np.ndarray] = []
+        self.mat_finish: list[int] = []    # each material's finish row,
+        self.mat_opaque: list[float] = []  # whether its pigment is opaque,
+        self.mat_pigment: list[int] = []   # and its pigment
         self.interiors: list[float] = []
         self.patterns: list[np.ndarray] = []
         self.pig_nodes: list[dict] = []
@@ -244,7 +237,8 @@ class _Packer:
         self.material_objects: list = []  # keeps the id()s canon_by_id holds alive
         self.canon_by_id: dict[int, int] = {}
         self.canon_by_value: dict = {}
-        self.finish_rows: dict[tuple, list[float]] = {}
+        self.finish_rows: list[list[float]] = []  # by (finish, interior), in finish_ids
+        self.finish_ids: dict[tuple, int] = {}
         # Instanced meshes (`INSTANCE_FROM`): the id()s of their shapes, and for each one
         # packed (by that id()) the shape (which keeps the id alive), the block of its
         # triangles and their bounds in its own space.
@@ -260,25 +254,40 @@ class _Packer:
         part's hash, a scene's shared finish 100,000 times over)."""
         i = self.canon_by_id.get(id(x))
         if i is None:
-            i = self.canon_by_value.setdefault(_key(x), len(self.canon_by_value))
+            try:  # (one hash: _key would hash it twice)
+                i = self.canon_by_value.setdefault(x, len(self.canon_by_value))
+            except TypeError:  # cannot be hashed: its identity
+                i = self.canon_by_value.setdefault(id(x), len(self.canon_by_value))
             self.canon_by_id[id(x)] = i
             self.material_objects.append(x)
         return i
 
     def material(self, m: ir.Material) -> int:
-        # Equal materials share a row (a scene may repeat one per object).
+        # Equal materials share a row (a scene may repeat one per object). A row is its
+        # finish and interior's (`finish_row`, shared by the materials that differ in their
+        # pigment alone) with its pigment's columns: `material_rows` puts them together.
         key = (self.canon(m.pigment), self.canon(m.finish), self.canon(m.interior))
-        if key in self.mats:
-            return self.mats[key]
-        base = self.finish_rows.get(key[1:])
+        me = self.mats.get(key)
+        if me is not None:
+            return me
+        base = self.finish_ids.get(key[1:])
         if base is None:
-            base = self.finish_rows[key[1:]] = self.finish_row(m.finish, m.interior)
-        row = list(base)
-        row[M_OPAQUE] = 0.0 if _maybe_transparent(m.pigment) else 1.0
-        row[M_PIGMENT] = self.pigment(m.pigment)
-        self.mats[key] = len(self.mat_rows)
-        self.mat_rows.append(row)
-        return self.mats[key]
+            base = self.finish_ids[key[1:]] = len(self.finish_rows)
+            self.finish_rows.append(self.finish_row(m.finish, m.interior))
+        me = self.mats[key] = len(self.mat_finish)
+        self.mat_finish.append(base)
+        self.mat_opaque.append(0.0 if _maybe_transparent(m.pigment) else 1.0)
+        self.mat_pigment.append(self.pigment(m.pigment))
+        return me
+
+    def material_rows(self) -> np.ndarray:
+        """The material rows (n, N_MAT), column by column (row by row, 100,000 materials
+        of one finish cost 0.3 s)."""
+        rows = np.array(self.finish_rows, np.float64).reshape(-1, N_MAT)[
+            np.array(self.mat_finish, np.int64)]
+        rows[:, M_OPAQUE] = self.mat_opaque
+        rows[:, M_PIGMENT] = self.mat_pigment
+        return np.ascontiguousarray(rows)
 
     def finish_row(self, f: ir.Finish, it: ir.Interior) -> list[float]:
         """A material row but for its pigment (which many materials change alone)."""
@@ -304,13 +313,13 @@ class _Packer:
         key = self.canon(p)
         if key in self.pig_ids:
             return self.pig_ids[key]
-        node = dict(kind=P_SOLID, color=np.zeros(5), a=0, b=0, x=EYE_ROWS, dir=np.zeros(3))
+        node = dict(kind=P_SOLID, color=_ZERO5, a=0, b=0, x=EYE_ROWS, dir=_ZERO3)
         me = len(self.pig_nodes)
         self.pig_nodes.append(node)
         self.pig_ids[key] = me
         if isinstance(p, ir.Solid):
             c = p.color
-            node["color"] = np.array([c.r, c.g, c.b, c.filter, c.transmit])
+            node["color"] = (c.r, c.g, c.b, c.filter, c.transmit)
             return me
         pattern_from_parent = np.linalg.inv(_np(compose(p.transforms)))
         node["x"] = _rows(pattern_from_parent)
@@ -551,12 +560,16 @@ class _Packer:
                 self.walk(obj, EYE4, None, None, top, 0)
             return
         n = len(run)
-        mat, interior, pattern, flags = (np.empty(n, np.int64) for _ in range(4))
-        for k, (top, obj) in enumerate(run):
+        mat, interior, pattern, flags = [], [], [], []  # (lists: numpy's item by item is slower)
+        for top, obj in run:
             material = obj.material if obj.material is not None else MATERIAL
-            mat[k] = self.material(material)
-            interior[k], pattern[k] = self.owner(material, EYE4)
-            flags[k] = FLAG_NO_SHADOW if obj.no_shadow else 0
+            mat.append(self.material(material))
+            i, p = self.owner(material, EYE4)
+            interior.append(i)
+            pattern.append(p)
+            flags.append(FLAG_NO_SHADOW if obj.no_shadow else 0)
+        mat, interior, pattern, flags = (np.array(x, np.int64) for x in (mat, interior, pattern,
+                                                                          flags))
         params, lo, hi = sphere.pack_rows(np.array([obj.shape.center for _, obj in run], float),
                                           np.array([obj.shape.radius for _, obj in run], float))
         block = _Block(self.n_prims, CODE["sphere"], params, lo, hi, mat, interior, pattern,
@@ -662,8 +675,11 @@ def instance_placements(objects) -> dict[int, int]:
     path (a union of two uses of a union of two uses ... is counted in linear time)."""
     memo: dict[int, dict[int, int]] = {}
     able: dict[int, bool] = {}
+    none: dict[int, int] = {}  # (never changed)
 
     def count(shape) -> dict[int, int]:
+        if not isinstance(shape, (ir.Mesh, ir.Csg)):
+            return none  # (a primitive: neither counted nor remembered, 100,000 times over)
         hit = memo.get(id(shape))
         if hit is not None:
             return hit
@@ -1105,19 +1121,21 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
                                  b.column("mat"), b.column("interior"), b.column("object"),
                                  b.column("flags"), b.column("pattern"),
                                  np.full(len(b.params), -1)], axis=1)
-    pig_f = np.zeros((len(pk.pig_nodes), N_PIG_F))
-    pig_i = np.zeros((len(pk.pig_nodes), 3), np.int32)
-    for i, g in enumerate(pk.pig_nodes):
-        pig_f[i, PG_COLOR:PG_COLOR + 5], pig_f[i, PG_X:PG_X + 12] = g["color"], g["x"]
-        pig_f[i, PG_DIR:PG_DIR + 3] = g["dir"]
-        pig_i[i] = (g["kind"], g["a"], g["b"])
+    nodes = pk.pig_nodes  # (column by column: row by row cost 4 microseconds a pigment)
+    pig_f = np.zeros((len(nodes), N_PIG_F))
+    pig_f[:, PG_COLOR:PG_COLOR + 5] = np.array([g["color"] for g in nodes], float).reshape(-1, 5)
+    pig_f[:, PG_X:PG_X + 12] = EYE_ROWS
+    for i, g in enumerate(nodes):  # (patterns alone have a space and a direction)
+        if g["kind"] != P_SOLID:
+            pig_f[i, PG_X:PG_X + 12], pig_f[i, PG_DIR:PG_DIR + 3] = g["x"], g["dir"]
+    pig_i = np.array([(g["kind"], g["a"], g["b"]) for g in nodes], np.int32).reshape(-1, 3)
     node_i = np.array([(n["op"], n["flags"], n["parent"], n["end"], n["prim"])
                        for n in pk.nodes], np.int32).reshape(-1, 5)
 
     def mat2(rows, width_):
         return np.ascontiguousarray(np.array(rows, dtype=np.float64).reshape(-1, width_))
 
-    mat_f = mat2(pk.mat_rows, N_MAT)
+    mat_f = pk.material_rows()
     settings[S_ORDERED_SHADOWS] = float(np.any((mat_f[:, M_OPAQUE] == 0.0)
                                                & (mat_f[:, M_FADE_DIST] != 0.0)))
     return Packed(

@@ -1,0 +1,191 @@
+"""The scene text split into tokens for lang.descent: (kinds, values, starts).
+
+A token's kind is "n" (a number), "w" (a word), "s" (a string) or the punctuation itself
+("{", "<", ".", "/", ...); None for a character the language does not have (the fast
+parser then leaves the file to lark). Comments are dropped. `starts` holds each token's
+offset in the text.
+
+One regular expression (`_TOKEN`, the grammar's terminals in the order lark's lexer tries
+them) defines the split. Python's `re` costs about 0.45 microseconds a token, over a second
+for a file of 100,000 spheres, so an ASCII text is split with numpy instead (`_fast`): the
+characters are classed at once, and runs of word and number characters that are a word or
+a plain number are tokens as they stand. The rest (exponents, `v.x`, `1.2.3`) and the
+comments and strings go through the regular expression, piece by piece. Both give the same
+tokens (tests/test_lang_descent.py compares them).
+"""
+
+from __future__ import annotations
+
+import re
+from array import array
+from itertools import accumulate, repeat
+from operator import add, itemgetter, sub
+
+import numpy as np
+
+# The grammar's terminals, in the order lark's lexer tries them (comments before '/', a
+# number before '.'), each after the whitespace before it; the last alternative is a
+# character no terminal matches. One findall splits the whole text (in C: a loop over
+# matches in Python cost more than the parsing).
+_TOKEN = re.compile(r"""([ \t\f\r\n]*)(
+    //[^\n]*|/\*[\s\S]*?\*/
+  | (?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?
+  | [A-Za-z_][A-Za-z0-9_]*
+  | "[^"\n]*"
+  | [{}<>()\[\],=+\-*/.]
+  | \Z
+  | [\s\S]
+)""", re.X)
+# A token's kind from its first character: n number, w word, s string, or the punctuation
+# itself; '.', '/' and '"' need more (a number, a comment, a string or a lone quote).
+_KIND = {**{c: "n" for c in "0123456789"},
+         **{c: "w" for c in "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz_"},
+         **{c: c for c in "{}<>()[],=+-*"}}
+
+
+_BRACES = {"{": 1, "}": -1}
+_BRACKETS = {"(": 1, "<": 1, "[": 1, ")": -1, ">": -1, "]": -1}
+
+
+def tokens(text: str) -> tuple[list, list[str], array, int]:
+    """(kinds, values, starts, depth) of the text's tokens, comments left out; depth is the
+    deepest nesting of braces, or of brackets (`(`, `<` and `[`)."""
+    fast = _fast(text)
+    return fast if fast is not None else _regex(text)
+
+
+def _regex(text: str):
+    pieces = _TOKEN.findall(text)
+    while pieces and not pieces[-1][1]:
+        pieces.pop()  # the end of the text
+    spaces, values = (list(x) for x in zip(*pieces)) if pieces else ([], [])
+    del pieces
+    ends = list(accumulate(map(add, map(len, spaces), map(len, values))))
+    del spaces
+    kinds = list(map(_KIND.get, map(itemgetter(0), values)))
+    comments = False
+    for i, kind in enumerate(kinds):
+        if kind is None:
+            v = values[i]
+            if v[0] == ".":
+                kinds[i] = "n" if len(v) > 1 else "."
+            elif v[0] == '"' and len(v) > 1:
+                kinds[i] = "s"
+            elif v[0] == "/":
+                comments |= len(v) > 1
+                kinds[i] = "comment" if len(v) > 1 else "/"
+            else:
+                break  # a character the language does not have (its kind stays None)
+    if comments:
+        keep = [i for i, kind in enumerate(kinds) if kind != "comment"]
+        kinds, values, ends = ([x[i] for i in keep] for x in (kinds, values, ends))
+    depth = max(max(accumulate(map(d.get, kinds, repeat(0))), default=0)
+                for d in (_BRACES, _BRACKETS))
+    return kinds, values, array("q", map(sub, ends, map(len, values))), depth
+
+
+# ---------------------------------------------------------------------------------- numpy
+# Character classes (anything not listed, a vertical tab say, is _OTHER: _TOKEN's last
+# alternative, a character no terminal matches).
+_OTHER, _SPACE, _LETTER, _DIGIT, _DOT, _PUNCT, _SLASH, _QUOTE = range(8)
+_CLASS = np.zeros(256, np.uint8)
+for _chars, _cls in ((" \t\f\r\n", _SPACE), ("0123456789", _DIGIT), (".", _DOT),
+                     ("{}<>()[],=+-*", _PUNCT), ("/", _SLASH), ('"', _QUOTE),
+                     ("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz_", _LETTER)):
+    _CLASS[np.frombuffer(_chars.encode(), np.uint8)] = _cls
+# Token codes: a punctuation character's own byte; these for the rest.
+_C_WORD, _C_NUMBER, _C_STRING = 1, 2, 3
+_KIND_OF_CODE = [None] * 256
+_KIND_OF_CODE[_C_WORD], _KIND_OF_CODE[_C_NUMBER], _KIND_OF_CODE[_C_STRING] = "w", "n", "s"
+for _c in "{}<>()[],=+-*/.":
+    _KIND_OF_CODE[ord(_c)] = _c
+# How a token's code changes the nesting of braces, and of brackets.
+_STEPS = [np.zeros(256, np.int8) for _ in range(2)]
+for _steps, _depth in zip(_STEPS, (_BRACES, _BRACKETS)):
+    for _c, _step in _depth.items():
+        _steps[ord(_c)] = _step
+# What `_TOKEN` may split a run of word and number characters into (no spaces inside).
+_PIECE = re.compile(r"(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|[A-Za-z_][A-Za-z0-9_]*|[+\-.]")
+# Comments and strings, found left to right as the tokens would find them: neither can
+# start inside a number or a word, and each hides whatever it holds.
+_SPAN = re.compile(r'//[^\n]*|/\*[\s\S]*?\*/|"[^"\n]*"')
+
+
+def _fast(text: str):
+    """tokens() with numpy, or None where the regular expression must decide (a text that
+    is not ASCII, or that holds a character no terminal matches)."""
+    if not text.isascii():
+        return None
+    cls = _CLASS[np.frombuffer(text.encode("ascii"), np.uint8)]
+    n = len(cls)
+    extra_s, extra_e, extra_c = [], [], []  # tokens found piece by piece
+    if "/" in text or '"' in text:
+        for m in _SPAN.finditer(text):
+            a, b = m.span()
+            cls[a:b] = _SPACE  # hidden: a comment is dropped, a string is one token
+            if text[a] == '"':
+                extra_s.append(a), extra_e.append(b), extra_c.append(_C_STRING)
+        if (cls == _QUOTE).any():
+            return None  # a lone quote: _TOKEN's last alternative
+        cls[cls == _SLASH] = _PUNCT  # a '/' that starts no comment divides
+    if not cls.all():
+        return None  # a character no terminal matches
+    # Runs of letters, digits and dots: a word, a plain number or a lone '.' as they stand.
+    run = (cls >= _LETTER) & (cls <= _DOT)
+    edge = np.diff(run.view(np.int8), prepend=np.int8(0), append=np.int8(0))
+    rs, re_ = np.flatnonzero(edge == 1), np.flatnonzero(edge == -1)
+    # (Dots and letters lie in runs only: a sum from one run's start to the next is its own.)
+    n_dots = np.add.reduceat((cls == _DOT).view(np.uint8), rs, dtype=np.int32) if len(rs) \
+        else rs
+    n_letters = np.add.reduceat((cls == _LETTER).view(np.uint8), rs, dtype=np.int32) \
+        if len(rs) else rs
+    first = cls[rs]
+    word = (first == _LETTER) & (n_dots == 0)
+    lone_dot = (re_ - rs == 1) & (first == _DOT)
+    number = (n_letters == 0) & (n_dots <= 1) & ~lone_dot
+    codes = np.where(word, _C_WORD, np.where(number, _C_NUMBER, ord(".")))
+    simple = word | number | lone_dot
+    punct = np.flatnonzero(cls == _PUNCT)
+    if not simple.all():
+        # The rest, piece by piece: where one ends in an exponent's 'e' before a sign and a
+        # digit, the number goes on through them, so the piece does too.
+        hidden = np.zeros(n + 1, np.int32)  # +1 at a piece's start, -1 after its end
+        starts_of = {a: b for a, b in zip(rs.tolist(), re_.tolist())}
+        end = 0
+        for a, b in zip(rs[~simple].tolist(), re_[~simple].tolist()):
+            if a < end:
+                continue  # already inside the piece before
+            while (text[b - 1] in "eE" and b + 1 < n and text[b] in "+-"
+                   and text[b + 1] in "0123456789"):
+                b = starts_of[b + 1]
+            p = a
+            while p < b:
+                m = _PIECE.match(text, p)
+                extra_s.append(p), extra_e.append(m.end())
+                extra_c.append(_C_NUMBER if text[p] in "0123456789" or m.end() - p > 1
+                               and text[p] == "." else
+                               _C_WORD if text[p] not in "+-." else ord(text[p]))
+                p = m.end()
+            if p != b:
+                return None  # (cannot happen: the regular expression decides)
+            hidden[a] += 1
+            hidden[b] -= 1
+            end = b
+        inside = np.cumsum(hidden[:n]) > 0
+        keep = simple & ~inside[rs]
+        rs, re_, codes = rs[keep], re_[keep], codes[keep]
+        punct = punct[~inside[punct]]
+    starts = np.concatenate((rs, punct, np.array(extra_s, np.int64)))
+    ends = np.concatenate((re_, punct + 1, np.array(extra_e, np.int64)))
+    kinds = np.concatenate((codes, np.frombuffer(text.encode("ascii"), np.uint8)[punct],
+                            np.array(extra_c, np.int64)))
+    order = np.argsort(starts, kind="stable")
+    starts, ends, kinds = starts[order], ends[order], kinds[order]
+    kinds_list = list(map(_KIND_OF_CODE.__getitem__, kinds.tolist()))
+    depth = max(int(np.cumsum(steps[kinds]).max(initial=0)) for steps in _STEPS)
+    # A punctuation token's value is its kind; words, numbers and strings are cut out.
+    values = np.array(kinds_list, dtype=object)
+    cut = np.flatnonzero(kinds <= _C_STRING)
+    values[cut] = list(map(text.__getitem__, map(slice, starts[cut].tolist(),
+                                                  ends[cut].tolist())))
+    return kinds_list, values.tolist(), array("q", starts.tobytes()), depth
