@@ -106,6 +106,7 @@ for _steps, _depth in zip(_STEPS, (_BRACES, _BRACKETS)):
         _steps[ord(_c)] = _step
 # What `_TOKEN` may split a run of word and number characters into (no spaces inside).
 _PIECE = re.compile(r"(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|[A-Za-z_][A-Za-z0-9_]*|[+\-.]")
+_PIECE_TOKENS = 1 << 16  # tokens made into lists at a time
 # Comments and strings, found left to right as the tokens would find them: neither can
 # start inside a number or a word, and each hides whatever it holds.
 _SPAN = re.compile(r'//[^\n]*|/\*[\s\S]*?\*/|"[^"\n]*"')
@@ -176,16 +177,28 @@ def _fast(text: str):
         rs, re_, codes = rs[keep], re_[keep], codes[keep]
         punct = punct[~inside[punct]]
     starts = np.concatenate((rs, punct, np.array(extra_s, np.int64)))
-    ends = np.concatenate((re_, punct + 1, np.array(extra_e, np.int64)))
-    kinds = np.concatenate((codes, np.frombuffer(text.encode("ascii"), np.uint8)[punct],
-                            np.array(extra_c, np.int64)))
     order = np.argsort(starts, kind="stable")
-    starts, ends, kinds = starts[order], ends[order], kinds[order]
-    kinds_list = list(map(_KIND_OF_CODE.__getitem__, kinds.tolist()))
-    depth = max(int(np.cumsum(steps[kinds]).max(initial=0)) for steps in _STEPS)
-    # A punctuation token's value is its kind; words, numbers and strings are cut out.
-    values = np.array(kinds_list, dtype=object)
-    cut = np.flatnonzero(kinds <= _C_STRING)
-    values[cut] = list(map(text.__getitem__, map(slice, starts[cut].tolist(),
-                                                  ends[cut].tolist())))
-    return kinds_list, values.tolist(), array("q", starts.tobytes()), depth
+    starts = starts[order]
+    ends = np.concatenate((re_, punct + 1, np.array(extra_e, np.int64)))[order]
+    kinds = np.concatenate((codes, np.frombuffer(text.encode("ascii"), np.uint8)[punct],
+                            np.array(extra_c, np.int64)))[order].astype(np.uint8)
+    del order, rs, re_, punct, codes
+    depth = max(int(np.cumsum(steps[kinds], dtype=np.int64).max(initial=0))
+                for steps in _STEPS)
+    # The lists in pieces (whole, their Python ints would cost 200 MB for 100,000 spheres at
+    # the peak). A punctuation token's value is its kind; words, numbers and strings are cut
+    # out, each word once (a scene repeats its few words: 33 MB less there).
+    kinds_list, values, words = [], [], {}
+    for at in range(0, len(kinds), _PIECE_TOKENS):
+        k = kinds[at:at + _PIECE_TOKENS]
+        s, e = starts[at:at + _PIECE_TOKENS], ends[at:at + _PIECE_TOKENS]
+        kinds_piece = list(map(_KIND_OF_CODE.__getitem__, k.tolist()))
+        v = np.array(kinds_piece, dtype=object)
+        cut = np.flatnonzero(k == _C_WORD)
+        cut_words = list(map(text.__getitem__, map(slice, s[cut].tolist(), e[cut].tolist())))
+        v[cut] = list(map(words.setdefault, cut_words, cut_words))
+        cut = np.flatnonzero((k == _C_NUMBER) | (k == _C_STRING))
+        v[cut] = list(map(text.__getitem__, map(slice, s[cut].tolist(), e[cut].tolist())))
+        kinds_list += kinds_piece
+        values += v.tolist()
+    return kinds_list, values, array("q", starts.tobytes()), depth
