@@ -526,6 +526,10 @@ class _Builder:
 
     # ------------------------------------------------------------------ values
     def eval(self, expr: Expr):
+        if expr.op == "number":  # (most values of a large scene: evaluate's answer, sooner)
+            x = float(expr.value)
+            if math.isfinite(x):
+                return x
         try:
             return evaluate(expr, self.lookup_value)
         except Poisoned:
@@ -950,7 +954,8 @@ class _Builder:
         obj = Object(shape, material, tuple(transforms), inverse, no_shadow, name, pos=block.pos)
         if isinstance(shape, Csg) and kind != "use":
             self.check_children(block, shape)
-        self.object_extent(obj, check=True)
+        if transforms or self.extent(shape) is not _ONE:  # (a bare primitive is within limits)
+            self.object_extent(obj, check=True)
         return obj
 
     # ------------------------------------------------------------------ expanded size
