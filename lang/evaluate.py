@@ -83,6 +83,10 @@ def evaluate(expr: Expr, lookup):
         value = _literal(expr.value[1])
         if value is not None:
             return _color(expr.pos, expr.value[0], value)
+    try:
+        return _evaluate_nested(expr, lookup, 0)
+    except _TooDeep:
+        pass  # a long chain (`1 + 1 + ... + 1`): the walk below, which has no depth limit
     results: dict[int, object] = {}
     stack = [(expr, False)]
     while stack:
@@ -95,6 +99,21 @@ def evaluate(expr: Expr, lookup):
         args = [results.pop(id(k)) for k in kids]
         results[id(e)] = _apply(e, args, lookup)
     return results[id(expr)]
+
+
+class _TooDeep(Exception):
+    pass
+
+
+RECURSION_DEPTH = 40  # operands deeper than this are left to the walk (Python's stack is finite)
+
+
+def _evaluate_nested(e: Expr, lookup, depth: int):
+    """`evaluate` by recursion: the walk's order (operands left to right, each before its
+    operator), so the same value or the same first error, without its stack and table."""
+    if depth > RECURSION_DEPTH:
+        raise _TooDeep
+    return _apply(e, [_evaluate_nested(k, lookup, depth + 1) for k in _children(e)], lookup)
 
 
 def _literal(e: Expr):

@@ -43,6 +43,30 @@ def test_a_long_chain_evaluates_without_recursion():
     assert let_value(" + ".join(["1"] * 20000)) == (20000.0,) * 3
 
 
+def _outcome(text):
+    try:
+        return lang.parse_text(text, "t.scene")
+    except lang.SceneError as e:
+        return [str(d) for d in e.diagnostics]
+
+
+def test_recursive_evaluation_gives_the_walk_s_values_and_first_errors(monkeypatch):
+    """Expressions are evaluated by recursion up to a depth, by an explicit walk past it:
+    both give the same values, and the same first error, on every scene in the repository
+    and on expressions with errors at several places."""
+    from pathlib import Path
+    from lang import evaluate
+    root = Path(__file__).parent.parent
+    texts = [p.read_text() for d in ("examples", "goldens") for p in (root / d).glob("*.scene")]
+    texts += [f"let v = {e}\nsphere {{ center v radius 1 }}" for e in (
+        "1 + foo * bar", "sqrt(-1) + undefined", "<1, 2> + <1, 2, 3>", "rgb 1 * (2 + nope)",
+        "min() + 1", "(1 / 0) + x", "<1, 2, 3>.w + 1", "pow(2, 2000) * 0", "2 * " * 60 + "1")]
+    deep = [_outcome(t) for t in texts]
+    monkeypatch.setattr(evaluate, "RECURSION_DEPTH", -1)  # the walk alone
+    assert [_outcome(t) for t in texts] == deep
+    assert sum(isinstance(o, list) for o in deep) >= 8  # (the errors were errors)
+
+
 def test_colours():
     s = scene("let c = rgb <1, 0.5, 0> * 0.5\nsphere { center 0 radius 1 pigment c }\n"
               "sphere { center 0 radius 1 pigment rgbft <1, 1, 1, 0.25, 0.5> }\n"
