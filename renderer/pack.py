@@ -156,12 +156,17 @@ EYE_ROWS.flags.writeable = False  # shared by every primitive and pattern withou
 
 
 def _is_identity(m) -> bool:
-    return bool(np.array_equal(m, EYE4))
+    return bool((m == EYE4).all())  # (np.array_equal's checks cost 6 microseconds more)
+
+
+_CORNER_SIDE = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)])  # 0 lo, 1 hi
+_CORNER_AXIS = np.array([[0, 1, 2]] * 8)
 
 
 def _box_corners(lo, hi):
-    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
-                     for z in (lo[2], hi[2])], float)
+    """The 8 corners, x slowest (picked from lo and hi at once: a list of lists cost 10
+    microseconds more)."""
+    return np.array([lo, hi], float)[_CORNER_SIDE, _CORNER_AXIS]
 
 
 def _world_bounds(m, lo, hi):
@@ -246,6 +251,7 @@ class _Packer:
         self.definitions: dict[int, tuple] = {}  # (shape, _Block or _Definition, lo, hi)
         self.defining: list[int] | None = None  # a definition's primitives while packed
         self.camera = np.zeros(3)  # (a placement around the camera is not instanced)
+        self.last_inverse = (None, None)  # (matrix, its inverse): see `inverse`
 
     # ---- materials and pigments
     def canon(self, x) -> int:
@@ -413,8 +419,15 @@ class _Packer:
         pattern space of that material: the owner's full transform."""
         self.interiors.append(material.interior.ior)
         self.patterns.append(EYE_ROWS if m is EYE4 or _is_identity(m) else
-                             _rows(np.linalg.inv(m)))
+                             _rows(self.inverse(m)))
         return len(self.interiors) - 1, len(self.patterns) - 1
+
+    def inverse(self, m: np.ndarray) -> np.ndarray:
+        """np.linalg.inv(m), kept for the next call: an object's pattern space and its
+        primitive's frame are mostly the same matrix (20 microseconds an inversion)."""
+        if self.last_inverse[0] is not m:
+            self.last_inverse = (m, np.linalg.inv(m))
+        return self.last_inverse[1]
 
     def new_node(self, op, flags, parent):
         self.nodes.append(dict(op=op, flags=flags, parent=-1 if parent is None else parent,
@@ -442,7 +455,7 @@ class _Packer:
         if not identity and np.linalg.det(full[:3, :3]) == 0.0:
             raise error_at(pos, "singular transform (a scale of zero?)")
         prim = dict(kind=kind, p=params, hasx=0 if identity else 1,
-                    ofw=EYE_ROWS if identity else _rows(np.linalg.inv(full)),
+                    ofw=EYE_ROWS if identity else _rows(self.inverse(full)),
                     wfo=EYE_ROWS if identity else _rows(full), mat=mat,
                     interior=owner[0], pattern=owner[1], object=top, flags=flags, node=-1,
                     lo=lo, hi=hi)

@@ -22,10 +22,17 @@ def frame(origin, ex, ey, ez) -> np.ndarray:
     return m
 
 
+def cross(a, b) -> np.ndarray:
+    """np.cross of two 3-vectors, the same floats (each component a product minus a product)
+    without its axis handling, which cost 80 microseconds a cylinder."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
 def perpendicular_basis(axis):
     a = np.asarray(axis, float)
     a = a / np.linalg.norm(a)
     t = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    e1 = np.cross(a, t)
+    e1 = cross(a, t)
     e1 /= np.linalg.norm(e1)
-    return e1, np.cross(a, e1)
+    return e1, cross(a, e1)
