@@ -148,6 +148,11 @@ def _rows(m4: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(m4[:3, :4]).reshape(12)
 
 
+def _rows_of(m4s: np.ndarray) -> np.ndarray:
+    """_rows of a stack of 4x4 matrices, (n, 12)."""
+    return np.ascontiguousarray(m4s[:, :3, :4]).reshape(-1, 12)
+
+
 
 EYE4 = EYE  # the identity, shared (read-only): `is EYE4` spares products and comparisons
 EYE4.flags.writeable = False
@@ -251,7 +256,10 @@ class _Packer:
         self.definitions: dict[int, tuple] = {}  # (shape, _Block or _Definition, lo, hi)
         self.defining: list[int] | None = None  # a definition's primitives while packed
         self.camera = np.zeros(3)  # (a placement around the camera is not instanced)
-        self.last_inverse = (None, None)  # (matrix, its inverse): see `inverse`
+        # Inverses asked for as the objects are walked, computed together (`invert`):
+        # (primitive, matrix, position) and (pattern space, matrix).
+        self.to_invert: list[tuple[dict, np.ndarray, ir.Pos]] = []
+        self.patterns_to_invert: list[tuple[int, np.ndarray]] = []
 
     # ---- materials and pigments
     def canon(self, x) -> int:
@@ -418,16 +426,10 @@ class _Packer:
         """A new interior (POV-Ray gives each object with a material its own) and the
         pattern space of that material: the owner's full transform."""
         self.interiors.append(material.interior.ior)
-        self.patterns.append(EYE_ROWS if m is EYE4 or _is_identity(m) else
-                             _rows(self.inverse(m)))
+        if not (m is EYE4 or _is_identity(m)):
+            self.patterns_to_invert.append((len(self.patterns), m))  # see `invert`
+        self.patterns.append(EYE_ROWS)
         return len(self.interiors) - 1, len(self.patterns) - 1
-
-    def inverse(self, m: np.ndarray) -> np.ndarray:
-        """np.linalg.inv(m), kept for the next call: an object's pattern space and its
-        primitive's frame are mostly the same matrix (20 microseconds an inversion)."""
-        if self.last_inverse[0] is not m:
-            self.last_inverse = (m, np.linalg.inv(m))
-        return self.last_inverse[1]
 
     def new_node(self, op, flags, parent):
         self.nodes.append(dict(op=op, flags=flags, parent=-1 if parent is None else parent,
@@ -452,14 +454,33 @@ class _Packer:
         identity = full is EYE4 or _is_identity(full)
         if lo is not None and not identity:
             lo, hi = _world_bounds(full, lo, hi)
-        if not identity and np.linalg.det(full[:3, :3]) == 0.0:
-            raise error_at(pos, "singular transform (a scale of zero?)")
-        prim = dict(kind=kind, p=params, hasx=0 if identity else 1,
-                    ofw=EYE_ROWS if identity else _rows(self.inverse(full)),
+        prim = dict(kind=kind, p=params, hasx=0 if identity else 1, ofw=EYE_ROWS,
                     wfo=EYE_ROWS if identity else _rows(full), mat=mat,
                     interior=owner[0], pattern=owner[1], object=top, flags=flags, node=-1,
                     lo=lo, hi=hi)
+        if not identity:
+            self.to_invert.append((prim, full, pos))  # its "ofw": see `invert`
         self.place(prim, parent_node, flags)
+
+    def invert(self) -> None:
+        """The inverses the walk asked for (primitives' object-from-world rows, pattern
+        spaces), all at once: np.linalg.inv of a stack gives each matrix's own inverse, the
+        same floats, where one call per matrix cost 20 microseconds (a singular frame is an
+        error, found by its determinant first, as before)."""
+        if self.to_invert:
+            full = np.stack([f for _, f, _ in self.to_invert])
+            singular = np.flatnonzero(np.linalg.det(full[:, :3, :3]) == 0.0)
+            if singular.size:
+                raise error_at(self.to_invert[singular[0]][2],
+                               "singular transform (a scale of zero?)")
+            for (prim, _, _), rows in zip(self.to_invert, _rows_of(np.linalg.inv(full))):
+                prim["ofw"] = rows
+        if self.patterns_to_invert:
+            at = [k for k, _ in self.patterns_to_invert]
+            inverses = _rows_of(np.linalg.inv(np.stack([m for _, m in self.patterns_to_invert])))
+            for k, rows in zip(at, inverses):
+                self.patterns[k] = rows
+        self.to_invert, self.patterns_to_invert = [], []
 
     def place(self, prim: dict, parent_node, flags) -> None:
         """Add a primitive: a leaf of the CSG node `parent_node`, or a top-level item."""
@@ -980,6 +1001,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
         run = []
         pk.walk(obj, EYE4, None, None, top, 0)
     pk.spheres(run)
+    pk.invert()
 
     # Items: bounded ones go into the BVH, the rest (`unbounded`) are tested one by one.
     item_kind, item_index, item_flags = pk.item_arrays()
