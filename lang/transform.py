@@ -16,13 +16,16 @@ IDENTITY: Mat4 = ((1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0),
 
 
 def matmul(a: Mat4, b: Mat4) -> Mat4:
-    # Unrolled entry by entry (half the time of a generator per row, itself a quarter of a
-    # sum per entry: 100,000 objects compose); the same sums in the same order, the same bits.
+    # Unrolled entry by entry (a generator per entry took 2.7 times as long, a sum per entry
+    # 4 times that: 100,000 objects compose); the same sums in the same order, the same bits.
     (b00, b01, b02, b03), (b10, b11, b12, b13), (b20, b21, b22, b23), (b30, b31, b32, b33) = b
-    return tuple((0.0 + r0 * b00 + r1 * b10 + r2 * b20 + r3 * b30,
-                  0.0 + r0 * b01 + r1 * b11 + r2 * b21 + r3 * b31,
-                  0.0 + r0 * b02 + r1 * b12 + r2 * b22 + r3 * b32,
-                  0.0 + r0 * b03 + r1 * b13 + r2 * b23 + r3 * b33) for r0, r1, r2, r3 in a)
+    out = []
+    for r0, r1, r2, r3 in a:
+        out.append((0.0 + r0 * b00 + r1 * b10 + r2 * b20 + r3 * b30,
+                    0.0 + r0 * b01 + r1 * b11 + r2 * b21 + r3 * b31,
+                    0.0 + r0 * b02 + r1 * b12 + r2 * b22 + r3 * b32,
+                    0.0 + r0 * b03 + r1 * b13 + r2 * b23 + r3 * b33))
+    return tuple(out)
 
 
 def _rotation(axis: int, degrees: float) -> Mat4:
