@@ -179,6 +179,13 @@ def _world_bounds(m, lo, hi):
     return pts.min(axis=0), pts.max(axis=0)
 
 
+def _world_bounds_of(m, lo, hi):
+    """_world_bounds of a stack: matrices (n, 4, 4), bounds (n, 3) each."""
+    corners = np.stack([lo, hi], axis=1)[:, _CORNER_SIDE, _CORNER_AXIS]
+    pts = corners @ np.transpose(m[:, :3, :3], (0, 2, 1)) + m[:, None, :3, 3]
+    return pts.min(axis=1), pts.max(axis=1)
+
+
 INF3 = (np.full(3, -np.inf), np.full(3, np.inf))
 _ZERO5, _ZERO3 = (0.0,) * 5, (0.0,) * 3  # a solid pigment's colour and direction to begin with
 
@@ -256,9 +263,9 @@ class _Packer:
         self.definitions: dict[int, tuple] = {}  # (shape, _Block or _Definition, lo, hi)
         self.defining: list[int] | None = None  # a definition's primitives while packed
         self.camera = np.zeros(3)  # (a placement around the camera is not instanced)
-        # Inverses asked for as the objects are walked, computed together (`invert`):
-        # (primitive, matrix, position) and (pattern space, matrix).
-        self.to_invert: list[tuple[dict, np.ndarray, ir.Pos]] = []
+        # Matrices met as the objects are walked, worked on together (`frames`): (primitive,
+        # its frame, its position) and (pattern space, matrix to invert).
+        self.framed: list[tuple[dict, np.ndarray, ir.Pos]] = []
         self.patterns_to_invert: list[tuple[int, np.ndarray]] = []
 
     # ---- materials and pigments
@@ -427,7 +434,7 @@ class _Packer:
         pattern space of that material: the owner's full transform."""
         self.interiors.append(material.interior.ior)
         if not (m is EYE4 or _is_identity(m)):
-            self.patterns_to_invert.append((len(self.patterns), m))  # see `invert`
+            self.patterns_to_invert.append((len(self.patterns), m))  # see `frames`
         self.patterns.append(EYE_ROWS)
         return len(self.interiors) - 1, len(self.patterns) - 1
 
@@ -450,37 +457,44 @@ class _Packer:
         if hasattr(SHAPES[kind], "bake"):  # the transform goes into the parameters
             params, lo, hi = SHAPES[kind].bake(params, full)
             full = EYE4
-        # (most objects: no inverse, no bounds to move)
-        identity = full is EYE4 or _is_identity(full)
-        if lo is not None and not identity:
-            lo, hi = _world_bounds(full, lo, hi)
-        prim = dict(kind=kind, p=params, hasx=0 if identity else 1, ofw=EYE_ROWS,
-                    wfo=EYE_ROWS if identity else _rows(full), mat=mat,
+        prim = dict(kind=kind, p=params, hasx=0, ofw=EYE_ROWS, wfo=EYE_ROWS, mat=mat,
                     interior=owner[0], pattern=owner[1], object=top, flags=flags, node=-1,
                     lo=lo, hi=hi)
-        if not identity:
-            self.to_invert.append((prim, full, pos))  # its "ofw": see `invert`
+        if full is not EYE4:
+            self.framed.append((prim, full, pos))  # (see `frames`)
         self.place(prim, parent_node, flags)
 
-    def invert(self) -> None:
-        """The inverses the walk asked for (primitives' object-from-world rows, pattern
-        spaces), all at once: np.linalg.inv of a stack gives each matrix's own inverse, the
-        same floats, where one call per matrix cost 20 microseconds (a singular frame is an
-        error, found by its determinant first, as before)."""
-        if self.to_invert:
-            full = np.stack([f for _, f, _ in self.to_invert])
+    def frames(self) -> None:
+        """What the walk left for later, for all its matrices at once: which primitive
+        frames are the identity, the others' rows, inverses (object from world) and world
+        bounds, and the pattern spaces' inverses. numpy on a stack of matrices gives each
+        one's own floats (inverses, determinants and the products of the bounds alike),
+        where a call per matrix cost 50 microseconds an object. A singular frame is an
+        error, found by its determinant first, as before."""
+        if self.framed:
+            full = np.stack([f for _, f, _ in self.framed])
+            moved = np.flatnonzero(~(full == EYE4).all(axis=(1, 2)))  # (most objects: none)
+            full = full[moved]
             singular = np.flatnonzero(np.linalg.det(full[:, :3, :3]) == 0.0)
             if singular.size:
-                raise error_at(self.to_invert[singular[0]][2],
+                raise error_at(self.framed[moved[singular[0]]][2],
                                "singular transform (a scale of zero?)")
-            for (prim, _, _), rows in zip(self.to_invert, _rows_of(np.linalg.inv(full))):
-                prim["ofw"] = rows
+            prims = [self.framed[k][0] for k in moved.tolist()]
+            for prim, wfo, ofw in zip(prims, _rows_of(full), _rows_of(np.linalg.inv(full))):
+                prim["hasx"], prim["wfo"], prim["ofw"] = 1, wfo, ofw
+            bounded = [k for k, prim in enumerate(prims) if prim["lo"] is not None]
+            if bounded:
+                lo, hi = _world_bounds_of(full[bounded],
+                                          np.array([prims[k]["lo"] for k in bounded], float),
+                                          np.array([prims[k]["hi"] for k in bounded], float))
+                for k, a, b in zip(bounded, lo, hi):
+                    prims[k]["lo"], prims[k]["hi"] = a, b
         if self.patterns_to_invert:
             at = [k for k, _ in self.patterns_to_invert]
             inverses = _rows_of(np.linalg.inv(np.stack([m for _, m in self.patterns_to_invert])))
             for k, rows in zip(at, inverses):
                 self.patterns[k] = rows
-        self.to_invert, self.patterns_to_invert = [], []
+        self.framed, self.patterns_to_invert = [], []
 
     def place(self, prim: dict, parent_node, flags) -> None:
         """Add a primitive: a leaf of the CSG node `parent_node`, or a top-level item."""
@@ -540,6 +554,7 @@ class _Packer:
                 self.define(shape, EYE4, -1, top)
             finally:
                 prims, self.defining = self.defining, None
+            self.frames()  # (their bounds, in its own space)
             los = np.array([self.prims[i]["lo"] for i in prims])
             his = np.array([self.prims[i]["hi"] for i in prims])
             d = _Definition(start, self.prims[start]["kind"], los, his)
@@ -1001,7 +1016,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
         run = []
         pk.walk(obj, EYE4, None, None, top, 0)
     pk.spheres(run)
-    pk.invert()
+    pk.frames()
 
     # Items: bounded ones go into the BVH, the rest (`unbounded`) are tested one by one.
     item_kind, item_index, item_flags = pk.item_arrays()
