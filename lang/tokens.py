@@ -112,12 +112,20 @@ _PIECE_TOKENS = 1 << 16  # tokens made into lists at a time
 _SPAN = re.compile(r'//[^\n]*|/\*[\s\S]*?\*/|"[^"\n]*"')
 
 
+def _piece_code(piece: str) -> int:
+    """The token code of one of _PIECE's matches."""
+    if piece[0] in "0123456789" or (piece[0] == "." and len(piece) > 1):
+        return _C_NUMBER
+    return ord(piece) if piece in "+-." else _C_WORD
+
+
 def _fast(text: str):
     """tokens() with numpy, or None where the regular expression must decide (a text that
     is not ASCII, or that holds a character no terminal matches)."""
     if not text.isascii():
         return None
-    cls = _CLASS[np.frombuffer(text.encode("ascii"), np.uint8)]
+    chars = np.frombuffer(text.encode("ascii"), np.uint8)
+    cls = _CLASS[chars]
     n = len(cls)
     extra_s, extra_e, extra_c = [], [], []  # tokens found piece by piece
     if "/" in text or '"' in text:
@@ -161,12 +169,10 @@ def _fast(text: str):
                 b = starts_of[b + 1]
             p = a
             while p < b:
-                m = _PIECE.match(text, p)
-                extra_s.append(p), extra_e.append(m.end())
-                extra_c.append(_C_NUMBER if text[p] in "0123456789" or m.end() - p > 1
-                               and text[p] == "." else
-                               _C_WORD if text[p] not in "+-." else ord(text[p]))
-                p = m.end()
+                q = _PIECE.match(text, p).end()
+                extra_s.append(p), extra_e.append(q)
+                extra_c.append(_piece_code(text[p:q]))
+                p = q
             if p != b:
                 return None  # (cannot happen: the regular expression decides)
             hidden[a] += 1
@@ -180,7 +186,7 @@ def _fast(text: str):
     order = np.argsort(starts, kind="stable")
     starts = starts[order]
     ends = np.concatenate((re_, punct + 1, np.array(extra_e, np.int64)))[order]
-    kinds = np.concatenate((codes, np.frombuffer(text.encode("ascii"), np.uint8)[punct],
+    kinds = np.concatenate((codes, chars[punct],
                             np.array(extra_c, np.int64)))[order].astype(np.uint8)
     del order, rs, re_, punct, codes
     depth = max(int(np.cumsum(steps[kinds], dtype=np.int64).max(initial=0))
