@@ -35,6 +35,7 @@ _SUMS = {"+": "add", "-": "sub"}
 _PRODUCTS = {"*": "mul", "/": "div"}
 _CONTINUES = frozenset("+-*/.")  # what may follow a number within the same value
 _COLOR_KW = frozenset(("rgb", "rgbf", "rgbt", "rgbft"))
+_STARTS_COLOR = _COLOR_KW | {"color", "colour"}  # words that take the value after them
 _BOOL = {"true": True, "on": True, "false": False, "off": False}
 _TRANSFORMS = frozenset(("translate", "rotate", "scale", "matrix"))
 _SHAPES = frozenset(("sphere", "plane", "box", "cylinder", "cone", "disc", "torus", "triangle",
@@ -475,34 +476,55 @@ class _Parser:
             # is the whole value (what the descent below would return, a few calls sooner).
             if k[i] == "<":
                 value = self.literal_vector(i) or self.atom()
-            else:
-                self.i = i + 1
-                value = Expr("color", self.pos(i),
-                             (self.v[i], self.literal_vector(i + 1) or self.atom()))
+                # `<...> + lift`: the rest as the general rules read it, the vector their
+                # first atom
+                return value if k[self.i] not in _CONTINUES else self.rest_of_value(value)
+            self.i = i + 1
+            value = Expr("color", self.pos(i),
+                         (self.v[i], self.literal_vector(i + 1) or self.atom()))
             if k[self.i] not in _CONTINUES:
                 return value
-            self.i = i  # `<...> * 2`, `rgb <...>.x`: the general rules decide
+            self.i = i  # `rgb <...>.x`: the general rules decide
         return self.binary(self.product, _SUMS)
 
+    def rest_of_value(self, value: Expr) -> Expr:
+        """What `binary(self.product, _SUMS)` reads from an expression whose first atom,
+        `value`, has just been read: its components, then products, then sums."""
+        k = self.k
+        while k[self.i] == ".":  # (unary's)
+            self.i += 1
+            n = self.name()
+            value = Expr("component", self.pos(n), (value, self.v[n]))
+        while (op := _PRODUCTS.get(k[self.i])) is not None:
+            self.i += 1
+            value = Expr(op, value.pos, (value, self.unary()))
+        while (op := _SUMS.get(k[self.i])) is not None:
+            self.i += 1
+            value = Expr(op, value.pos, (value, self.product()))
+        return value
+
     def literal_vector(self, i: int) -> Expr | None:
-        """`<n, -n, ...>` at i, every component a number or a negated number, read without
-        the descent (the Exprs that `atom` would make); None for any other vector."""
+        """`<a, -b, ...>` at i, every component a number, a name or an on/off word, or one
+        negated, read without the descent (the Exprs that `atom` would make); None for any
+        other vector."""
         k, v = self.k, self.v
         j = i + 1
         items = []
         while True:
-            if k[j] == "n":
-                items.append(Expr("number", self.pos(j), v[j]))
-                j += 1
-            elif k[j] == "-" and k[j + 1] == "n":
-                items.append(Expr("neg", self.pos(j), (Expr("number", self.pos(j + 1), v[j + 1]),)))
-                j += 2
+            t = j + 1 if k[j] == "-" else j
+            if k[t + 1] != "," and k[t + 1] != ">":
+                return None
+            if k[t] == "n":
+                e = Expr("number", self.pos(t), v[t])
+            elif k[t] == "w" and v[t] not in _STARTS_COLOR:
+                e = Expr("bool", self.pos(t), _BOOL[v[t]]) if v[t] in _BOOL else \
+                    Expr("ref", self.pos(t), v[t])
             else:
                 return None
+            items.append(e if t == j else Expr("neg", self.pos(j), (e,)))
+            j = t + 1
             if k[j] == ">":
                 break
-            if k[j] != ",":
-                return None
             j += 1
         if len(items) < 2:
             return None

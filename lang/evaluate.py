@@ -76,7 +76,7 @@ def evaluate(expr: Expr, lookup):
     # one. They skip the general walk below (which gives the same value, and every error).
     op = expr.op
     if op == "number" or op == "vector":
-        value = _literal(expr)
+        value = _literal(expr) if op == "number" else _plain_vector(expr, lookup)
         if value is not None:
             return value
     elif op == "color" and expr.value[1].op in ("number", "vector"):
@@ -130,6 +130,29 @@ def _literal(e: Expr):
         else:
             return None
     return Vector(tuple(v)) if math.isfinite(sum(v)) else None
+
+
+def _plain_vector(e: Expr, lookup):
+    """A vector of numbers and names of numbers, each maybe negated (`<0, R, -R>`): its
+    value, as the walk gives it; None for any other vector, or where a name is not a number
+    (the walk then says what is wrong, at the first thing wrong)."""
+    v = []
+    for k in e.value:
+        neg = k.op == "neg"
+        if neg:
+            k = k.value[0]
+        if k.op == "number":
+            x = float(k.value)
+            if not math.isfinite(x):
+                return None  # (the walk's error, before any name after it is looked up)
+        elif k.op == "ref":
+            x = BUILTINS[k.value] if k.value in BUILTINS else lookup(k.value, k.pos)
+            if not isinstance(x, float) or isinstance(x, bool):
+                return None
+        else:
+            return None
+        v.append(-x if neg else x)  # (-x is the walk's -1 * x, exactly)
+    return Vector(tuple(v))
 
 
 def _finite(pos: Pos, x: float) -> float:

@@ -57,6 +57,12 @@ def test_every_scene_in_the_repository_reads_the_same(path):
 # Where a word is a keyword in one place and a name in another, and where LALR's shift
 # decides: each line is read by both parsers and compared (valid or not).
 TRICKY = [
+    # vectors of names and words, and what follows a vector (read without the descent)
+    "let R = 1\nlet lift = y\nsphere { center <0, R, -R> radius R translate <1, 2, 3> + lift }",
+    "let a = <-x, on, -off>", "let a = <1, rgb, 2>", "let a = <a, color>", "let a = <1, -rgb 2>",
+    "let a = <1, 2, 3> + lift * 2 - <1, 1, 1>.x", "let a = <1, 2, 3>.x + 1 * <a, b>.y / c",
+    "let a = <a, b>.y * c + d", "let a = <a(1), b>", "let a = <a.x, b>", "let a = <1, 2> 3",
+    "let a = <pi, x, radius>", "let a = <1, 2, 3> . x", "let a = <--1, 2>", "let a = <-, 1>",
     "let radius = 1\nsphere { radius radius }",
     "let scale = 2\nsphere { radius scale scale scale }",
     "sphere { radius r (2) }",

@@ -51,18 +51,21 @@ def _outcome(text):
 
 
 def test_recursive_evaluation_gives_the_walk_s_values_and_first_errors(monkeypatch):
-    """Expressions are evaluated by recursion up to a depth, by an explicit walk past it:
-    both give the same values, and the same first error, on every scene in the repository
-    and on expressions with errors at several places."""
+    """Expressions are evaluated by recursion up to a depth, by an explicit walk past it,
+    and vectors of numbers and names without either: all give the same values, and the same
+    first error, on every scene in the repository and on expressions with errors at several
+    places."""
     from pathlib import Path
     from lang import evaluate
     root = Path(__file__).parent.parent
     texts = [p.read_text() for d in ("examples", "goldens") for p in (root / d).glob("*.scene")]
     texts += [f"let v = {e}\nsphere {{ center v radius 1 }}" for e in (
         "1 + foo * bar", "sqrt(-1) + undefined", "<1, 2> + <1, 2, 3>", "rgb 1 * (2 + nope)",
-        "min() + 1", "(1 / 0) + x", "<1, 2, 3>.w + 1", "pow(2, 2000) * 0", "2 * " * 60 + "1")]
+        "min() + 1", "(1 / 0) + x", "<1, 2, 3>.w + 1", "pow(2, 2000) * 0", "2 * " * 60 + "1",
+        "<1e999, nope>", "<x, nope>", "<nope, 1>", "<1, -pi, 2>", "<-x, 1>")]
     deep = [_outcome(t) for t in texts]
-    monkeypatch.setattr(evaluate, "RECURSION_DEPTH", -1)  # the walk alone
+    monkeypatch.setattr(evaluate, "RECURSION_DEPTH", -1)  # the walk alone,
+    monkeypatch.setattr(evaluate, "_plain_vector", lambda e, lookup: None)  # for vectors too
     assert [_outcome(t) for t in texts] == deep
     assert sum(isinstance(o, list) for o in deep) >= 8  # (the errors were errors)
 
