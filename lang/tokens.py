@@ -7,11 +7,11 @@ offset in the text.
 
 One regular expression (`_TOKEN`, the grammar's terminals in the order lark's lexer tries
 them) defines the split. Python's `re` costs about 0.45 microseconds a token, over a second
-for a file of 100,000 spheres, so an ASCII text is split with numpy instead (`_fast`): the
-characters are classed at once, and runs of word and number characters that are a word or
-a plain number are tokens as they stand. The rest (exponents, `v.x`, `1.2.3`) and the
-comments and strings go through the regular expression, piece by piece. Both give the same
-tokens (tests/test_lang_descent.py compares them).
+for a file of 100,000 spheres, so the text is split with numpy instead (`_fast`): the
+characters (one code point a slot) are classed at once, and runs of word and number
+characters that are a word or a plain number are tokens as they stand. The rest (exponents,
+`v.x`, `1.2.3`) and the comments and strings go through the regular expression, piece by
+piece. Both give the same tokens (tests/test_lang_tokens.py compares them).
 """
 
 from __future__ import annotations
@@ -121,11 +121,17 @@ def _piece_code(piece: str) -> int:
 
 def _fast(text: str):
     """tokens() with numpy, or None where the regular expression must decide (a text that
-    is not ASCII, or that holds a character no terminal matches)."""
-    if not text.isascii():
-        return None
-    chars = np.frombuffer(text.encode("ascii"), np.uint8)
-    cls = _CLASS[chars]
+    holds a character no terminal matches, outside its comments and strings: a character
+    past ASCII is one)."""
+    if text.isascii():
+        chars = np.frombuffer(text.encode("ascii"), np.uint8)
+        cls = _CLASS[chars]
+    else:  # one code point a slot (offsets are the text's), anything past ASCII _OTHER
+        try:
+            chars = np.frombuffer(text.encode("utf-32-le"), np.uint32)
+        except UnicodeEncodeError:  # a lone surrogate (not from a file: those are UTF-8)
+            return None
+        cls = np.where(chars < 128, _CLASS[np.minimum(chars, 127)], _OTHER).astype(np.uint8)
     n = len(cls)
     extra_s, extra_e, extra_c = [], [], []  # tokens found piece by piece
     if "/" in text or '"' in text:

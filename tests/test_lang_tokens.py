@@ -39,7 +39,10 @@ EDGES = ["", " ", "\n\n", "1e-5", "1E+7.5", "1e-05abc", "5eabc", "5e3abc", "9e9e
          '"a//b" / 2', '"" ""', "/*unterminated", "a/b", "a / * b", "3 /* */ 4 // z",
          "x\"y\"", "rgb<1,2,3>.x*2", "sphere{center<0,0,0>radius 1}",
          "union { union { (((1))) } }", "<<<", "}}} {"]
-GIVES_UP = ['a "b', '"', "a\vb", "x # y", "caf\u00e9", "\u00e9 // not ascii", "a\0b", "@"]
+EDGES += ["// caf\u00e9 \u00a9 2026\nsphere { center 0 radius 1 }", '/* \u00e9 */ "\u00e9\u4e2d" 1',
+          "include \"mod\u00e8le.scene\" // \U0001F600\n<1, 2e-3>"]
+GIVES_UP = ['a "b', '"', "a\vb", "x # y", "caf\u00e9", "\u00e9 // not ascii", "a\0b", "@",
+            "a\u00a0b", "1 \ud800 2"]
 
 
 @pytest.mark.parametrize("text", EDGES)
