@@ -17,13 +17,9 @@ it one (the keywords the parser state accepts there), and a value followed by `-
 
 from __future__ import annotations
 
-from array import array
-
-import numpy as np
-
 from lang.ir import Pos
 from lang.syntax import Block, Expr, Param, Stmt
-from lang.tokens import tokens
+from lang.tokens import positions, tokens
 
 
 class Fallback(Exception):
@@ -116,17 +112,7 @@ class _Parser:
             raise Fallback  # a character the language does not have
         if depth > max_nesting:
             raise Fallback  # too deep: lark's error
-        # Each token's line and column (from 1), at once: 32-bit arrays, not lists, whose
-        # int objects would cost 28 bytes a token more.
-        at = np.frombuffer(starts, np.int64)
-        at = np.append(at, len(text))  # (where "$END" is)
-        line_end = np.flatnonzero(np.frombuffer(text.encode("utf-32-le"), np.uint32) == 10) \
-            if not text.isascii() else np.flatnonzero(np.frombuffer(text.encode("ascii"),
-                                                                     np.uint8) == 10)
-        line = np.searchsorted(line_end, at, side="left")  # newlines before each token
-        col = at - np.concatenate(([-1], line_end))[line]
-        self.lines = array("i", (line + 1).astype(np.int32).tobytes())
-        self.cols = array("i", col.astype(np.int32).tobytes())
+        self.lines, self.cols = positions(text, starts)  # (the last: "$END"'s)
         kinds.append("$END")
         values.append("")
         self.k, self.v = kinds, values

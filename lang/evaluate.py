@@ -76,11 +76,11 @@ def evaluate(expr: Expr, lookup):
     # one. They skip the general walk below (which gives the same value, and every error).
     op = expr.op
     if op == "number" or op == "vector":
-        value = _literal(expr) if op == "number" else _plain_vector(expr, lookup)
+        value = _plain(expr, lookup)
         if value is not None:
             return value
     elif op == "color" and expr.value[1].op in ("number", "vector"):
-        value = _literal(expr.value[1])
+        value = _plain(expr.value[1], lookup)
         if value is not None:
             return _color(expr.pos, expr.value[0], value)
     try:
@@ -116,26 +116,13 @@ def _evaluate_nested(e: Expr, lookup, depth: int):
     return _apply(e, [_evaluate_nested(k, lookup, depth + 1) for k in _children(e)], lookup)
 
 
-def _literal(e: Expr):
-    """The value of a number or of a vector of numbers, or None (not one, or not finite)."""
+def _plain(e: Expr, lookup):
+    """A finite number, or a vector of them and of names of numbers, each maybe negated
+    (`<0, R, -R>`): its value, as the walk gives it; None for anything else, or where a
+    name is not a number (the walk then says what is wrong, at the first thing wrong)."""
     if e.op == "number":
         x = float(e.value)
         return x if math.isfinite(x) else None
-    v = []
-    for k in e.value:
-        if k.op == "number":
-            v.append(float(k.value))
-        elif k.op == "neg" and k.value[0].op == "number":  # -x is -1 * x, exactly
-            v.append(-float(k.value[0].value))
-        else:
-            return None
-    return Vector(tuple(v)) if math.isfinite(sum(v)) else None
-
-
-def _plain_vector(e: Expr, lookup):
-    """A vector of numbers and names of numbers, each maybe negated (`<0, R, -R>`): its
-    value, as the walk gives it; None for any other vector, or where a name is not a number
-    (the walk then says what is wrong, at the first thing wrong)."""
     v = []
     for k in e.value:
         neg = k.op == "neg"

@@ -112,6 +112,30 @@ _PIECE_TOKENS = 1 << 16  # tokens made into lists at a time
 _SPAN = re.compile(r'//[^\n]*|/\*[\s\S]*?\*/|"[^"\n]*"')
 
 
+def _code_points(text: str) -> np.ndarray | None:
+    """The text's code points, one a slot, so that offsets are the text's (uint8 where it is
+    ASCII); None for a lone surrogate (not from a file: those are UTF-8)."""
+    if text.isascii():
+        return np.frombuffer(text.encode("ascii"), np.uint8)
+    try:
+        return np.frombuffer(text.encode("utf-32-le"), np.uint32)
+    except UnicodeEncodeError:
+        return None
+
+
+def positions(text: str, starts: array) -> tuple[array, array]:
+    """The line and column (from 1) of each offset in `starts` and of the end of the text,
+    at once: 32-bit arrays, not lists, whose int objects would cost 28 bytes a token more."""
+    chars = _code_points(text)
+    line_end = np.flatnonzero(chars == 10) if chars is not None else \
+        np.array([k for k, c in enumerate(text) if c == "\n"], np.int64)
+    at = np.append(np.frombuffer(starts, np.int64), len(text))
+    line = np.searchsorted(line_end, at, side="left")  # newlines before each offset
+    col = at - np.concatenate(([-1], line_end))[line]
+    return (array("i", (line + 1).astype(np.int32).tobytes()),
+            array("i", col.astype(np.int32).tobytes()))
+
+
 def _piece_code(piece: str) -> int:
     """The token code of one of _PIECE's matches."""
     if piece[0] in "0123456789" or (piece[0] == "." and len(piece) > 1):
@@ -123,15 +147,12 @@ def _fast(text: str):
     """tokens() with numpy, or None where the regular expression must decide (a text that
     holds a character no terminal matches, outside its comments and strings: a character
     past ASCII is one)."""
-    if text.isascii():
-        chars = np.frombuffer(text.encode("ascii"), np.uint8)
-        cls = _CLASS[chars]
-    else:  # one code point a slot (offsets are the text's), anything past ASCII _OTHER
-        try:
-            chars = np.frombuffer(text.encode("utf-32-le"), np.uint32)
-        except UnicodeEncodeError:  # a lone surrogate (not from a file: those are UTF-8)
-            return None
-        cls = np.where(chars < 128, _CLASS[np.minimum(chars, 127)], _OTHER).astype(np.uint8)
+    chars = _code_points(text)
+    if chars is None:
+        return None
+    # (anything past ASCII is _OTHER)
+    cls = _CLASS[chars] if chars.dtype == np.uint8 else \
+        np.where(chars < 128, _CLASS[np.minimum(chars, 127)], _OTHER).astype(np.uint8)
     n = len(cls)
     extra_s, extra_e, extra_c = [], [], []  # tokens found piece by piece
     if "/" in text or '"' in text:

@@ -168,19 +168,15 @@ _CORNER_SIDE = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)])  # 
 _CORNER_AXIS = np.array([[0, 1, 2]] * 8)
 
 
-def _box_corners(lo, hi):
-    """The 8 corners, x slowest (picked from lo and hi at once: a list of lists cost 10
-    microseconds more)."""
-    return np.array([lo, hi], float)[_CORNER_SIDE, _CORNER_AXIS]
-
-
 def _world_bounds(m, lo, hi):
-    pts = _box_corners(lo, hi) @ m[:3, :3].T + m[:3, 3]
-    return pts.min(axis=0), pts.max(axis=0)
+    """The world bounds of box (lo, hi) under the 4x4 matrix m."""
+    lo, hi = _world_bounds_of(m[None], np.asarray(lo, float)[None], np.asarray(hi, float)[None])
+    return lo[0], hi[0]
 
 
 def _world_bounds_of(m, lo, hi):
-    """_world_bounds of a stack: matrices (n, 4, 4), bounds (n, 3) each."""
+    """_world_bounds of a stack: matrices (n, 4, 4), bounds (n, 3) each. The 8 corners of a
+    box are picked from its lo and hi at once, x slowest."""
     corners = np.stack([lo, hi], axis=1)[:, _CORNER_SIDE, _CORNER_AXIS]
     pts = corners @ np.transpose(m[:, :3, :3], (0, 2, 1)) + m[:, None, :3, 3]
     return pts.min(axis=1), pts.max(axis=1)
@@ -473,7 +469,7 @@ class _Packer:
         error, found by its determinant first, as before."""
         if self.framed:
             full = np.stack([f for _, f, _ in self.framed])
-            moved = np.flatnonzero(~(full == EYE4).all(axis=(1, 2)))  # (most objects: none)
+            moved = np.flatnonzero(~(full == EYE4).all(axis=(1, 2)))  # (`rotate 0` is none)
             full = full[moved]
             singular = np.flatnonzero(np.linalg.det(full[:, :3, :3]) == 0.0)
             if singular.size:

@@ -65,7 +65,7 @@ def test_recursive_evaluation_gives_the_walk_s_values_and_first_errors(monkeypat
         "<1e999, nope>", "<x, nope>", "<nope, 1>", "<1, -pi, 2>", "<-x, 1>")]
     deep = [_outcome(t) for t in texts]
     monkeypatch.setattr(evaluate, "RECURSION_DEPTH", -1)  # the walk alone,
-    monkeypatch.setattr(evaluate, "_plain_vector", lambda e, lookup: None)  # for vectors too
+    monkeypatch.setattr(evaluate, "_plain", lambda e, lookup: None)  # for plain values too
     assert [_outcome(t) for t in texts] == deep
     assert sum(isinstance(o, list) for o in deep) >= 8  # (the errors were errors)
 
