@@ -116,11 +116,12 @@ class StreamStopped(Exception):
     """stream_syntax met what only lark can report: parse the whole text with parse_syntax."""
 
 
-def stream_syntax(text: str, filename: str):
+def stream_syntax(text: str, filename: str, shortcut=None):
     """The statements of a text without errors, one at a time as the fast path reads them;
-    StreamStopped where it cannot go on (a syntax error, or a text only lark reads)."""
+    StreamStopped where it cannot go on (a syntax error, or a text only lark reads).
+    `shortcut`: see lang.descent.statements."""
     try:
-        yield from descent.statements(text, filename, MAX_NESTING)
+        yield from descent.statements(text, filename, MAX_NESTING, shortcut)
     except descent.Fallback:
         raise StreamStopped from None
 

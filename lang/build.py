@@ -9,12 +9,13 @@ import gc
 import math
 import os
 import stat
-import sys
 from pathlib import Path
 
 from lang import defaults, meshfile
 from lang._parser import MAX_NESTING, StreamStopped, parse_syntax, stream_syntax
 from lang.colors import COLORS
+from lang.geometry import DEGENERATE_REL, collinear, flat_axis, zero_axis
+from lang.geometry import cross as _cross, length as _length, normalize as _normalize, sub as _sub
 from lang.errors import Diagnostic, FilePos, SceneError, clip, quote
 from lang.evaluate import (BUILTINS, EvalError, Poisoned, Vector, as_color, color_problem,
                            evaluate, type_name)
@@ -23,13 +24,11 @@ from lang.ir import (Antialias, Box, Camera, Checker, Color, Cone, Csg, Cylinder
                      Object, Plane, Pos, Reflection, Rotate, Scale, Scene, Settings,
                      SmoothTriangle, Solid, Sphere, Torus, Translate, Triangle)
 from lang.ir import PRISM_SAME_POINT, Prism
+from lang.literal import literal_object
 from lang.orient import face_camera
 from lang.syntax import Block, Expr, Param, Stmt
 from lang.transform import LOG_MAX_SCALE, LOG_MIN_SCALE, describe_factor, log_add, log_bounds
 
-# Geometry is degenerate when a length falls below this fraction of the sizes involved:
-# a relative test, so a scene in millimetres and one in kilometres are judged alike.
-DEGENERATE_REL = 1e-12
 
 SHAPE_KINDS = ("sphere", "plane", "box", "cylinder", "cone", "disc", "torus", "triangle",
                "smooth_triangle", "mesh", "prism")
@@ -327,7 +326,8 @@ class _Builder:
         here = None if filename.startswith("<") else Path(filename).resolve()
         if self.stream:
             self.sources[filename] = text
-            statements = self.main = stream_syntax(text, filename)
+            # (objects of literal values are read from the tokens into the IR at once)
+            statements = self.main = stream_syntax(text, filename, self.literal)
         else:
             statements = self.parse(text, filename)
             if statements is None:
@@ -363,7 +363,19 @@ class _Builder:
                 self.add(d)
             return None
 
+    def literal(self, kinds, values, i, pos):
+        """The stream's shortcut: the literal object at token i, read by lang.literal."""
+        return literal_object(kinds, values, i, pos, self.named_material)
+
+    def named_material(self, name: str) -> Material | None:
+        b = self.env.get(name)
+        return b.value if b is not None and b.kind == "material" else None
+
     def statement(self, stmt, filename: str) -> None:
+        if type(stmt) is Object:  # a literal object, already read (lang.literal)
+            self.check_extent(stmt)
+            self.place(stmt)
+            return
         if isinstance(stmt, Stmt):
             if stmt.kind == "let":
                 name, expr = stmt.value
@@ -415,19 +427,22 @@ class _Builder:
         elif stmt.kind == "light":
             self.lights.append(self.build_light(stmt))
         else:
-            obj = self.object(stmt)
-            shared = isinstance(obj.shape, (Csg, Mesh))  # (a plain primitive counts 1, fast)
-            total = self.primitives + (self.placed_cost(obj.shape, self.counted_meshes)
-                                       if shared else self.extent(obj.shape).prims)
-            if total > MAX_EXPANDED_PRIMITIVES:
-                self.error(stmt.pos, f"too many primitives: this brings the scene to {total:,} "
-                           "once every 'use' is expanded, more than the limit of "
-                           f"{MAX_EXPANDED_PRIMITIVES:,}")
-                raise _Stop
-            self.primitives = total
-            if shared:
-                self.counted_meshes.update(self.top_cost(obj.shape)[1])
-            self.objects.append(obj)
+            self.place(self.object(stmt))
+
+    def place(self, obj: Object) -> None:
+        """Add a top-level object, within MAX_EXPANDED_PRIMITIVES."""
+        shared = isinstance(obj.shape, (Csg, Mesh))  # (a plain primitive counts 1, fast)
+        total = self.primitives + (self.placed_cost(obj.shape, self.counted_meshes)
+                                   if shared else self.extent(obj.shape).prims)
+        if total > MAX_EXPANDED_PRIMITIVES:
+            self.error(obj.pos, f"too many primitives: this brings the scene to {total:,} "
+                       "once every 'use' is expanded, more than the limit of "
+                       f"{MAX_EXPANDED_PRIMITIVES:,}")
+            raise _Stop
+        self.primitives = total
+        if shared:
+            self.counted_meshes.update(self.top_cost(obj.shape)[1])
+        self.objects.append(obj)
 
     def include(self, stmt: Stmt, frame: _Frame, frames: list[_Frame]) -> _Frame | None:
         """The frame that runs the included file, or None when it has syntax errors. Each
@@ -954,9 +969,13 @@ class _Builder:
         obj = Object(shape, material, tuple(transforms), inverse, no_shadow, name, pos=block.pos)
         if isinstance(shape, Csg) and kind != "use":
             self.check_children(block, shape)
-        if transforms or self.extent(shape) is not _ONE:  # (a bare primitive is within limits)
-            self.object_extent(obj, check=True)
+        self.check_extent(obj)
         return obj
+
+    def check_extent(self, obj: Object) -> None:
+        """Refuse an object whose transforms scale or move it beyond the limits."""
+        if obj.transforms or self.extent(obj.shape) is not _ONE:  # (a bare primitive is within)
+            self.object_extent(obj, check=True)
 
     # ------------------------------------------------------------------ expanded size
     def extent(self, shape) -> _Extent:
@@ -1112,16 +1131,15 @@ class _Builder:
         ps = self.params(b, ("corner1", "corner2"))
         self.require(b, ps, ("corner1", "corner2"))
         c1, c2 = self.vec3(ps["corner1"]), self.vec3(ps["corner2"])
-        for axis, (u, v) in zip("xyz", zip(c1, c2)):
-            if abs(u - v) <= DEGENERATE_REL * max(abs(u), abs(v), 1e-300):
-                self.fail(ps["corner2"].pos, f"box has zero size along {axis}")
+        axis = flat_axis(c1, c2)
+        if axis is not None:
+            self.fail(ps["corner2"].pos, f"box has zero size along {axis}")
         lo = tuple(min(u, v) for u, v in zip(c1, c2))
         hi = tuple(max(u, v) for u, v in zip(c1, c2))
         return Box(lo, hi, pos=b.pos)
 
     def _axis(self, b: Block, ps, base: tuple, cap: tuple) -> None:
-        scale = max(_length(base), _length(cap), 1e-300)
-        if _length(_sub(cap, base)) <= DEGENERATE_REL * scale:
+        if zero_axis(base, cap):
             self.fail(ps["cap"].pos, f"{b.kind} axis has zero length: 'base' equals 'cap'")
 
     def shape_cylinder(self, b: Block) -> Cylinder:
@@ -1161,9 +1179,7 @@ class _Builder:
 
     def _corners(self, p: Param):
         pts = tuple(self.vec3(p, i) for i in range(3))
-        a, bb, c = pts
-        scale = max(_length(_sub(bb, a)), _length(_sub(c, a)), 1e-300)
-        if _length(_cross(_sub(bb, a), _sub(c, a))) <= DEGENERATE_REL * scale * scale:
+        if collinear(*pts):
             self.fail(p.pos, "degenerate triangle: its corners are collinear")
         return pts
 
@@ -1211,9 +1227,7 @@ class _Builder:
             for k in idx:
                 if not 0 <= k < len(verts):
                     self.fail(e.pos, f"face index {k} is out of range: the mesh has {len(verts)} vertices")
-            a, bb, c = (verts[k] for k in idx)
-            scale = max(_length(_sub(bb, a)), _length(_sub(c, a)), 1e-300)
-            if _length(_cross(_sub(bb, a), _sub(c, a))) <= DEGENERATE_REL * scale * scale:
+            if collinear(*(verts[k] for k in idx)):
                 self.fail(e.pos, f"mesh face {i} is degenerate: its corners are collinear")
             faces.append(idx)
         if not faces:
@@ -1307,29 +1321,7 @@ def _num(x: float) -> str:
     return f"{x:g}"
 
 
-def _sub(a, b):
-    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
-
-
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-def _length(a) -> float:
-    return math.hypot(a[0], a[1], a[2])
-
-
 def _log(x: float) -> float:
     return math.log(x) if x > 0.0 else -math.inf
 
 
-# A vector this close to unit length is kept as it is, so that normalising is idempotent and
-# the canonical printer's output parses back to the very same floats.
-UNIT_TOLERANCE = 4 * sys.float_info.epsilon
-
-
-def _normalize(a):
-    n = _length(a)
-    if abs(n - 1.0) <= UNIT_TOLERANCE:
-        return a
-    return (a[0] / n, a[1] / n, a[2] / n)

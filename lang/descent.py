@@ -94,12 +94,24 @@ def parse(text: str, filename: str, max_nesting: int) -> list:
     return list(statements(text, filename, max_nesting))
 
 
-def statements(text: str, filename: str, max_nesting: int):
+def statements(text: str, filename: str, max_nesting: int, shortcut=None):
     """The statements of `text` one at a time, as they are read (so that a large file's
-    syntax tree need not exist all at once); Fallback where reading stops."""
+    syntax tree need not exist all at once); Fallback where reading stops.
+
+    `shortcut(kinds, values, i, pos)`, when given, is asked first at each statement: it may
+    read the statement at token i itself (the builder's literal objects, lang/literal.py),
+    returning (what it read, the index after it), which is yielded in the statement's place;
+    or None, and the statement is read here."""
     try:
         parser = _Parser(text, filename, max_nesting)
-        while parser.k[parser.i] != "$END":
+        k = parser.k
+        while k[parser.i] != "$END":
+            if shortcut is not None:
+                got = shortcut(k, parser.v, parser.i, parser.pos)
+                if got is not None:
+                    item, parser.i = got
+                    yield item
+                    continue
             yield parser.statement()
     except (RecursionError, IndexError):  # far too deep, or past the end: lark decides
         raise Fallback from None

@@ -389,8 +389,8 @@ def test_a_file_included_many_times_is_parsed_once(tmp_path, monkeypatch):
     calls = []
     for parse in ("parse_syntax", "stream_syntax"):  # (the main file streams)
         real = getattr(lang.build, parse)
-        monkeypatch.setattr(lang.build, parse, lambda text, name, real=real:
-                            calls.append(name) or real(text, name))
+        monkeypatch.setattr(lang.build, parse, lambda text, name, *rest, real=real:
+                            calls.append(name) or real(text, name, *rest))
     scene = lang.parse_file(_diamond(tmp_path / "d", 8, SPHERE))
     assert len(scene.objects) == 2 ** 8  # including a file again still places its objects
     assert len(calls) == 9 and len(set(calls)) == 9

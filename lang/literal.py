@@ -1,0 +1,423 @@
+"""Literal objects read from the tokens straight into the IR: the builder's fast path for the
+lines an exporter writes, such as
+
+    sphere { center <1.5, 0, -2> radius 0.25 material { pigment rgb <0.8, 0.2, 0.1> } }
+
+The general path reads such a line into about sixteen syntax nodes with a position each
+(lang/descent.py), and the builder then evaluates and checks them one by one
+(lang/build.py): about 50 microseconds an object, most of a 100,000-sphere file's parse. Here
+one pass over the tokens reads it into the Object the general path would build, with the same
+values and the same positions, in about a fifth of that.
+
+It reads a subset of the language: a sphere, box, cylinder, cone, torus or triangle at the top
+level whose values are numbers (each maybe negated) and vectors of them, with `translate`,
+`rotate` and `scale`, `inverse` and `no_shadow`, `material NAME`, `material { ... }`, and
+`pigment` and `finish` of literal colours and numbers. It never reports an error: at anything
+else, and at any value the general path would refuse (a zero radius, a flat box, a repeated
+parameter, a colour filter above 1, an unknown material), it declines before it has consumed
+a token, and the general path reads the statement and says what is wrong. Tests read
+generated objects, right and wrong, both ways and compare the two (tests/test_lang_literal.py).
+"""
+
+from __future__ import annotations
+
+import math
+
+from lang import defaults
+from lang.descent import _BOOL, _CONTINUES
+from lang.geometry import collinear, flat_axis, zero_axis
+from lang.ir import (Box, Color, Cone, Cylinder, Finish, Material, Object, Reflection, Rotate,
+                     Scale, Solid, Sphere, Torus, Translate, Triangle)
+
+_isfinite = math.isfinite
+_COLOR_ARITY = {"rgb": 3, "rgbf": 4, "rgbt": 4, "rgbft": 5}
+_THREE = ["<", "n", ",", "n", ",", "n", ">"]  # the kinds of `<1, 2, 3>`
+
+
+# ---------------------------------------------------------------------------------- values
+# Each reader takes the token kinds k, values v and an index i; it returns (value, index
+# after it), or None where the value is not a literal it reads. A value must end there: a
+# token that would continue it (`+ lift`, `* 2`, `.x`) leaves it to the general path.
+
+def number(k, v, i):
+    """A number or a negated number: the float the general path's evaluation gives."""
+    if k[i] == "n":
+        x = float(v[i])
+        j = i + 1
+    elif k[i] == "-" and k[i + 1] == "n":
+        x = -float(v[i + 1])  # (the general path's -1 * x, exactly)
+        j = i + 2
+    else:
+        return None
+    if k[j] in _CONTINUES or not _isfinite(x):
+        return None
+    return x, j
+
+
+def vector(k, v, i):
+    """`<a, b, ...>` of two or more numbers, each maybe negated: a tuple of floats."""
+    if k[i:i + 7] == _THREE and k[i + 7] not in _CONTINUES:  # (the common case, at once)
+        x, y, z = float(v[i + 1]), float(v[i + 3]), float(v[i + 5])
+        if _isfinite(x) and _isfinite(y) and _isfinite(z):
+            return (x, y, z), i + 7
+        return None
+    if k[i] != "<":
+        return None
+    out = []
+    j = i + 1
+    while True:
+        if k[j] == "n":
+            x = float(v[j])
+            j += 1
+        elif k[j] == "-" and k[j + 1] == "n":
+            x = -float(v[j + 1])
+            j += 2
+        else:
+            return None
+        if not _isfinite(x):
+            return None
+        out.append(x)
+        t = k[j]
+        j += 1
+        if t == ">":
+            break
+        if t != ",":
+            return None
+    if len(out) < 2 or k[j] in _CONTINUES:
+        return None
+    return tuple(out), j
+
+
+def vec3(k, v, i):
+    """A 3-vector, or a number promoted to <n, n, n> as POV-Ray does."""
+    got = vector(k, v, i) if k[i] == "<" else number(k, v, i)
+    if got is None:
+        return None
+    x, j = got
+    if type(x) is float:
+        return (x, x, x), j
+    return (x, j) if len(x) == 3 else None
+
+
+def positive(k, v, i):
+    got = number(k, v, i)
+    return got if got is not None and got[0] > 0.0 else None
+
+
+def nonnegative(k, v, i):
+    got = number(k, v, i)
+    return got if got is not None and got[0] >= 0.0 else None
+
+
+def flag(k, v, i):
+    """What follows a flag word (`open`, `no_shadow`): nothing (on), or on/off."""
+    if k[i] == "w" and v[i] in _BOOL:
+        return _BOOL[v[i]], i + 1
+    return True, i
+
+
+def color(k, v, i):
+    """A colour as a pigment or `color` takes it: `rgb`/`rgbf`/`rgbt`/`rgbft` of a number
+    or a vector, or a bare number (grey) or 3- or 5-vector; filter and transmit in [0, 1]."""
+    if k[i] == "w":
+        arity = _COLOR_ARITY.get(v[i])
+        if arity is None:
+            return None
+        got = vector(k, v, i + 1) if k[i + 1] == "<" else number(k, v, i + 1)
+        if got is None:
+            return None
+        x, j = got
+        if type(x) is float:
+            comps = (x,) * arity
+        elif len(x) == arity:
+            comps = x
+        else:
+            return None
+        keyword = v[i]
+        c = Color(comps[0], comps[1], comps[2],
+                  comps[3] if keyword in ("rgbf", "rgbft") else 0.0,
+                  comps[-1] if keyword in ("rgbt", "rgbft") else 0.0)
+    else:
+        got = vector(k, v, i) if k[i] == "<" else number(k, v, i)
+        if got is None:
+            return None
+        x, j = got
+        if type(x) is float:
+            c = Color(x, x, x)
+        elif len(x) == 3 or len(x) == 5:
+            c = Color(*x)
+        else:
+            return None
+    if not (0.0 <= c.filter <= 1.0 and 0.0 <= c.transmit <= 1.0):
+        return None
+    return c, j
+
+
+def rgb(k, v, i):
+    """A colour that must be plain rgb and not negative (a finish's ambient, emission and
+    reflection): its (r, g, b)."""
+    got = color(k, v, i)
+    if got is None:
+        return None
+    c, j = got
+    if c.filter != 0.0 or c.transmit != 0.0 or min(c.r, c.g, c.b) < 0.0:
+        return None
+    return (c.r, c.g, c.b), j
+
+
+# ---------------------------------------------------------------------------------- shapes
+# Per kind: its parameters' readers, and the shape from their values (None when one is
+# missing, or the shape is degenerate: the general path says which).
+
+def _sphere(ps, pos):
+    if len(ps) != 2:
+        return None
+    return Sphere(ps["center"], ps["radius"], pos=pos)
+
+
+def _box(ps, pos):
+    if len(ps) != 2:
+        return None
+    c1, c2 = ps["corner1"], ps["corner2"]
+    if flat_axis(c1, c2) is not None:
+        return None
+    return Box((min(c1[0], c2[0]), min(c1[1], c2[1]), min(c1[2], c2[2])),
+               (max(c1[0], c2[0]), max(c1[1], c2[1]), max(c1[2], c2[2])), pos=pos)
+
+
+def _cylinder(ps, pos):
+    base, cap, r = ps.get("base"), ps.get("cap"), ps.get("radius")
+    if base is None or cap is None or r is None or zero_axis(base, cap):
+        return None
+    return Cylinder(base, cap, r, ps.get("open", False), pos=pos)
+
+
+def _cone(ps, pos):
+    base, cap = ps.get("base"), ps.get("cap")
+    r1, r2 = ps.get("base_radius"), ps.get("cap_radius")
+    if base is None or cap is None or r1 is None or r2 is None or zero_axis(base, cap) \
+            or (r1 == 0.0 and r2 == 0.0):
+        return None
+    return Cone(base, r1, cap, r2, ps.get("open", False), pos=pos)
+
+
+def _torus(ps, pos):
+    if len(ps) != 2:
+        return None
+    return Torus(ps["major"], ps["minor"], pos=pos)
+
+
+def corners(k, v, i):
+    """`a, b, c`: three 3-vectors (a triangle's corners)."""
+    out = []
+    for n in range(3):
+        if n:
+            if k[i] != ",":
+                return None
+            i += 1
+        got = vec3(k, v, i)
+        if got is None:
+            return None
+        out.append(got[0])
+        i = got[1]
+    return tuple(out), i
+
+
+def _triangle(ps, pos):
+    if len(ps) != 1 or collinear(*ps["corners"]):
+        return None
+    return Triangle(*ps["corners"], pos=pos)
+
+
+SHAPES = {
+    "sphere": ({"center": vec3, "radius": positive}, _sphere),
+    "box": ({"corner1": vec3, "corner2": vec3}, _box),
+    "cylinder": ({"base": vec3, "cap": vec3, "radius": positive, "open": flag}, _cylinder),
+    "cone": ({"base": vec3, "base_radius": nonnegative, "cap": vec3,
+              "cap_radius": nonnegative, "open": flag}, _cone),
+    "torus": ({"major": positive, "minor": positive}, _torus),
+    "triangle": ({"corners": corners}, _triangle),
+}
+
+
+def _nonzero_vec3(k, v, i):
+    got = vec3(k, v, i)
+    return got if got is not None and 0.0 not in got[0] else None
+
+
+_TRANSFORMS = {"translate": (vec3, Translate), "rotate": (vec3, Rotate),
+               "scale": (_nonzero_vec3, Scale)}  # ('matrix' and its checks: the general path)
+
+_FINISH = {"ambient": rgb, "emission": rgb, "diffuse": nonnegative, "brilliance": positive,
+           "phong": nonnegative, "phong_size": positive, "specular": nonnegative,
+           "roughness": positive, "reflection": rgb, "conserve_energy": flag}
+
+
+# ---------------------------------------------------------------------------------- blocks
+def _pigment(k, v, i, pos):
+    """After `pigment`: (Solid, index after it), or None."""
+    if k[i] == "{":  # POV-Ray's braces, where `color` may lead the colour
+        j = i + 1
+        if k[j] == "w" and (v[j] == "color" or v[j] == "colour"):
+            got = color(k, v, j + 1)
+        else:
+            got = color(k, v, j)
+        if got is None or k[got[1]] != "}":
+            return None
+        return Solid(got[0], pos=pos(j)), got[1] + 1
+    got = color(k, v, i)
+    if got is None:
+        return None
+    return Solid(got[0], pos=pos(i)), got[1]
+
+
+def _finish(k, v, i, pos):
+    """After `finish`: ((the finish's values by name, their `reflection`'s position), index
+    after it), or None."""
+    if k[i] != "{":
+        return None
+    values = {}
+    i += 1
+    while k[i] != "}":
+        if k[i] != "w":
+            return None
+        name = v[i]
+        read = _FINISH.get(name)
+        if read is None or name in values or (name == "reflection" and k[i + 1] == "{"):
+            return None
+        got = read(k, v, i + 1)
+        if got is None:
+            return None
+        values[name] = got[0] if name != "reflection" else \
+            Reflection(got[0], got[0], 1.0, False, pos=pos(i))
+        i = got[1]
+    return values, i + 1
+
+
+def _material(k, v, i, pos, named):
+    """After `material`: (Material, index after it), or None."""
+    if k[i] == "w":  # a named one, unchanged (a name with braces after it: the general path)
+        m = named(v[i])
+        if m is None or k[i + 1] == "{":
+            return None
+        return m, i + 1
+    if k[i] != "{":
+        return None
+    i += 1
+    pigment = finish = None
+    first = None
+    while k[i] != "}":
+        at = i
+        w = v[i] if k[i] == "w" else None
+        if w == "pigment" and pigment is None:
+            got = _pigment(k, v, i + 1, pos)
+        elif w == "finish" and finish is None:
+            got = _finish(k, v, i + 1, pos)
+        else:
+            return None
+        if got is None:
+            return None
+        if w == "pigment":
+            pigment = got[0]
+        else:
+            finish = (got[0], at)
+        i = got[1]
+        if first is None:
+            first = at
+    if first is None:
+        return defaults.MATERIAL, i + 1
+    return _changed(defaults.MATERIAL, pigment, finish, pos(first), pos), i + 1
+
+
+def _changed(base: Material, pigment, finish, at, pos) -> Material:
+    """`base` with a new pigment and finish values (either may be None), at `at`."""
+    f = base.finish
+    if finish is not None:
+        values, where = finish
+        f = Finish(**{name: values.get(name, getattr(f, name)) for name in _FINISH_FIELDS},
+                   pos=pos(where))
+    return Material(pigment if pigment is not None else base.pigment, f, base.interior,
+                    None, pos=at)
+
+
+_FINISH_FIELDS = ("ambient", "emission", "diffuse", "brilliance", "phong", "phong_size",
+                  "specular", "roughness", "metallic", "reflection", "conserve_energy")
+
+
+# ---------------------------------------------------------------------------------- objects
+def literal_object(k, v, at, pos, named):
+    """The Object of the statement at token `at` and the index after it, when the statement
+    is a literal object this module reads; None otherwise. `pos(i)` is token i's position,
+    `named(name)` the material of that name or None."""
+    if k[at] != "w" or k[at + 1] != "{":
+        return None
+    spec = SHAPES.get(v[at])
+    if spec is None:
+        return None
+    readers, make = spec
+    ps = {}
+    transforms = []
+    inverse = no_shadow = None
+    material = None
+    pigment = finish = None
+    first_override = None
+    i = at + 2
+    while k[i] != "}":
+        if k[i] != "w":
+            return None
+        w = v[i]
+        read = readers.get(w)
+        if read is not None:
+            if w in ps:
+                return None
+            got = read(k, v, i + 1)
+            if got is None:
+                return None
+            ps[w], i = got
+            continue
+        t = _TRANSFORMS.get(w)
+        if t is not None:
+            got = t[0](k, v, i + 1)
+            if got is None:
+                return None
+            transforms.append(t[1](got[0], pos=pos(i)))
+            i = got[1]
+        elif w == "material":
+            if material is not None:
+                return None
+            got = _material(k, v, i + 1, pos, named)
+            if got is None:
+                return None
+            material, i = got
+        elif w == "pigment" or w == "finish":
+            if (pigment if w == "pigment" else finish) is not None:
+                return None
+            got = (_pigment if w == "pigment" else _finish)(k, v, i + 1, pos)
+            if got is None:
+                return None
+            if first_override is None:
+                first_override = i
+            if w == "pigment":
+                pigment = got[0]
+            else:
+                finish = (got[0], i)
+            i = got[1]
+        elif w == "inverse" or w == "no_shadow":
+            if (inverse if w == "inverse" else no_shadow) is not None:
+                return None
+            value, i = flag(k, v, i + 1)
+            if w == "inverse":
+                inverse = value
+            else:
+                no_shadow = value
+        else:
+            return None
+    here = pos(at)
+    shape = make(ps, here)
+    if shape is None:
+        return None
+    if first_override is not None:
+        material = _changed(material or defaults.MATERIAL, pigment, finish,
+                            pos(first_override), pos)
+    return Object(shape, material, tuple(transforms), bool(inverse), bool(no_shadow), None,
+                  pos=here), i + 1

@@ -1,0 +1,203 @@
+"""The builder's fast path for literal objects (lang/literal.py) builds exactly what the
+general path builds: on every text, the same scene (every value, every position) or the same
+errors. Each text is built twice, once as the builder does and once with the fast path
+turned off, and the two are compared."""
+
+import dataclasses
+import random
+from pathlib import Path
+
+import pytest
+
+from lang import build, literal
+from lang.build import build_scene
+from lang.errors import SceneError
+
+ROOT = Path(__file__).parent.parent
+SCENES = sorted(p for d in ("examples", "goldens", "tests", "docs")
+                for p in (ROOT / d).rglob("*.scene"))
+
+
+def dump(x):
+    """Everything in an IR value, positions included (IR equality leaves them out), floats
+    by their bits (so that -0.0 is not 0.0)."""
+    if dataclasses.is_dataclass(x) and not isinstance(x, type):
+        return (type(x).__name__,) + tuple((f.name, dump(getattr(x, f.name)))
+                                           for f in dataclasses.fields(x))
+    if isinstance(x, (tuple, list)):
+        return tuple(dump(y) for y in x)
+    if isinstance(x, float):
+        return ("float", x.hex())
+    return x
+
+
+def outcome(text: str, fast: bool, monkeypatch, counter=None):
+    """The scene's dump, or its diagnostics."""
+    with monkeypatch.context() as m:
+        if not fast:
+            m.setattr(build._Builder, "literal", lambda self, *args: None)
+        elif counter is not None:
+            real = build._Builder.literal
+
+            def counting(self, *args):
+                got = real(self, *args)
+                counter[got is not None] += 1
+                return got
+            m.setattr(build._Builder, "literal", counting)
+        try:
+            return dump(build_scene(text, "t.scene"))
+        except SceneError as e:
+            return ("errors", tuple((str(d.pos), d.message, d.source_line) for d in e.diagnostics))
+
+
+def agree(text: str, monkeypatch, counter=None) -> None:
+    fast = outcome(text, True, monkeypatch, counter)
+    general = outcome(text, False, monkeypatch)
+    assert fast == general, text
+
+
+@pytest.mark.parametrize("path", SCENES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_scene_in_the_repository_builds_the_same(path, monkeypatch):
+    text = path.read_text(encoding="utf-8")
+    with monkeypatch.context() as m:
+        m.chdir(path.parent)  # (image and mesh files relative to the scene)
+        agree(text, monkeypatch)
+
+
+EXPORTER_LINE = ("sphere { center <1.5, -2.25, 3e-1> radius 0.25 "
+                 "material { pigment rgb <0.8, 0.2, 0.1> } }")
+
+
+def test_an_exporter_s_lines_take_the_fast_path(monkeypatch):
+    """The forms a large scene is written in are read by the fast path (a test that the fast
+    path is used, so that the comparisons below are not of the general path with itself)."""
+    lines = [
+        EXPORTER_LINE,
+        "box { corner1 <0, 0, 0> corner2 <1, 2, 3> translate <1, 0, 0> material paint }",
+        "cylinder { base <0, 0, 0> cap <0, 1, 0> radius 0.1 open pigment { color rgb 1 } }",
+        "cone { base 0 base_radius 1 cap <0, 2, 0> cap_radius 0 rotate <0, 45, 0> no_shadow }",
+        "torus { major 1 minor 0.25 finish { phong 0.9 phong_size 60 reflection 0.2 } }",
+        "triangle { corners <0, 0, 0>, <1, 0, 0>, <0, 1, 0> pigment <1, 0.5, 0> inverse off }",
+    ]
+    text = "material paint { pigment rgb 1 }\n" + "\n".join(lines) + "\n"
+    counter = {True: 0, False: 0}
+    agree(text, monkeypatch, counter)
+    assert counter == {True: len(lines), False: 1}  # (the material statement: declined)
+
+
+# Pieces of object statements, right and wrong, drawn at random below.
+NUMBERS = ["1", "0.25", "-2", "0", "-0", "1e-3", "3.", ".5", "1e999", "R", "2 * R", "-R",
+           "1 + 1", "(1)", "true", '"s"']
+VECTORS = ["<1, 2, 3>", "<-1, 0, 2.5>", "<0, 0, 0>", "<-0, 1, -0>", "<1, 2>",
+           "<1, 2, 3, 4>", "<R, 0, 1>", "<1, 2, 3> + lift", "<1, 2, 3>.x", "<1, 2, 3> * 2",
+           "2", "-1.5", "-0", "x", "lift", "<1e999, 0, 0>", "<1, -2, 3e2>", "<1,2,3>-<0,1,0>"]
+COLORS = ["rgb <0.8, 0.2, 0.1>", "rgb 0.5", "rgb -0.2", "rgbf <1, 1, 1, 0.9>",
+          "rgbf <1, 1, 1, 1.5>", "rgbt <1, 1, 1, 0.5>", "rgbt 0.5", "rgbft <1, 1, 1, 0.2, 0.3>",
+          "rgbft <1, 1, 1, 0.2>", "rgbf <1, 1, 1, -0.1>", "<0.2, 0.3, 0.4>",
+          "<1, 1, 1, 0.5, -0.1>", "<1, 1, 1, 0.5>", "<1, 1, 1, 0.5, 0.25>", "0.7", "-1",
+          "Red", "rgb <1, 0, 0> * 0.5", "color rgb <1, 0, 0>", "rgb <R, 0, 0>", "rgb 1e999",
+          "rgb <1, 2>"]
+FINISH = ["ambient 0.2", "ambient rgb <0.1, 0.2, 0.3>", "ambient -0.1", "ambient rgbf 0.1",
+          "ambient <0.1, 0.1, 0.1>", "emission rgb 0.3", "diffuse 0.7", "diffuse -1",
+          "brilliance 2", "brilliance 0", "phong 0.5", "phong_size 0", "phong_size 30",
+          "specular 0.4", "roughness 0", "roughness 0.01", "reflection 0.3",
+          "reflection rgb <0.1, 0.2, 0.3>", "reflection { 0, 1 fresnel }", "reflection -1",
+          "conserve_energy", "conserve_energy off", "metallic", "metallic 0.5",
+          "phong R", "diffuse 0.5 phong 1"]
+SHAPES = {
+    "sphere": [("center", VECTORS), ("radius", NUMBERS)],
+    "box": [("corner1", VECTORS), ("corner2", VECTORS)],
+    "cylinder": [("base", VECTORS), ("cap", VECTORS), ("radius", NUMBERS),
+                 ("open", ["", "on", "off", "false"])],
+    "cone": [("base", VECTORS), ("base_radius", NUMBERS), ("cap", VECTORS),
+             ("cap_radius", NUMBERS), ("open", ["", "true"])],
+    "torus": [("major", NUMBERS), ("minor", NUMBERS)],
+    "triangle": [("corners", ["<0, 0, 0>, <1, 0, 0>, <0, 1, 0>", "<0, 0, 0>, <1, 1, 1>, <2, 2, 2>",
+                              "<0, 0, 0>, 1, <0, 1, 0>", "<0, 0, 0> <1, 0, 0>, <0, 1, 0>",
+                              "<0, 0, 0>, <1, 0, 0>"])],
+}
+PREAMBLE = """let R = 0.5
+let lift = <0, 1, 0>
+material paint { pigment rgb <0.8, 0.3, 0.2> finish { phong 0.5 } }
+"""
+
+
+def pigment(rng) -> str:
+    c = rng.choice(COLORS)
+    return rng.choice([f"pigment {c}", f"pigment {{ {c} }}", f"pigment {{ color {c} }}",
+                       f"pigment color {c}", "pigment checker { rgb 1, rgb 0 }"])
+
+
+def finish(rng) -> str:
+    return "finish { " + " ".join(rng.choice(FINISH) for _ in range(rng.randrange(4))) + " }"
+
+
+def material(rng) -> str:
+    items = [pigment(rng), finish(rng), "interior { ior 1.5 }"]
+    body = " ".join(rng.sample(items, rng.randrange(3)))
+    return rng.choice([f"material {{ {body} }}", "material paint", "material nosuch",
+                       "material R", f"material paint {{ {body} }}", f"material {{ {body} }}"])
+
+
+def item(rng, kind: str) -> str:
+    r = rng.random()
+    if r < 0.3:
+        name = rng.choice(["translate", "rotate", "scale", "translate", "scale"])
+        v = rng.choice(VECTORS + ["<1, 0, 1>", "1e300", "<1e-300, 1, 1>"])
+        return f"{name} {v}" if rng.random() < 0.95 else \
+            "matrix <1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0>"
+    if r < 0.5:
+        return material(rng)
+    if r < 0.65:
+        return pigment(rng)
+    if r < 0.75:
+        return finish(rng)
+    if r < 0.85:
+        return rng.choice(["inverse", "no_shadow", "no_shadow off", "inverse on", "inverse 1"])
+    name, values = rng.choice(SHAPES[kind])  # a parameter twice
+    return f"{name} {rng.choice(values)}"
+
+
+def statement(rng) -> str:
+    kind = rng.choice(list(SHAPES))
+    parts = []
+    for name, values in SHAPES[kind]:
+        if rng.random() < 0.05:
+            continue  # a parameter missing
+        value = values[0] if rng.random() < 0.4 else rng.choice(values)
+        if name in ("radius", "base_radius", "cap_radius", "major", "minor") and \
+                rng.random() < 0.3:
+            value = rng.choice(["0", "1"] if kind == "cone" else ["0.5", "1", "0.125", "2"])
+        if name == "cap" and rng.random() < 0.6:
+            value = "<0, 1, 0>"
+        parts.append(f"{name} {value}".rstrip())
+    for _ in range(rng.randrange(4)):
+        parts.insert(rng.randrange(len(parts) + 1), item(rng, kind))
+    return f"{kind} {{ {' '.join(parts)} }}"
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_generated_objects_build_the_same_either_way(seed, monkeypatch):
+    rng = random.Random(seed)
+    counter = {True: 0, False: 0}
+    for _ in range(150):
+        lines = [statement(rng) for _ in range(rng.randrange(1, 4))]
+        agree(PREAMBLE + "\n".join(lines) + "\n", monkeypatch, counter)
+    # Both paths are exercised: the fast one reads some, declines the rest.
+    assert counter[True] > 10 and counter[False] > 10, counter
+
+
+def test_a_statement_after_a_declined_one_is_read_from_its_own_start():
+    """literal_object consumes nothing when it declines: it says where the object ends only
+    when it has read it all."""
+    from lang.tokens import tokens
+    k, v, _, _ = tokens("sphere { center <1, 2, 3> radius R }\n" + EXPORTER_LINE)
+    k.append("$END")
+    v.append("")
+    assert literal.literal_object(k, v, 0, lambda i: i, lambda n: None) is None
+    start = k.index("w", 1)
+    while v[start] != "sphere":
+        start += 1
+    obj, end = literal.literal_object(k, v, start, lambda i: i, lambda n: None)
+    assert k[end] == "$END"
+    assert obj.shape.center == (1.5, -2.25, 0.3) and obj.material.pigment.color.g == 0.2
