@@ -22,9 +22,10 @@ from lang.evaluate import (BUILTINS, EvalError, Poisoned, Vector, as_color, colo
 from lang.ir import (Antialias, Box, Camera, Checker, Color, Cone, Csg, Cylinder, Disc,
                      Finish, Gradient, ImageMap, Interior, Light, Material, Matrix, Mesh,
                      Object, Plane, Pos, Reflection, Rotate, Scale, Scene, Settings,
-                     SmoothTriangle, Solid, Sphere, Torus, Translate, Triangle)
+                     SmoothTriangle, Solid, Sphere, SphereRun, Torus, Translate, Triangle)
+from lang.ir import Objects
 from lang.ir import PRISM_SAME_POINT, Prism
-from lang.literal import literal_object
+from lang.literal import literal_objects
 from lang.orient import face_camera
 from lang.syntax import Block, Expr, Param, Stmt
 from lang.transform import LOG_MAX_SCALE, LOG_MIN_SCALE, describe_factor, log_add, log_bounds
@@ -312,7 +313,10 @@ class _Builder:
         if self.diagnostics:
             raise SceneError(self.diagnostics)
         camera = self.camera or Camera(**defaults.CAMERA)
-        objects = tuple(face_camera(o, camera.location) for o in self.objects)
+        objects = tuple(face_camera(o, camera.location) if type(o) is not SphereRun else o
+                        for o in self.objects)
+        if any(type(o) is SphereRun for o in objects):
+            objects = Objects(_joined(objects))
         scene = Scene(settings=self.settings or defaults.SETTINGS, camera=camera,
                       lights=tuple(self.lights), objects=objects,
                       materials=tuple(self.materials), file=self.filename,
@@ -363,18 +367,26 @@ class _Builder:
                 self.add(d)
             return None
 
-    def literal(self, kinds, values, i, pos):
-        """The stream's shortcut: the literal object at token i, read by lang.literal."""
-        return literal_object(kinds, values, i, pos, self.named_material)
+    def literal(self, parser):
+        """The stream's shortcut: the literal objects from the parser's cursor on, read by
+        lang.literal (a list of Objects and SphereRuns)."""
+        return literal_objects(parser, self.named_material)
 
     def named_material(self, name: str) -> Material | None:
         b = self.env.get(name)
         return b.value if b is not None and b.kind == "material" else None
 
     def statement(self, stmt, filename: str) -> None:
-        if type(stmt) is Object:  # a literal object, already read (lang.literal)
-            self.check_extent(stmt)
-            self.place(stmt)
+        if type(stmt) is list:  # literal objects, already read (lang.literal)
+            for obj in stmt:
+                if type(obj) is SphereRun:
+                    self.place_run(obj)
+                    continue
+                try:
+                    self.check_extent(obj)
+                    self.place(obj)
+                except _Failed:
+                    pass
             return
         if isinstance(stmt, Stmt):
             if stmt.kind == "let":
@@ -443,6 +455,15 @@ class _Builder:
         if shared:
             self.counted_meshes.update(self.top_cost(obj.shape)[1])
         self.objects.append(obj)
+
+    def place_run(self, run: SphereRun) -> None:
+        """Add a run of spheres (each a primitive within limits) as `place` adds each."""
+        room = MAX_EXPANDED_PRIMITIVES - self.primitives
+        if len(run) > room:  # the limit's error, at the sphere that crosses it
+            self.primitives += room
+            self.place(run.object(room))
+        self.primitives += len(run)
+        self.objects.append(run)
 
     def include(self, stmt: Stmt, frame: _Frame, frames: list[_Frame]) -> _Frame | None:
         """The frame that runs the included file, or None when it has syntax errors. Each
@@ -1301,6 +1322,17 @@ class _Builder:
         if abs(det) <= DEGENERATE_REL:
             self.fail(p.args[0].pos, "'matrix' is singular: it cannot be inverted")
         return Matrix(m, pos=p.pos)
+
+
+def _joined(parts):
+    """Consecutive SphereRuns as one (a run is read in pieces)."""
+    out = []
+    for p in parts:
+        if type(p) is SphereRun and out and type(out[-1]) is list:
+            out[-1].append(p)
+        else:
+            out.append([p] if type(p) is SphereRun else p)
+    return [SphereRun.joined(p) if type(p) is list else p for p in out]
 
 
 def _antialias(method, samples, threshold, depth, pos) -> Antialias:

@@ -98,16 +98,17 @@ def statements(text: str, filename: str, max_nesting: int, shortcut=None):
     """The statements of `text` one at a time, as they are read (so that a large file's
     syntax tree need not exist all at once); Fallback where reading stops.
 
-    `shortcut(kinds, values, i, pos)`, when given, is asked first at each statement: it may
-    read the statement at token i itself (the builder's literal objects, lang/literal.py),
-    returning (what it read, the index after it), which is yielded in the statement's place;
-    or None, and the statement is read here."""
+    `shortcut(parser)`, when given, is asked first at each statement: it may read what
+    starts at the parser's cursor itself (the builder's literal objects, lang/literal.py,
+    from the parser's tokens and positions), returning (what it read, the index after it),
+    which is yielded in the place of the statements it read; or None, and the statement is
+    read here."""
     try:
         parser = _Parser(text, filename, max_nesting)
         k = parser.k
         while k[parser.i] != "$END":
             if shortcut is not None:
-                got = shortcut(k, parser.v, parser.i, parser.pos)
+                got = shortcut(parser)
                 if got is not None:
                     item, parser.i = got
                     yield item

@@ -8,6 +8,7 @@ Defaults live in `lang/defaults.py`, not here: the builder fills every field.
 
 from __future__ import annotations
 
+from bisect import bisect_right
 from dataclasses import dataclass, field
 from typing import NamedTuple, Union
 
@@ -352,6 +353,113 @@ class Object:
     no_shadow: bool = False
     name: str | None = field(default=None, compare=False)  # provenance, like pos
     pos: Pos = _pos()
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class SphereRun:
+    """Top-level spheres written one after another with literal values and a solid colour,
+    `sphere { center <x, y, z> radius r material { pigment rgb <r, g, b> } }` (or `pigment`
+    for `material { pigment }`): what an exporter writes, a large scene's bulk. They are kept
+    as arrays, not as an Object apiece (four IR nodes and three positions each), and read as
+    the Objects they stand for (`object`, `objects`; a scene's `Objects` does this). The
+    arrays are read-only.
+
+    `center` (n, 3), `radius` (n,), `color` (n, 5: r, g, b, filter, transmit), float64; `at`
+    (n, 6) int32: the line and column of each object (its `sphere`), of its material (its
+    `pigment` word) and of its colour; all share `finish` and `interior`."""
+
+    file: str
+    center: object  # numpy arrays (the IR knows nothing of how they were made)
+    radius: object
+    color: object
+    at: object
+    finish: Finish
+    interior: Interior
+
+    def __len__(self) -> int:
+        return len(self.radius)
+
+    @staticmethod
+    def joined(runs) -> "SphereRun":
+        """Runs of one file, finish and interior, one after another, as one."""
+        import numpy as np
+        first = runs[0]
+        if len(runs) == 1:
+            return first
+        arrays = [np.concatenate([getattr(r, name) for r in runs])
+                  for name in ("center", "radius", "color", "at")]
+        for a in arrays:
+            a.flags.writeable = False
+        return SphereRun(first.file, *arrays, first.finish, first.interior)
+
+    def object(self, i: int) -> Object:
+        return self._make(self.center[i].tolist(), float(self.radius[i]),
+                          self.color[i].tolist(), self.at[i].tolist())
+
+    def objects(self):
+        """Every sphere's Object, in order."""
+        for c, r, col, at in zip(self.center.tolist(), self.radius.tolist(),
+                                 self.color.tolist(), self.at.tolist()):
+            yield self._make(c, r, col, at)
+
+    def _make(self, c, r, col, at) -> Object:
+        f = self.file
+        here = Pos(f, at[0], at[1])
+        return Object(Sphere(tuple(c), r, pos=here),
+                      Material(Solid(Color(*col), pos=Pos(f, at[4], at[5])), self.finish,
+                               self.interior, None, pos=Pos(f, at[2], at[3])),
+                      pos=here)
+
+
+class Objects:
+    """A scene's top-level objects when some are SphereRuns: a read-only sequence of
+    Objects, equal to the tuple of them (elsewhere `Scene.objects` is that tuple). `parts`
+    holds the Objects and SphereRuns in order, for a reader that takes runs whole (the
+    renderer's packer)."""
+
+    __slots__ = ("parts", "_ends")
+
+    def __init__(self, parts):
+        self.parts = tuple(parts)
+        ends, n = [], 0
+        for p in self.parts:
+            n += len(p) if type(p) is SphereRun else 1
+            ends.append(n)
+        self._ends = tuple(ends)
+
+    def __len__(self) -> int:
+        return self._ends[-1] if self._ends else 0
+
+    def __iter__(self):
+        for p in self.parts:
+            if type(p) is SphereRun:
+                yield from p.objects()
+            else:
+                yield p
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return tuple(self)[i]
+        n = len(self)
+        i = i.__index__()
+        if i < 0:
+            i += n
+        if not 0 <= i < n:
+            raise IndexError("object index out of range")
+        k = bisect_right(self._ends, i)
+        p = self.parts[k]
+        return p.object(i - (self._ends[k] - len(p))) if type(p) is SphereRun else p
+
+    def __eq__(self, other):
+        if not isinstance(other, (tuple, list, Objects)):
+            return NotImplemented
+        return len(self) == len(other) and all(a == b for a, b in zip(self, other))
+
+    def __hash__(self) -> int:
+        return hash(tuple(self))
+
+    def __repr__(self) -> str:
+        return f"Objects({len(self)} objects, {len(self.parts)} parts)"
 
 
 # ------------------------------------------------------------------------- camera and lights

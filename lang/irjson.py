@@ -6,6 +6,8 @@ from __future__ import annotations
 import dataclasses
 import json
 
+from lang.ir import Objects
+
 
 def to_data(node):
     if dataclasses.is_dataclass(node):
@@ -18,7 +20,7 @@ def to_data(node):
         if pos is not None and type(node).__name__ not in ("Pos", "Color"):
             out["pos"] = str(pos)
         return out
-    if isinstance(node, (tuple, list)):
+    if isinstance(node, (tuple, list, Objects)):
         return [to_data(x) for x in node]
     if isinstance(node, frozenset):
         return sorted(node)

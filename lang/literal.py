@@ -17,21 +17,25 @@ else, and at any value the general path would refuse (a zero radius, a flat box,
 parameter, a colour filter above 1, an unknown material), it declines before it has consumed
 a token, and the general path reads the statement and says what is wrong. Tests read
 generated objects, right and wrong, both ways and compare the two (tests/test_lang_literal.py).
+`literal_objects` reads a run of them at once, and keeps RUN_FROM or more spheres in a row of
+the commonest form (`sphere_row`) as arrays, a SphereRun (lang/ir.py), which the renderer's
+packer takes whole.
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from lang import defaults
 from lang.descent import _BOOL, _CONTINUES
 from lang.geometry import collinear, flat_axis, zero_axis
 from lang.ir import (Box, Color, Cone, Cylinder, Finish, Material, Object, Reflection, Rotate,
-                     Scale, Solid, Sphere, Torus, Translate, Triangle)
+                     Scale, Solid, Sphere, SphereRun, Torus, Translate, Triangle)
 
 _isfinite = math.isfinite
 _COLOR_ARITY = {"rgb": 3, "rgbf": 4, "rgbt": 4, "rgbft": 5}
-_THREE = ["<", "n", ",", "n", ",", "n", ">"]  # the kinds of `<1, 2, 3>`
 
 
 # ---------------------------------------------------------------------------------- values
@@ -56,34 +60,28 @@ def number(k, v, i):
 
 def vector(k, v, i):
     """`<a, b, ...>` of two or more numbers, each maybe negated: a tuple of floats."""
-    if k[i:i + 7] == _THREE and k[i + 7] not in _CONTINUES:  # (the common case, at once)
-        x, y, z = float(v[i + 1]), float(v[i + 3]), float(v[i + 5])
-        if _isfinite(x) and _isfinite(y) and _isfinite(z):
-            return (x, y, z), i + 7
-        return None
     if k[i] != "<":
         return None
     out = []
     j = i + 1
     while True:
-        if k[j] == "n":
-            x = float(v[j])
+        t = k[j]
+        if t == "n":
+            out.append(float(v[j]))
             j += 1
-        elif k[j] == "-" and k[j + 1] == "n":
-            x = -float(v[j + 1])
+        elif t == "-" and k[j + 1] == "n":
+            out.append(-float(v[j + 1]))
             j += 2
         else:
             return None
-        if not _isfinite(x):
-            return None
-        out.append(x)
         t = k[j]
         j += 1
-        if t == ">":
-            break
         if t != ",":
+            if t == ">":
+                break
             return None
-    if len(out) < 2 or k[j] in _CONTINUES:
+    # (a sum is finite only if every component is, or declines where it overflows: safe)
+    if len(out) < 2 or k[j] in _CONTINUES or not _isfinite(sum(out)):
         return None
     return tuple(out), j
 
@@ -116,9 +114,10 @@ def flag(k, v, i):
     return True, i
 
 
-def color(k, v, i):
+def color_values(k, v, i):
     """A colour as a pigment or `color` takes it: `rgb`/`rgbf`/`rgbt`/`rgbft` of a number
-    or a vector, or a bare number (grey) or 3- or 5-vector; filter and transmit in [0, 1]."""
+    or a vector, or a bare number (grey) or 3- or 5-vector; filter and transmit in [0, 1].
+    Its (r, g, b, filter, transmit)."""
     if k[i] == "w":
         arity = _COLOR_ARITY.get(v[i])
         if arity is None:
@@ -134,23 +133,30 @@ def color(k, v, i):
         else:
             return None
         keyword = v[i]
-        c = Color(comps[0], comps[1], comps[2],
-                  comps[3] if keyword in ("rgbf", "rgbft") else 0.0,
-                  comps[-1] if keyword in ("rgbt", "rgbft") else 0.0)
+        c = (comps[0], comps[1], comps[2], comps[3] if keyword in ("rgbf", "rgbft") else 0.0,
+             comps[-1] if keyword in ("rgbt", "rgbft") else 0.0)
     else:
         got = vector(k, v, i) if k[i] == "<" else number(k, v, i)
         if got is None:
             return None
         x, j = got
         if type(x) is float:
-            c = Color(x, x, x)
-        elif len(x) == 3 or len(x) == 5:
-            c = Color(*x)
+            c = (x, x, x, 0.0, 0.0)
+        elif len(x) == 3:
+            c = x + (0.0, 0.0)
+        elif len(x) == 5:
+            c = x
         else:
             return None
-    if not (0.0 <= c.filter <= 1.0 and 0.0 <= c.transmit <= 1.0):
+    if not (0.0 <= c[3] <= 1.0 and 0.0 <= c[4] <= 1.0):
         return None
     return c, j
+
+
+def color(k, v, i):
+    """color_values as a Color."""
+    got = color_values(k, v, i)
+    return None if got is None else (Color(*got[0]), got[1])
 
 
 def rgb(k, v, i):
@@ -254,21 +260,30 @@ _FINISH = {"ambient": rgb, "emission": rgb, "diffuse": nonnegative, "brilliance"
 
 
 # ---------------------------------------------------------------------------------- blocks
-def _pigment(k, v, i, pos):
-    """After `pigment`: (Solid, index after it), or None."""
+def solid(k, v, i):
+    """After `pigment`, a solid colour: (its values, the index of the value that gives it,
+    the index after it), or None."""
     if k[i] == "{":  # POV-Ray's braces, where `color` may lead the colour
         j = i + 1
         if k[j] == "w" and (v[j] == "color" or v[j] == "colour"):
-            got = color(k, v, j + 1)
+            got = color_values(k, v, j + 1)
         else:
-            got = color(k, v, j)
+            got = color_values(k, v, j)
         if got is None or k[got[1]] != "}":
             return None
-        return Solid(got[0], pos=pos(j)), got[1] + 1
-    got = color(k, v, i)
+        return got[0], j, got[1] + 1
+    got = color_values(k, v, i)
     if got is None:
         return None
-    return Solid(got[0], pos=pos(i)), got[1]
+    return got[0], i, got[1]
+
+
+def _pigment(k, v, i, pos):
+    """After `pigment`: (Solid, index after it), or None."""
+    got = solid(k, v, i)
+    if got is None:
+        return None
+    return Solid(Color(*got[0]), pos=pos(got[1])), got[2]
 
 
 def _finish(k, v, i, pos):
@@ -421,3 +436,104 @@ def literal_object(k, v, at, pos, named):
                             pos(first_override), pos)
     return Object(shape, material, tuple(transforms), bool(inverse), bool(no_shadow), None,
                   pos=here), i + 1
+
+
+# ---------------------------------------------------------------------------------- runs
+RUN_FROM = 256  # spheres in a row kept as a SphereRun (fewer: Objects, as everywhere else)
+
+
+def sphere_row(k, v, at):
+    """`sphere { center V radius R material { pigment C } }` (or `pigment C` for the
+    material; items in any order) at token `at`: (the centre's and radius's values, the
+    colour's five, the indices of `sphere`, of `pigment` and of the colour's value, the index
+    after it), or None for any other statement (literal_object may still read it)."""
+    if v[at] != "sphere" or k[at] != "w" or k[at + 1] != "{":
+        return None
+    center = radius = c = None
+    i = at + 2
+    while k[i] != "}":
+        if k[i] != "w":
+            return None
+        w = v[i]
+        if w == "center" and center is None:
+            got = vec3(k, v, i + 1)
+            if got is None:
+                return None
+            center, i = got
+        elif w == "radius" and radius is None:
+            got = positive(k, v, i + 1)
+            if got is None:
+                return None
+            radius, i = got
+        elif c is not None:
+            return None
+        elif w == "pigment":
+            got = solid(k, v, i + 1)
+            if got is None:
+                return None
+            c, at_pigment, at_color, i = got[0], i, got[1], got[2]
+        elif w == "material" and k[i + 1] == "{" and k[i + 2] == "w" and v[i + 2] == "pigment":
+            got = solid(k, v, i + 3)
+            if got is None or k[got[2]] != "}":
+                return None
+            c, at_pigment, at_color, i = got[0], i + 2, got[1], got[2] + 1
+        else:
+            return None
+    if center is None or radius is None or c is None:
+        return None
+    return center, radius, c, at, at_pigment, at_color, i + 1
+
+
+def _run(rows, parser) -> SphereRun:
+    """The SphereRun of sphere_row's rows (positions from the parser's line and column of
+    every token)."""
+    n = len(rows)
+    center = np.array([r[0] for r in rows], np.float64).reshape(n, 3)
+    radius = np.array([r[1] for r in rows], np.float64)
+    color = np.array([r[2] for r in rows], np.float64).reshape(n, 5)
+    tokens = np.array([r[3:6] for r in rows], np.int64).reshape(n, 3)
+    lines = np.frombuffer(parser.lines, np.int32)[tokens]
+    cols = np.frombuffer(parser.cols, np.int32)[tokens]
+    at = np.stack([lines[:, 0], cols[:, 0], lines[:, 1], cols[:, 1], lines[:, 2],
+                   cols[:, 2]], axis=1).astype(np.int32)
+    for a in (center, radius, color, at):
+        a.flags.writeable = False
+    return SphereRun(parser.file, center, radius, color, at, defaults.FINISH,
+                     defaults.INTERIOR)
+
+
+def literal_objects(parser, named, most: int = 65536):
+    """The literal objects from the parser's cursor on, while statements are literal objects,
+    at most `most`: (a list of Objects and of SphereRuns for RUN_FROM or more spheres in a
+    row, the index after the last), or None when the first statement is not one. (One call
+    for a run of them: the caller's steps for each cost as much as reading it.)"""
+    k, v, pos = parser.k, parser.v, parser.pos
+    at = parser.i
+    out, rows = [], []
+    n = 0
+    while n < most:
+        row = sphere_row(k, v, at)
+        if row is not None:
+            rows.append(row)
+            at = row[-1]
+            n += 1
+            continue
+        got = literal_object(k, v, at, pos, named)
+        if got is None:
+            break
+        _flush(rows, out, parser)
+        out.append(got[0])
+        at = got[1]
+        n += 1
+    _flush(rows, out, parser)
+    return (out, at) if out else None
+
+
+def _flush(rows: list, out: list, parser) -> None:
+    """Pending sphere rows into `out`: a SphereRun, or Objects when they are few."""
+    if len(rows) >= RUN_FROM:
+        out.append(_run(rows, parser))
+    elif rows:
+        run = _run(rows, parser)
+        out.extend(run.objects())
+    rows.clear()

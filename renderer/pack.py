@@ -223,6 +223,7 @@ class _Definition:
 # Plain spheres (no transform, no inverse, not in CSG) in a run at least this long are
 # packed as one block (a run shorter keeps the per-object path, and the direct loops).
 SPHERE_BLOCK_FROM = 256
+_SOLID = object()  # the head of a solid pigment's key in _Packer.canon_by_value
 
 
 class _Packer:
@@ -279,23 +280,95 @@ class _Packer:
             self.material_objects.append(x)
         return i
 
+    def pigment_key(self, p) -> int:
+        """`canon` of a pigment; a solid one by its colour's numbers (a scene of 100,000
+        spheres has as many colours, and a tuple of floats hashes several times faster than
+        the dataclasses holding them)."""
+        if type(p) is not ir.Solid:
+            return self.canon(p)
+        c = p.color
+        return self.solid_key((c.r, c.g, c.b, c.filter, c.transmit))
+
+    def solid_key(self, c: tuple) -> int:
+        """pigment_key of a solid pigment of colour c (r, g, b, filter, transmit)."""
+        return self.canon_by_value.setdefault((_SOLID, *c), len(self.canon_by_value))
+
     def material(self, m: ir.Material) -> int:
         # Equal materials share a row (a scene may repeat one per object). A row is its
         # finish and interior's (`finish_row`, shared by the materials that differ in their
         # pigment alone) with its pigment's columns: `material_rows` puts them together.
-        key = (self.canon(m.pigment), self.canon(m.finish), self.canon(m.interior))
+        p = m.pigment
+        if type(p) is ir.Solid:
+            c = p.color
+            return self.solid_material((c.r, c.g, c.b, c.filter, c.transmit), m.finish,
+                                       m.interior)
+        pkey = self.canon(p)
+        key = (pkey, self.canon(m.finish), self.canon(m.interior))
         me = self.mats.get(key)
         if me is not None:
             return me
+        return self.new_material(key, m.finish, m.interior, _maybe_transparent(p),
+                                 self.pigment(p, pkey))
+
+    def solid_material(self, c: tuple, finish: ir.Finish, interior: ir.Interior) -> int:
+        """`material` of a solid colour c (r, g, b, filter, transmit) with this finish and
+        interior, made of numbers (a SphereRun's), not of IR nodes."""
+        pkey = self.solid_key(c)
+        key = (pkey, self.canon(finish), self.canon(interior))
+        me = self.mats.get(key)
+        if me is not None:
+            return me
+        return self.new_material(key, finish, interior, c[3] > 0 or c[4] > 0,
+                                 self.solid_node(pkey, c))
+
+    def new_material(self, key: tuple, finish, interior, transparent: bool,
+                     pigment: int) -> int:
         base = self.finish_ids.get(key[1:])
         if base is None:
             base = self.finish_ids[key[1:]] = len(self.finish_rows)
-            self.finish_rows.append(self.finish_row(m.finish, m.interior))
+            self.finish_rows.append(self.finish_row(finish, interior))
         me = self.mats[key] = len(self.mat_finish)
         self.mat_finish.append(base)
-        self.mat_opaque.append(0.0 if _maybe_transparent(m.pigment) else 1.0)
-        self.mat_pigment.append(self.pigment(m.pigment))
+        self.mat_opaque.append(0.0 if transparent else 1.0)
+        self.mat_pigment.append(pigment)
         return me
+
+    def run_materials(self, run: ir.SphereRun) -> np.ndarray:
+        """`solid_material` of every sphere of a run: its colours told apart by numpy, each
+        distinct one made a material in the order it first appears (the order `material`,
+        called sphere by sphere, numbers them in). solid_material's steps are written out in
+        the loop: a call each cost more than the steps (100,000 colours: 0.6 s, now 0.15)."""
+        colors = run.color
+        uniq, first, inverse = np.unique(colors, axis=0, return_index=True,
+                                         return_inverse=True)
+        fin = (self.canon(run.finish), self.canon(run.interior))
+        base = self.finish_ids.get(fin)
+        if base is None:  # (so the first colour makes a material, which would make this row)
+            base = self.finish_ids[fin] = len(self.finish_rows)
+            self.finish_rows.append(self.finish_row(run.finish, run.interior))
+        by_value, mats, pig_ids, nodes = self.canon_by_value, self.mats, self.pig_ids, \
+            self.pig_nodes
+        mat_finish, mat_opaque, mat_pigment = self.mat_finish, self.mat_opaque, \
+            self.mat_pigment
+        order = np.argsort(first, kind="stable")
+        ids = []
+        for c in map(tuple, colors[first[order]].tolist()):
+            pkey = by_value.setdefault((_SOLID, *c), len(by_value))  # (solid_key)
+            key = (pkey, *fin)
+            me = mats.get(key)
+            if me is None:  # (new_material, and solid_node)
+                node = pig_ids.get(pkey)
+                if node is None:
+                    node = pig_ids[pkey] = len(nodes)
+                    nodes.append(dict(kind=P_SOLID, color=c, a=0, b=0, x=EYE_ROWS, dir=_ZERO3))
+                me = mats[key] = len(mat_finish)
+                mat_finish.append(base)
+                mat_opaque.append(0.0 if c[3] > 0 or c[4] > 0 else 1.0)
+                mat_pigment.append(node)
+            ids.append(me)
+        by_first = np.empty(len(uniq), np.int64)
+        by_first[order] = ids
+        return by_first[inverse.reshape(-1)]
 
     def material_rows(self) -> np.ndarray:
         """The material rows (n, N_MAT), column by column (row by row, 100,000 materials
@@ -326,18 +399,30 @@ class _Packer:
         row[M_FADE_COLOR:M_FADE_COLOR + 3] = it.fade_color
         return row
 
-    def pigment(self, p) -> int:
-        key = self.canon(p)
-        if key in self.pig_ids:
-            return self.pig_ids[key]
+    def solid_node(self, key: int, c: tuple) -> int:
+        """The pigment node of a solid colour c, whose pigment_key is `key`."""
+        me = self.pig_ids.get(key)
+        if me is None:
+            me = self.pig_ids[key] = len(self.pig_nodes)
+            self.pig_nodes.append(dict(kind=P_SOLID, color=c, a=0, b=0, x=EYE_ROWS,
+                                       dir=_ZERO3))
+        return me
+
+    def pigment(self, p, key: int | None = None) -> int:
+        """The pigment node of `p` (`key`: its pigment_key, when known)."""
+        if type(p) is ir.Solid:
+            c = p.color
+            c = (c.r, c.g, c.b, c.filter, c.transmit)
+            return self.solid_node(self.solid_key(c) if key is None else key, c)
+        if key is None:
+            key = self.pigment_key(p)
+        me = self.pig_ids.get(key)
+        if me is not None:
+            return me
         node = dict(kind=P_SOLID, color=_ZERO5, a=0, b=0, x=EYE_ROWS, dir=_ZERO3)
         me = len(self.pig_nodes)
         self.pig_nodes.append(node)
         self.pig_ids[key] = me
-        if isinstance(p, ir.Solid):
-            c = p.color
-            node["color"] = (c.r, c.g, c.b, c.filter, c.transmit)
-            return me
         pattern_from_parent = np.linalg.inv(_np(compose(p.transforms)))
         node["x"] = _rows(pattern_from_parent)
         if isinstance(p, ir.Checker):
@@ -598,30 +683,67 @@ class _Packer:
         self.add_item(ITEM_INSTANCE, pi, flags)
 
     def spheres(self, run: list) -> None:
-        """Plain top-level spheres in scene order: a block when there are many, else one
-        by one (`walk`); the same rows either way."""
-        if len(run) < SPHERE_BLOCK_FROM:
+        """Plain top-level spheres in scene order, each (its number, its Object) or (the
+        first's number, a SphereRun of them): a block when there are many, else one by one
+        (`walk`); the same rows either way."""
+        n = sum(len(o) if type(o) is ir.SphereRun else 1 for _, o in run)
+        if n < SPHERE_BLOCK_FROM:
             for top, obj in run:
-                self.walk(obj, EYE4, None, None, top, 0)
+                if type(obj) is ir.SphereRun:
+                    for j, o in enumerate(obj.objects()):
+                        self.walk(o, EYE4, None, None, top + j, 0)
+                else:
+                    self.walk(obj, EYE4, None, None, top, 0)
             return
-        n = len(run)
-        mat, interior, pattern, flags = [], [], [], []  # (lists: numpy's item by item is slower)
-        for top, obj in run:
+        # Columns in pieces: objects one by one (lists: numpy's item by item is slower),
+        # runs whole.
+        pieces = []
+        one: list[tuple[int, ir.Object]] = []
+        for top, obj in run + [(None, None)]:
+            if type(obj) is ir.Object:
+                one.append((top, obj))
+                continue
+            if one:
+                pieces.append(self.sphere_columns(one))
+                one = []
+            if obj is not None:
+                pieces.append(self.run_columns(top, obj))
+        mat, interior, pattern, flags, tops, centres, radii = (
+            np.concatenate([p[k] for p in pieces]) for k in range(7))
+        params, lo, hi = sphere.pack_rows(centres, radii)
+        block = _Block(self.n_prims, CODE["sphere"], params, lo, hi, mat, interior, pattern,
+                       tops, flags)
+        self.n_prims += n
+        self.blocks.append(block)
+        self.items.append(block)
+
+    def sphere_columns(self, objects: list) -> tuple:
+        """(material, interior, pattern, flags, object number, centre, radius) of plain
+        spheres, (number, Object) each."""
+        mat, interior, pattern, flags = [], [], [], []
+        for _, obj in objects:
             material = obj.material if obj.material is not None else MATERIAL
             mat.append(self.material(material))
             i, p = self.owner(material, EYE4)
             interior.append(i)
             pattern.append(p)
             flags.append(FLAG_NO_SHADOW if obj.no_shadow else 0)
-        mat, interior, pattern, flags = (np.array(x, np.int64) for x in (mat, interior, pattern,
-                                                                          flags))
-        params, lo, hi = sphere.pack_rows(np.array([obj.shape.center for _, obj in run], float),
-                                          np.array([obj.shape.radius for _, obj in run], float))
-        block = _Block(self.n_prims, CODE["sphere"], params, lo, hi, mat, interior, pattern,
-                       np.array([top for top, _ in run]), flags)
-        self.n_prims += n
-        self.blocks.append(block)
-        self.items.append(block)
+        return (*(np.array(x, np.int64) for x in (mat, interior, pattern, flags)),
+                np.array([top for top, _ in objects], np.int64),
+                np.array([obj.shape.center for _, obj in objects], float).reshape(-1, 3),
+                np.array([obj.shape.radius for _, obj in objects], float))
+
+    def run_columns(self, top: int, run: ir.SphereRun) -> tuple:
+        """sphere_columns of a SphereRun, whose first sphere is object number `top`: each
+        sphere has a material (and an interior and pattern space, as `owner` gives)."""
+        n = len(run)
+        mat = self.run_materials(run)
+        first, first_pattern = len(self.interiors), len(self.patterns)
+        self.interiors.extend([run.interior.ior] * n)
+        self.patterns.extend([EYE_ROWS] * n)  # (untransformed: the identity)
+        return (mat, np.arange(first, first + n, dtype=np.int64),
+                np.arange(first_pattern, first_pattern + n, dtype=np.int64), np.zeros(n, np.int64),
+                np.arange(top, top + n, dtype=np.int64), run.center, run.radius)
 
     def add_item(self, kind, index, flags):
         self.items.append((kind, index, flags))
@@ -713,6 +835,15 @@ def _mesh_rows(v, faces, nrm, nfaces, m):
     return kind, params, los, his
 
 
+def numbered(objects):
+    """(number, Object) of each top-level object, but (the first's number, the run) for a
+    SphereRun (lang.ir.Objects' parts), which is not made into Objects."""
+    top = 0
+    for part in getattr(objects, "parts", objects):
+        yield top, part
+        top += len(part) if type(part) is ir.SphereRun else 1
+
+
 def instance_placements(objects) -> dict[int, int]:
     """How many times each mesh, and each `instanceable` union (by the id() of its shape),
     is placed at the top level, through the unions and groups the packer flattens: `use`
@@ -741,9 +872,10 @@ def instance_placements(objects) -> dict[int, int]:
         return out
 
     total: dict[int, int] = {}
-    for obj in objects:
-        for k, n in count(obj.shape).items():
-            total[k] = total.get(k, 0) + n
+    for _, obj in numbered(objects):
+        if type(obj) is not ir.SphereRun:  # (spheres: nothing to count)
+            for k, n in count(obj.shape).items():
+                total[k] = total.get(k, 0) + n
     return total
 
 
@@ -1003,9 +1135,10 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     pk = _Packer()
     pk.instanced = {k for k, n in instance_placements(scene.objects).items() if n >= INSTANCE_FROM}
     pk.camera = np.array(scene.camera.location, float)
-    run: list[tuple[int, ir.Object]] = []
-    for top, obj in enumerate(scene.objects):
-        if isinstance(obj.shape, ir.Sphere) and not obj.transforms and not obj.inverse:
+    run: list[tuple] = []
+    for top, obj in numbered(scene.objects):
+        if type(obj) is ir.SphereRun or (isinstance(obj.shape, ir.Sphere) and not obj.transforms
+                                         and not obj.inverse):
             run.append((top, obj))
             continue
         pk.spheres(run)

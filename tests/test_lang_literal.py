@@ -12,6 +12,7 @@ import pytest
 from lang import build, literal
 from lang.build import build_scene
 from lang.errors import SceneError
+from lang.ir import Objects
 
 ROOT = Path(__file__).parent.parent
 SCENES = sorted(p for d in ("examples", "goldens", "tests", "docs")
@@ -24,7 +25,7 @@ def dump(x):
     if dataclasses.is_dataclass(x) and not isinstance(x, type):
         return (type(x).__name__,) + tuple((f.name, dump(getattr(x, f.name)))
                                            for f in dataclasses.fields(x))
-    if isinstance(x, (tuple, list)):
+    if isinstance(x, (tuple, list, Objects)):
         return tuple(dump(y) for y in x)
     if isinstance(x, float):
         return ("float", x.hex())
@@ -39,9 +40,12 @@ def outcome(text: str, fast: bool, monkeypatch, counter=None):
         elif counter is not None:
             real = build._Builder.literal
 
-            def counting(self, *args):
+            def counting(self, *args):  # objects read, and statements declined
                 got = real(self, *args)
-                counter[got is not None] += 1
+                if got is None:
+                    counter[False] += 1
+                else:
+                    counter[True] += len(got[0])
                 return got
             m.setattr(build._Builder, "literal", counting)
         try:
@@ -176,8 +180,10 @@ def statement(rng) -> str:
     return f"{kind} {{ {' '.join(parts)} }}"
 
 
+@pytest.mark.parametrize("run_from", [literal.RUN_FROM, 1])
 @pytest.mark.parametrize("seed", range(8))
-def test_generated_objects_build_the_same_either_way(seed, monkeypatch):
+def test_generated_objects_build_the_same_either_way(seed, run_from, monkeypatch):
+    monkeypatch.setattr(literal, "RUN_FROM", run_from)  # 1: every sphere row in a SphereRun
     rng = random.Random(seed)
     counter = {True: 0, False: 0}
     for _ in range(150):
@@ -201,3 +207,79 @@ def test_a_statement_after_a_declined_one_is_read_from_its_own_start():
     obj, end = literal.literal_object(k, v, start, lambda i: i, lambda n: None)
     assert k[end] == "$END"
     assert obj.shape.center == (1.5, -2.25, 0.3) and obj.material.pigment.color.g == 0.2
+    # a run stops before the first statement it declines, and reads at most `most`
+    from lang.descent import _Parser
+    p = _Parser("\n".join([EXPORTER_LINE] * 5 + ["sphere { center 0 radius R }"]), "t.scene",
+                100)
+    k, v = p.k, p.v
+    objects, end = literal.literal_objects(p, lambda n: None)
+    assert len(objects) == 5 and v[end] == "sphere" and v[end + 5] == "R"
+    p.i = end
+    assert literal.literal_objects(p, lambda n: None) is None
+    one = literal.literal_object(k, v, 0, p.pos, lambda n: None)[1]
+    p.i = 0
+    objects, end = literal.literal_objects(p, lambda n: None, most=2)
+    assert len(objects) == 2 and end == 2 * one
+
+
+def _exporter_text(n: int, seed: int = 3, box: bool = True) -> str:
+    rng = random.Random(seed)
+    lines = ["camera { location <0, 2, -9> look_at 0 }", "light point { location <5, 5, -5> }"]
+    for i in range(n):
+        if i == n // 2 and box:
+            lines.append("box { corner1 -1 corner2 1 pigment rgb 1 }")
+        c = ", ".join(f"{rng.uniform(-5, 5):.3f}" for _ in range(3))
+        col = rng.choice(["rgb <0.1, 0.2, 0.3>", f"rgbf <{rng.random():.2f}, 1, 1, 0.5>",
+                          "<-0, 0.5, 1>", "0.25"])
+        form = rng.choice([f"material {{ pigment {col} }}", f"pigment {col}",
+                           f"pigment {{ colour {col} }}", f"material {{ pigment {{ {col} }} }}"])
+        lines.append(f"sphere {{ {form} radius {rng.uniform(0.1, 1):.3f} center <{c}> }}")
+    return "\n".join(lines) + "\n"
+
+
+def test_sphere_runs_read_as_the_objects_they_stand_for(monkeypatch):
+    """Spheres in a row kept as arrays (SphereRun) are, wherever the scene is read, the
+    Objects the general path builds: as a sequence, in the IR's JSON, the canonical
+    printer's output and the POV-Ray translation."""
+    from lang import fmt, irjson, pov
+    from lang.ir import SphereRun
+    text = _exporter_text(2 * literal.RUN_FROM + 10)
+    runs = build_scene(text, "t.scene")
+    with monkeypatch.context() as m:
+        m.setattr(build._Builder, "literal", lambda self, *args: None)
+        plain = build_scene(text, "t.scene")
+    objs, ref = runs.objects, plain.objects
+    assert isinstance(objs, Objects) and type(ref) is tuple
+    assert [type(p).__name__ for p in objs.parts] == ["SphereRun", "Object", "SphereRun"]
+    assert dump(tuple(objs)) == dump(ref) and len(objs) == len(ref)
+    assert objs == ref and ref == objs and runs == plain and hash(objs) == hash(ref)
+    for i in (0, 1, literal.RUN_FROM + 4, len(ref) - 1, -1, -len(ref)):
+        assert dump(objs[i]) == dump(ref[i])
+    assert dump(objs[3:9]) == dump(ref[3:9]) and ref[7] in objs
+    with pytest.raises(IndexError):
+        objs[len(ref)]
+    assert irjson.to_json(runs) == irjson.to_json(plain)
+    assert fmt.format_scene(runs) == fmt.format_scene(plain)
+    assert pov.to_pov(runs) == pov.to_pov(plain)
+    assert runs.features == plain.features
+    first = objs.parts[0]
+    assert type(first) is SphereRun and not first.center.flags.writeable
+
+
+def test_a_run_past_the_primitive_limit_is_refused_at_the_sphere_that_crosses_it(monkeypatch):
+    from lang.ir import SphereRun
+    monkeypatch.setattr(build, "MAX_EXPANDED_PRIMITIVES", literal.RUN_FROM + 5)
+    text = _exporter_text(literal.RUN_FROM + 20, box=False)
+    assert type(build_scene(_exporter_text(literal.RUN_FROM + 1, box=False)).objects.parts[0]) \
+        is SphereRun
+
+    def errors(fast: bool):
+        with monkeypatch.context() as m:
+            if not fast:
+                m.setattr(build._Builder, "literal", lambda self, *args: None)
+            with pytest.raises(SceneError) as e:
+                build_scene(text, "t.scene")
+        return [str(d) for d in e.value.diagnostics]
+
+    fast = errors(True)
+    assert fast == errors(False) and "too many primitives" in fast[0]

@@ -92,3 +92,51 @@ def test_a_run_of_plain_spheres_packs_as_one_block_into_the_same_arrays(monkeypa
     for name in one_by_one._fields:
         a, b = getattr(blocked, name), getattr(one_by_one, name)
         assert np.array_equal(a, b), name
+
+
+def exporter_scene(seed: int, n: int = 1200) -> str:
+    """Spheres as an exporter writes them (SphereRuns), colours from a small palette (many
+    repeated, some see-through, one also a named material's), other objects between them,
+    the camera inside several."""
+    rng = random.Random(seed)
+    palette = ["rgb <1, 0, 0>", "rgb <0.2, 0.3, 0.4>", "rgbf <1, 1, 1, 0.5>",
+               "rgbt <0.5, 0.5, 0.5, 0.25>", "rgb <-0, 0, 1>", "rgb <0, 0, 1>", "0.5"]
+    lines = ["camera { location <0.1, 0.2, 0.3> look_at <0, 0, 1> }",
+             "light point { location <5, 5, -5> }",
+             "material m { pigment rgb <1, 0, 0> }"]
+    for i in range(n):
+        if i in (300, 900):  # (runs of 300 between: literal.RUN_FROM is 256)
+            lines.append("box { corner1 -1 corner2 1 translate <0, 0, 9> material m }")
+        if i == 600:
+            lines.append("sphere { center <0, 0, 3> radius 0.5 material m }")
+        x, y, z = (round(rng.uniform(-3, 3), 3) for _ in range(3))
+        r = round(rng.uniform(0.1, 3), 3)
+        c = rng.choice(palette) if rng.random() < 0.5 else \
+            f"rgb <{rng.random():.2f}, {rng.random():.2f}, 0.5>"
+        form = rng.choice([f"material {{ pigment {c} }}", f"pigment {c}",
+                           f"material {{ pigment {{ color {c} }} }}"])
+        lines.append(f"sphere {{ center <{x}, {y}, {z}> radius {r} {form} }}")
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize("block_from", [P.SPHERE_BLOCK_FROM, 10**9])
+@pytest.mark.parametrize("seed", range(3))
+def test_sphere_runs_pack_into_the_arrays_of_their_objects(seed, block_from, monkeypatch):
+    """A scene whose spheres the builder kept as SphereRuns (lang/literal.py) packs into
+    every array the same scene packs into when it is built object by object; in blocks and
+    (block_from huge) sphere by sphere."""
+    import lang.build
+    from lang.ir import Objects, SphereRun
+    text = exporter_scene(seed)
+    runs = lang.parse_text(text, "t.scene")
+    assert isinstance(runs.objects, Objects)
+    assert sum(len(p) for p in runs.objects.parts if type(p) is SphereRun) == 1200
+    with monkeypatch.context() as m:
+        m.setattr(lang.build._Builder, "literal", lambda self, parser: None)
+        objects = lang.parse_text(text, "t.scene")
+    assert type(objects.objects) is tuple and runs == objects
+    monkeypatch.setattr(P, "SPHERE_BLOCK_FROM", block_from)
+    a, b = P.pack(runs), P.pack(objects)
+    assert a.init_interiors[0] > 3
+    for name in a._fields:
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
