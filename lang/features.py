@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from lang.ir import (Checker, Csg, Gradient, ImageMap, Material, Mesh, Scene, Solid,
-                     shape_kind)
+from lang.ir import (Checker, Color, Csg, Gradient, ImageMap, Material, Mesh, Scene, Solid,
+                     SphereRun, shape_kind)
 
 # Every feature name the language can report, grouped for `whitted check`.
 PRIMITIVE_FEATURES = ("sphere", "plane", "box", "cylinder", "cone", "disc", "torus",
@@ -25,6 +25,19 @@ def walk_objects(objects):
         yield obj
         if isinstance(obj.shape, Csg):
             yield from walk_objects(obj.shape.children)
+
+
+def top_parts(objects):
+    """A scene's top-level objects with each SphereRun as itself, not as its Objects (see
+    lang.ir.Objects): for readers that can take a run of spheres whole."""
+    return getattr(objects, "parts", objects)
+
+
+def run_material_features(run: SphereRun) -> set[str]:
+    """material_features of every sphere of a run together: they share a finish and an
+    interior, and differ in a solid colour, which matters only as see-through or not."""
+    most = Color(0.0, 0.0, 0.0, float(run.color[:, 3].max()), float(run.color[:, 4].max()))
+    return material_features(Material(Solid(most), run.finish, run.interior))
 
 
 def _pigment_features(pigment, out: set) -> None:
@@ -84,7 +97,14 @@ def material_features(m: Material) -> set[str]:
 def scene_features(scene: Scene) -> frozenset[str]:
     out: set[str] = set()
     from lang.defaults import MATERIAL
-    for obj in walk_objects(scene.objects):
+    objects = []
+    for part in top_parts(scene.objects):
+        if type(part) is SphereRun:
+            out.add("sphere")
+            out |= run_material_features(part)
+        else:
+            objects.append(part)
+    for obj in walk_objects(objects):
         kind = shape_kind(obj.shape)
         if isinstance(obj.shape, Csg):
             if kind != "group":

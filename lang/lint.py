@@ -4,8 +4,8 @@ them. Each names a position; none stops a render."""
 from __future__ import annotations
 
 from lang.errors import Diagnostic
-from lang.features import walk_objects
-from lang.ir import Scene
+from lang.features import top_parts, walk_objects
+from lang.ir import Scene, SphereRun
 
 
 def lint(scene: Scene) -> list[Diagnostic]:
@@ -19,16 +19,24 @@ def lint(scene: Scene) -> list[Diagnostic]:
                                   "repeatable, POV-Ray's is not (whitted povray renders it on "
                                   "one thread; the two will differ in the soft shadows)"))
     seen = set()
-    for obj in walk_objects(scene.objects):
+    # (a SphereRun's spheres share one interior: read one by one only if it is to be named)
+    objects = [o for p in top_parts(scene.objects)
+               for o in ((p,) if type(p) is not SphereRun else
+                         p.objects() if _fade_without_power(p.interior) else ())]
+    for obj in walk_objects(objects):
         m = obj.material
         if m is None or id(m) in seen:
             continue
         seen.add(id(m))
         i = m.interior
-        if i.fade_distance > 0.0 and i.fade_power == 0.0:
+        if _fade_without_power(i):
             out.append(Diagnostic(i.pos if i.pos.line else obj.pos,
                                   "interior fade_distance without fade_power: POV-Ray (and "
                                   "whitted, which follows it) then ignores the distance and "
                                   "scales transmitted light by (1 + fade_color) / 2; give "
                                   "fade_power"))
     return out
+
+
+def _fade_without_power(i) -> bool:
+    return i.fade_distance > 0.0 and i.fade_power == 0.0

@@ -5,13 +5,17 @@ from __future__ import annotations
 from collections import Counter
 
 from lang import meshfile
-from lang.features import walk_objects
-from lang.ir import Mesh, Scene, shape_kind
+from lang.features import top_parts, walk_objects
+from lang.ir import Mesh, Scene, SphereRun, shape_kind
 
 
 def summarize(scene: Scene) -> str:
-    kinds = Counter(shape_kind(o.shape) for o in walk_objects(scene.objects))
-    meshes = [o.shape for o in walk_objects(scene.objects) if isinstance(o.shape, Mesh)]
+    runs = [p for p in top_parts(scene.objects) if type(p) is SphereRun]
+    objects = [p for p in top_parts(scene.objects) if type(p) is not SphereRun]
+    kinds = Counter(shape_kind(o.shape) for o in walk_objects(objects))
+    if runs:  # (spheres, each with a material of its own)
+        kinds["sphere"] += sum(len(r) for r in runs)
+    meshes = [o.shape for o in walk_objects(objects) if isinstance(o.shape, Mesh)]
     count = {}  # triangles of each distinct mesh (a `use` shares the shape)
     for m in meshes:
         if id(m) not in count:
@@ -22,7 +26,7 @@ def summarize(scene: Scene) -> str:
               f"{sum(count.values())} triangles, placed {len(meshes)} times)"
               if len(count) < len(meshes) else "")
     lights = Counter(light.kind for light in scene.lights)
-    materials = {id(o.material) for o in walk_objects(scene.objects) if o.material is not None}
+    materials = {id(o.material) for o in walk_objects(objects) if o.material is not None}
     s = scene.settings
     lines = [f"{scene.file}: ok",
              f"  image      {s.width} x {s.height}, antialias {_aa(s.antialias)}, "
@@ -31,7 +35,8 @@ def summarize(scene: Scene) -> str:
              f"  objects    {sum(kinds.values())} ({_counts(kinds)})"
              + (f", {triangles} mesh triangles{shared}" if triangles else ""),
              f"  lights     {len(scene.lights)}" + (f" ({_counts(lights)})" if lights else ""),
-             f"  materials  {len(scene.materials)} named, {len(materials)} distinct in use",
+             f"  materials  {len(scene.materials)} named, "
+             f"{len(materials) + sum(len(r) for r in runs)} distinct in use",
              f"  features   {', '.join(sorted(scene.features)) or 'none'}"]
     return "\n".join(lines)
 

@@ -261,7 +261,17 @@ def test_sphere_runs_read_as_the_objects_they_stand_for(monkeypatch):
     assert irjson.to_json(runs) == irjson.to_json(plain)
     assert fmt.format_scene(runs) == fmt.format_scene(plain)
     assert pov.to_pov(runs) == pov.to_pov(plain)
-    assert runs.features == plain.features
+    assert runs.features == plain.features and "transparency" in runs.features
+    from lang.lint import lint
+    from lang.summary import summarize
+    assert summarize(runs) == summarize(plain) and lint(runs) == lint(plain)
+    opaque = text.replace("rgbf <", "rgb <").replace(", 1, 1, 0.5>", ", 1, 1>")
+    runs, plain = build_scene(opaque, "t.scene"), None
+    with monkeypatch.context() as m:
+        m.setattr(build._Builder, "literal", lambda self, *args: None)
+        plain = build_scene(opaque, "t.scene")
+    assert isinstance(runs.objects, Objects)
+    assert runs.features == plain.features and "transparency" not in runs.features
     first = objs.parts[0]
     assert type(first) is SphereRun and not first.center.flags.writeable
 
