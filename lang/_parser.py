@@ -126,14 +126,15 @@ def stream_syntax(text: str, filename: str, shortcut=None):
         raise StreamStopped from None
 
 
-def parse_syntax(text: str, filename: str) -> list[Stmt]:
+def parse_syntax(text: str, filename: str, shortcut=None) -> list[Stmt]:
     """Parse scene text into statements; raise SceneError on syntax errors.
 
     After a syntax error the statement holding it is blanked out (newlines kept, so positions
     stay true) and the rest is parsed again, so independent mistakes are reported together.
+    `shortcut`: see lang.descent.statements (lark's statements never use it).
     """
     try:
-        return descent.parse(text, filename, MAX_NESTING)
+        return descent.parse(text, filename, MAX_NESTING, shortcut)
     except descent.Fallback:
         pass  # lark reads it again and says what is wrong
     diagnostics: list[Diagnostic] = []

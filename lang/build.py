@@ -361,7 +361,7 @@ class _Builder:
         """The file's statements, or None when it has syntax errors (recorded)."""
         self.sources[filename] = text
         try:
-            return parse_syntax(text, filename)
+            return parse_syntax(text, filename, self.literal_alone)
         except SceneError as e:
             for d in e.diagnostics:
                 self.add(d)
@@ -371,6 +371,12 @@ class _Builder:
         """The stream's shortcut: the literal objects from the parser's cursor on, read by
         lang.literal (a list of Objects and SphereRuns)."""
         return literal_objects(parser, self.named_material)
+
+    def literal_alone(self, parser):
+        """`literal` for a file parsed whole before it runs (an include, which may run
+        again): objects that name a material are left to the builder, which looks the name
+        up when the statement runs; what is read is the same wherever it runs."""
+        return literal_objects(parser, _no_material)
 
     def named_material(self, name: str) -> Material | None:
         b = self.env.get(name)
@@ -1322,6 +1328,10 @@ class _Builder:
         if abs(det) <= DEGENERATE_REL:
             self.fail(p.args[0].pos, "'matrix' is singular: it cannot be inverted")
         return Matrix(m, pos=p.pos)
+
+
+def _no_material(name: str) -> None:
+    return None
 
 
 def _joined(parts):

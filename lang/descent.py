@@ -89,9 +89,9 @@ _WORDS = {"method": frozenset(("none", "grid", "pov", "adaptive")),
           "interpolate": frozenset(("nearest", "bilinear"))}
 
 
-def parse(text: str, filename: str, max_nesting: int) -> list:
-    """The statements of `text`, or Fallback."""
-    return list(statements(text, filename, max_nesting))
+def parse(text: str, filename: str, max_nesting: int, shortcut=None) -> list:
+    """The statements of `text`, or Fallback. `shortcut`: see `statements`."""
+    return list(statements(text, filename, max_nesting, shortcut))
 
 
 def statements(text: str, filename: str, max_nesting: int, shortcut=None):

@@ -32,11 +32,17 @@ def dump(x):
     return x
 
 
+def general_only(m) -> None:
+    """Turn the fast path off (the main file's and the included files')."""
+    m.setattr(build._Builder, "literal", lambda self, *args: None)
+    m.setattr(build._Builder, "literal_alone", lambda self, *args: None)
+
+
 def outcome(text: str, fast: bool, monkeypatch, counter=None):
     """The scene's dump, or its diagnostics."""
     with monkeypatch.context() as m:
         if not fast:
-            m.setattr(build._Builder, "literal", lambda self, *args: None)
+            general_only(m)
         elif counter is not None:
             real = build._Builder.literal
 
@@ -246,7 +252,7 @@ def test_sphere_runs_read_as_the_objects_they_stand_for(monkeypatch):
     text = _exporter_text(2 * literal.RUN_FROM + 10)
     runs = build_scene(text, "t.scene")
     with monkeypatch.context() as m:
-        m.setattr(build._Builder, "literal", lambda self, *args: None)
+        general_only(m)
         plain = build_scene(text, "t.scene")
     objs, ref = runs.objects, plain.objects
     assert isinstance(objs, Objects) and type(ref) is tuple
@@ -268,7 +274,7 @@ def test_sphere_runs_read_as_the_objects_they_stand_for(monkeypatch):
     opaque = text.replace("rgbf <", "rgb <").replace(", 1, 1, 0.5>", ", 1, 1>")
     runs, plain = build_scene(opaque, "t.scene"), None
     with monkeypatch.context() as m:
-        m.setattr(build._Builder, "literal", lambda self, *args: None)
+        general_only(m)
         plain = build_scene(opaque, "t.scene")
     assert isinstance(runs.objects, Objects)
     assert runs.features == plain.features and "transparency" not in runs.features
@@ -286,10 +292,49 @@ def test_a_run_past_the_primitive_limit_is_refused_at_the_sphere_that_crosses_it
     def errors(fast: bool):
         with monkeypatch.context() as m:
             if not fast:
-                m.setattr(build._Builder, "literal", lambda self, *args: None)
+                general_only(m)
             with pytest.raises(SceneError) as e:
                 build_scene(text, "t.scene")
         return [str(d) for d in e.value.diagnostics]
 
     fast = errors(True)
     assert fast == errors(False) and "too many primitives" in fast[0]
+
+
+def test_included_files_take_the_fast_path_and_build_the_same(tmp_path, monkeypatch):
+    """An included file, parsed whole before it runs and run again where it is included
+    again, reads its literal objects fast too (not those naming a material, which the
+    builder looks up as each statement runs): the same scene as the general path's."""
+    from lang.ir import SphereRun
+    spheres = _exporter_text(literal.RUN_FROM + 3, box=False).split("\n", 2)[2]
+    (tmp_path / "plain.inc").write_text(spheres + "cone { base 0 base_radius 1 cap y "
+                                        "cap_radius 0 }\n", encoding="utf-8")
+    (tmp_path / "named.inc").write_text("material later { pigment rgb 0.5 }\n" + spheres
+                                        + "box { corner1 0 corner2 1 material later }\n",
+                                        encoding="utf-8")
+    camera = "camera { location <0, 2, -9> look_at 0 }\n"
+    scenes = {"twice": camera + 'include "plain.inc"\ninclude "plain.inc"\n',
+              "named": camera + 'include "named.inc"\nsphere { center 0 radius 1 '
+                                'material later }\n',
+              "named twice": camera + 'include "named.inc"\ninclude "named.inc"\n'}
+    built = {}
+    for name, text in scenes.items():
+        path = tmp_path / (name.replace(" ", "_") + ".scene")
+        path.write_text(text, encoding="utf-8")
+        with monkeypatch.context() as m:
+            general_only(m)
+            general = _built(path)
+        built[name] = fast = _built(path)
+        assert fast == general, name
+    assert built["named twice"][0] == "errors"  # (`later` defined twice)
+    scene = build.build_file(tmp_path / "twice.scene")
+    kinds = [type(p).__name__ for p in scene.objects.parts]
+    assert kinds == ["SphereRun", "Object", "SphereRun", "Object"] and \
+        isinstance(scene.objects.parts[0], SphereRun)
+
+
+def _built(path):
+    try:
+        return dump(build.build_file(path))
+    except SceneError as e:
+        return ("errors", tuple((str(d.pos), d.message, d.source_line) for d in e.diagnostics))

@@ -133,6 +133,7 @@ def test_sphere_runs_pack_into_the_arrays_of_their_objects(seed, block_from, mon
     assert sum(len(p) for p in runs.objects.parts if type(p) is SphereRun) == 1200
     with monkeypatch.context() as m:
         m.setattr(lang.build._Builder, "literal", lambda self, parser: None)
+        m.setattr(lang.build._Builder, "literal_alone", lambda self, parser: None)
         objects = lang.parse_text(text, "t.scene")
     assert type(objects.objects) is tuple and runs == objects
     monkeypatch.setattr(P, "SPHERE_BLOCK_FROM", block_from)
