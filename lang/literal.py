@@ -30,12 +30,12 @@ import numpy as np
 
 from lang import defaults
 from lang.descent import _BOOL, _CONTINUES
+from lang.evaluate import COLOR_ARITY as _COLOR_ARITY
 from lang.geometry import collinear, flat_axis, zero_axis
 from lang.ir import (Box, Color, Cone, Cylinder, Finish, Material, Object, Reflection, Rotate,
                      Scale, Solid, Sphere, SphereRun, Torus, Translate, Triangle)
 
 _isfinite = math.isfinite
-_COLOR_ARITY = {"rgb": 3, "rgbf": 4, "rgbt": 4, "rgbft": 5}
 
 
 # ---------------------------------------------------------------------------------- values
