@@ -25,8 +25,9 @@ from lang.errors import Diagnostic, SceneError
 from lang.imagesize import image_size
 from lang.ir import (Box, Camera, Checker, Color, Cone, Csg, Cylinder, Disc, Finish, Gradient,
                      ImageMap, Interior, Light, Material, Matrix, Mesh, Object, Pigment, Plane, Prism,
-                     Pos, Rotate, Scale, Scene, SmoothTriangle, Solid, Sphere, Torus,
-                     Translate, Triangle)
+                     Pos, Rotate, Scale, Scene, SmoothTriangle, Solid, Sphere, SphereRun,
+                     Torus, Translate, Triangle)
+from lang.features import top_parts
 
 INDENT = "  "
 ONE_LINE_LIMIT = 96  # a block whose body is one item stays on one line up to this width
@@ -107,15 +108,38 @@ def vec(v: Iterable[float]) -> str:
     return "<" + ", ".join(num(c) for c in v) + ">"
 
 
+def nums(values: np.ndarray) -> list[str]:
+    """`num` of every value of an array, in order, the same text (repr mapped in C; num's
+    rules applied to the strings)."""
+    values = np.asarray(values, np.float64).ravel()
+    if not np.all(np.isfinite(values)):
+        return [num(x) for x in values.tolist()]  # num raises at the first one
+    texts = [t[:-2] if t.endswith(".0") else t for t in map(repr, values.tolist())]
+    return ["0" if t == "-0" else t for t in texts]
+
+
 def vecs(rows: np.ndarray) -> list[str]:
-    """`vec` of every row of an (n, 3) array, the same text, for a million rows in a second
-    (repr and format mapped in C; num's rules applied to the strings)."""
-    rows = np.asarray(rows, np.float64)
-    if not np.all(np.isfinite(rows)):
-        return [vec(r) for r in rows.tolist()]  # num raises at the first one
-    texts = [t[:-2] if t.endswith(".0") else t for t in map(repr, rows.ravel().tolist())]
-    texts = ["0" if t == "-0" else t for t in texts]
+    """`vec` of every row of an (n, 3) array, the same text, for a million rows in a second."""
+    texts = nums(rows)
     return list(map("<{}, {}, {}>".format, texts[0::3], texts[1::3], texts[2::3]))
+
+
+def colors(rows: np.ndarray) -> list[str]:
+    """`color` of every row (r, g, b, filter, transmit) of an (n, 5) array, the same text."""
+    rows = np.asarray(rows, np.float64).reshape(-1, 5)
+    texts = nums(rows)
+    out = []
+    for k, (f, t) in enumerate(rows[:, 3:].tolist()):
+        r, g, b, tf, tt = texts[5 * k:5 * k + 5]
+        if f == 0.0 and t == 0.0:
+            out.append(f"rgb <{r}, {g}, {b}>")
+        elif t == 0.0:
+            out.append(f"rgbf <{r}, {g}, {b}, {tf}>")
+        elif f == 0.0:
+            out.append(f"rgbt <{r}, {g}, {b}, {tt}>")
+        else:
+            out.append(f"rgbft <{r}, {g}, {b}, {tf}, {tt}>")
+    return out
 
 
 def index_triples(rows: np.ndarray) -> list[str]:
@@ -191,7 +215,8 @@ def _pigments(p: Pigment):
 def image_files(scene: Scene) -> list[str]:
     """Every image_map file the scene uses, in first-use order."""
     seen: dict[str, None] = {}
-    materials = list(scene.materials) + [o.material for o in _walk(scene.objects)
+    objects = [o for o in top_parts(scene.objects) if type(o) is not SphereRun]  # (solid)
+    materials = list(scene.materials) + [o.material for o in _walk(objects)
                                          if o.material is not None]
     for m in materials:
         for p in _pigments(m.pigment):
@@ -217,8 +242,11 @@ class _Writer:
         # Named materials are declared once, and referenced where used unchanged.
         self.materials = {m.name: m for m in scene.materials
                           if _valid_identifier(m.name, TEXTURE_PREFIX)}
-        self.objects = [orient_top_level(o, scene.camera.location) if orient_planes else o
-                        for o in scene.objects]
+        # (a SphereRun stays one: written column by column, `sphere_run`)
+        self.parts = [orient_top_level(o, scene.camera.location)
+                      if orient_planes and type(o) is not SphereRun else o
+                      for o in top_parts(scene.objects)]
+        self.objects = [o for o in self.parts if type(o) is not SphereRun]
         self.declared_objects = self._declarable_objects()
         self.declared_meshes = self._shared_meshes()
         self.uses_default = any(o.material is None for o in self.objects)
@@ -266,9 +294,23 @@ class _Writer:
         if declares:
             lines += [""] + declares
         lines.append("")
-        for obj in self.objects:
-            lines += self.guarded(obj.pos, "object", lambda: self.object(obj, top=True))
+        for obj in self.parts:
+            if type(obj) is SphereRun:
+                lines += self.sphere_run(obj)
+            else:
+                lines += self.guarded(obj.pos, "object", lambda: self.object(obj, top=True))
         return "\n".join(lines) + "\n"
+
+    def sphere_run(self, run: SphereRun) -> list[str]:
+        """`object` of every sphere of a run, the same lines (its numbers are all finite),
+        made column by column; the finish and interior, which they share, written once."""
+        finish = block("finish", self.finish_body(run.finish))
+        interior = block("interior", self.interior_body(run.object(0).material))
+        lines = []
+        for c, r, col in zip(vecs(run.center), nums(run.radius), colors(run.color)):
+            texture = block("texture", block("pigment", [col]) + finish)
+            lines += block("sphere", [f"{c}, {r}"] + texture + interior)
+        return lines
 
     def global_settings(self) -> list[str]:
         st = self.s.settings

@@ -5,6 +5,7 @@ turned off, and the two are compared."""
 
 import dataclasses
 import random
+import re
 from pathlib import Path
 
 import pytest
@@ -236,7 +237,9 @@ def _exporter_text(n: int, seed: int = 3, box: bool = True) -> str:
             lines.append("box { corner1 -1 corner2 1 pigment rgb 1 }")
         c = ", ".join(f"{rng.uniform(-5, 5):.3f}" for _ in range(3))
         col = rng.choice(["rgb <0.1, 0.2, 0.3>", f"rgbf <{rng.random():.2f}, 1, 1, 0.5>",
-                          "<-0, 0.5, 1>", "0.25"])
+                          "<-0, 0.5, 1>", "0.25", "rgbt <0.2, 0.3, 0.4, 0.5>",
+                          "rgbft <0.123456789012345, 0.987654321098765, 0.555555555555555, "
+                          "0.111111111111111, 0.222222222222222>"])
         form = rng.choice([f"material {{ pigment {col} }}", f"pigment {col}",
                            f"pigment {{ colour {col} }}", f"material {{ pigment {{ {col} }} }}"])
         lines.append(f"sphere {{ {form} radius {rng.uniform(0.1, 1):.3f} center <{c}> }}")
@@ -271,7 +274,8 @@ def test_sphere_runs_read_as_the_objects_they_stand_for(monkeypatch):
     from lang.lint import lint
     from lang.summary import summarize
     assert summarize(runs) == summarize(plain) and lint(runs) == lint(plain)
-    opaque = text.replace("rgbf <", "rgb <").replace(", 1, 1, 0.5>", ", 1, 1>")
+    opaque = re.sub(r"rgbf? <([^,]*), 1, 1, 0.5>", r"rgb <\1, 1, 1>", text)
+    opaque = re.sub(r"rgbf?t <[^>]*>", "rgb 0.5", opaque)
     runs, plain = build_scene(opaque, "t.scene"), None
     with monkeypatch.context() as m:
         general_only(m)
