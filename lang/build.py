@@ -25,7 +25,7 @@ from lang.ir import (Antialias, Box, Camera, Checker, Color, Cone, Csg, Cylinder
                      SmoothTriangle, Solid, Sphere, SphereRun, Torus, Translate, Triangle)
 from lang.ir import Objects
 from lang.ir import PRISM_SAME_POINT, Prism
-from lang.literal import literal_objects
+from lang.literal import Names, literal_objects
 from lang.orient import face_camera
 from lang.syntax import Block, Expr, Param, Stmt
 from lang.transform import LOG_MAX_SCALE, LOG_MIN_SCALE, describe_factor, log_add, log_bounds
@@ -268,6 +268,7 @@ class _Builder:
         self.lights: list[Light] = []
         self.objects: list[Object] = []
         self.materials: list[Material] = []
+        self.names = Names(self.named_material, self.named_value)  # (for lang.literal)
 
     # ------------------------------------------------------------------ reporting
     def error(self, pos: Pos, message: str) -> None:
@@ -370,17 +371,31 @@ class _Builder:
     def literal(self, parser):
         """The stream's shortcut: the literal objects from the parser's cursor on, read by
         lang.literal (a list of Objects and SphereRuns)."""
-        return literal_objects(parser, self.named_material)
+        return literal_objects(parser, self.names)
 
     def literal_alone(self, parser):
         """`literal` for a file parsed whole before it runs (an include, which may run
-        again): objects that name a material are left to the builder, which looks the name
-        up when the statement runs; what is read is the same wherever it runs."""
-        return literal_objects(parser, _no_material)
+        again): objects that name a material or a value are left to the builder, which
+        looks names up when the statement runs; what is read is the same wherever it runs."""
+        return literal_objects(parser, _NO_NAMES)
 
     def named_material(self, name: str) -> Material | None:
         b = self.env.get(name)
         return b.value if b is not None and b.kind == "material" else None
+
+    def named_value(self, name: str):
+        """A name's value for lang.literal: a float or a tuple of floats (a vector), or
+        None for a name of anything else or of nothing (the general path then decides)."""
+        if name in BUILTINS:
+            x = BUILTINS[name]
+        else:
+            b = self.env.get(name)
+            if b is None or b.kind != "value":
+                return None
+            x = b.value
+        if type(x) is float:
+            return x
+        return x.v if type(x) is Vector else None
 
     def statement(self, stmt, filename: str) -> None:
         if type(stmt) is list:  # literal objects, already read (lang.literal)
@@ -1330,8 +1345,11 @@ class _Builder:
         return Matrix(m, pos=p.pos)
 
 
-def _no_material(name: str) -> None:
+def _no_name(name: str) -> None:
     return None
+
+
+_NO_NAMES = Names(_no_name, _no_name)
 
 
 def _joined(parts):

@@ -25,6 +25,7 @@ packer takes whole.
 from __future__ import annotations
 
 import math
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -43,8 +44,9 @@ _isfinite = math.isfinite
 # after it), or None where the value is not a literal it reads. A value must end there: a
 # token that would continue it (`+ lift`, `* 2`, `.x`) leaves it to the general path.
 
-def number(k, v, i):
-    """A number or a negated number: the float the general path's evaluation gives."""
+def number(k, v, i, names=None):
+    """A number or a negated number: the float the general path's evaluation gives; with
+    `names`, also an expression of numbers and names (`expression`) whose value is one."""
     if k[i] == "n":
         x = float(v[i])
         j = i + 1
@@ -52,10 +54,13 @@ def number(k, v, i):
         x = -float(v[i + 1])  # (the general path's -1 * x, exactly)
         j = i + 2
     else:
+        j = None
+    if j is not None and k[j] not in _CONTINUES:
+        return (x, j) if _isfinite(x) else None
+    if names is None:
         return None
-    if k[j] in _CONTINUES or not _isfinite(x):
-        return None
-    return x, j
+    got = expression(k, v, i, names)
+    return got if got is not None and type(got[0]) is float else None
 
 
 def vector(k, v, i):
@@ -86,9 +91,12 @@ def vector(k, v, i):
     return tuple(out), j
 
 
-def vec3(k, v, i):
-    """A 3-vector, or a number promoted to <n, n, n> as POV-Ray does."""
+def vec3(k, v, i, names=None):
+    """A 3-vector, or a number promoted to <n, n, n> as POV-Ray does (with `names`, of an
+    expression too)."""
     got = vector(k, v, i) if k[i] == "<" else number(k, v, i)
+    if got is None and names is not None:
+        got = expression(k, v, i, names)
     if got is None:
         return None
     x, j = got
@@ -97,21 +105,150 @@ def vec3(k, v, i):
     return (x, j) if len(x) == 3 else None
 
 
-def positive(k, v, i):
-    got = number(k, v, i)
+def positive(k, v, i, names=None):
+    got = number(k, v, i, names)
     return got if got is not None and got[0] > 0.0 else None
 
 
-def nonnegative(k, v, i):
-    got = number(k, v, i)
+def nonnegative(k, v, i, names=None):
+    got = number(k, v, i, names)
     return got if got is not None and got[0] >= 0.0 else None
 
 
-def flag(k, v, i):
+def flag(k, v, i, names=None):
     """What follows a flag word (`open`, `no_shadow`): nothing (on), or on/off."""
     if k[i] == "w" and v[i] in _BOOL:
         return _BOOL[v[i]], i + 1
     return True, i
+
+
+# Expressions of numbers and names (`R * 0.5`, `<x, 0, z> + lift`, `(a + b) / 2`): the
+# grammar's sums, products and unary signs over numbers, names of numbers and 3-vectors,
+# vectors and parentheses, evaluated as lang/evaluate.py evaluates them (the same operations
+# on the same floats, in the same order); anything else (a component `.x`, a call, a
+# colour, a name of anything but a number or a vector, a division by zero, a result that is
+# not finite) is None, for the general path.
+MAX_DEPTH = 40  # nested signs and parentheses read here (deeper: the general path)
+
+
+def expression(k, v, i, names):
+    """(value, index after it): a float or a tuple of floats; or None."""
+    return _sum(k, v, i, names, 0)
+
+
+_OPERAND_ENDS = frozenset(",>)")  # what may follow a lone operand that is a whole value
+
+
+def _sum(k, v, i, names, depth):
+    if k[i + 1] in _OPERAND_ENDS:  # a lone number or name (a vector's component, mostly)
+        t = k[i]
+        if t == "n":
+            x = float(v[i])
+            return (x, i + 1) if _isfinite(x) else None
+        if t == "w":
+            x = names.value(v[i])
+            return None if x is None else (x, i + 1)
+    return _binary(k, v, i, names, depth, "+-", _product)
+
+
+def _product(k, v, i, names, depth):
+    return _binary(k, v, i, names, depth, "*/", _unary)
+
+
+def _binary(k, v, i, names, depth, ops: str, operand):
+    """operand (op operand)*, left to right, as the grammar's sums and products."""
+    got = operand(k, v, i, names, depth)
+    while got is not None and k[got[1]] in ops:
+        x, j = got
+        right = operand(k, v, j + 1, names, depth)
+        if right is None:
+            return None
+        x = _arith(k[j], x, right[0])
+        got = None if x is None else (x, right[1])
+    return got
+
+
+def _unary(k, v, i, names, depth):
+    if depth > MAX_DEPTH:
+        return None
+    t = k[i]
+    if t == "-":
+        got = _unary(k, v, i + 1, names, depth + 1)
+        if got is None:
+            return None
+        x = _arith("*", -1.0, got[0])  # (the general path's negation)
+        return None if x is None else (x, got[1])
+    if t == "+":
+        return _unary(k, v, i + 1, names, depth + 1)
+    got = _atom(k, v, i, names, depth)
+    if got is None or k[got[1]] == ".":
+        return None
+    return got
+
+
+def _atom(k, v, i, names, depth):
+    t = k[i]
+    if t == "n":
+        x = float(v[i])
+        return (x, i + 1) if _isfinite(x) else None
+    if t == "w":
+        if k[i + 1] == "(":
+            return None  # a call
+        x = names.value(v[i])
+        return None if x is None else (x, i + 1)
+    if t == "<":
+        items = []
+        j = i + 1
+        while True:
+            got = _sum(k, v, j, names, depth + 1)
+            if got is None or type(got[0]) is not float:
+                return None
+            items.append(got[0])
+            j = got[1] + 1
+            if k[got[1]] == ">":
+                break
+            if k[got[1]] != ",":
+                return None
+        return (tuple(items), j) if len(items) >= 2 else None
+    if t == "(":
+        got = _sum(k, v, i + 1, names, depth + 1)
+        if got is None or k[got[1]] != ")":
+            return None
+        return got[0], got[1] + 1
+    return None
+
+
+def _arith(op: str, a, b):
+    """a op b as lang.evaluate._arith does it, for numbers and vectors; None where it would
+    report an error, or where the result is not finite."""
+    if type(a) is float and type(b) is float:
+        return _scalar(op, a, b)
+    if type(a) is tuple and type(b) is tuple and len(a) != len(b):
+        return None
+    n = len(a) if type(a) is tuple else len(b)
+    xs = a if type(a) is tuple else (a,) * n
+    ys = b if type(b) is tuple else (b,) * n
+    out = []
+    for x, y in zip(xs, ys):
+        r = _scalar(op, x, y)
+        if r is None:
+            return None
+        out.append(r)
+    return tuple(out)
+
+
+def _scalar(op: str, x: float, y: float):
+    if op == "+":
+        r = x + y
+    elif op == "-":
+        r = x - y
+    elif op == "*":
+        r = x * y
+    elif y == 0.0:
+        return None
+    else:
+        r = x / y
+    return r if _isfinite(r) else None
 
 
 def color_values(k, v, i):
@@ -213,7 +350,7 @@ def _torus(ps, pos):
     return Torus(ps["major"], ps["minor"], pos=pos)
 
 
-def corners(k, v, i):
+def corners(k, v, i, names=None):
     """`a, b, c`: three 3-vectors (a triangle's corners)."""
     out = []
     for n in range(3):
@@ -221,7 +358,7 @@ def corners(k, v, i):
             if k[i] != ",":
                 return None
             i += 1
-        got = vec3(k, v, i)
+        got = vec3(k, v, i, names)
         if got is None:
             return None
         out.append(got[0])
@@ -246,8 +383,8 @@ SHAPES = {
 }
 
 
-def _nonzero_vec3(k, v, i):
-    got = vec3(k, v, i)
+def _nonzero_vec3(k, v, i, names=None):
+    got = vec3(k, v, i, names)
     return got if got is not None and 0.0 not in got[0] else None
 
 
@@ -360,10 +497,18 @@ _FINISH_FIELDS = ("ambient", "emission", "diffuse", "brilliance", "phong", "phon
 
 
 # ---------------------------------------------------------------------------------- objects
-def literal_object(k, v, at, pos, named):
+class Names(NamedTuple):
+    """What the reader may look up: `material(name)`, the material of that name or None;
+    `value(name)`, the number (a float) or 3-vector (a tuple) of that name or None (a name
+    of anything else, or of nothing)."""
+
+    material: Callable
+    value: Callable
+
+
+def literal_object(k, v, at, pos, names: Names):
     """The Object of the statement at token `at` and the index after it, when the statement
-    is a literal object this module reads; None otherwise. `pos(i)` is token i's position,
-    `named(name)` the material of that name or None."""
+    is a literal object this module reads; None otherwise. `pos(i)` is token i's position."""
     if k[at] != "w" or k[at + 1] != "{":
         return None
     spec = SHAPES.get(v[at])
@@ -385,14 +530,14 @@ def literal_object(k, v, at, pos, named):
         if read is not None:
             if w in ps:
                 return None
-            got = read(k, v, i + 1)
+            got = read(k, v, i + 1, names)
             if got is None:
                 return None
             ps[w], i = got
             continue
         t = _TRANSFORMS.get(w)
         if t is not None:
-            got = t[0](k, v, i + 1)
+            got = t[0](k, v, i + 1, names)
             if got is None:
                 return None
             transforms.append(t[1](got[0], pos=pos(i)))
@@ -400,7 +545,7 @@ def literal_object(k, v, at, pos, named):
         elif w == "material":
             if material is not None:
                 return None
-            got = _material(k, v, i + 1, pos, named)
+            got = _material(k, v, i + 1, pos, names.material)
             if got is None:
                 return None
             material, i = got
@@ -502,7 +647,7 @@ def _run(rows, parser) -> SphereRun:
                      defaults.INTERIOR)
 
 
-def literal_objects(parser, named, most: int = 65536):
+def literal_objects(parser, names: Names, most: int = 65536):
     """The literal objects from the parser's cursor on, while statements are literal objects,
     at most `most`: (a list of Objects and of SphereRuns for RUN_FROM or more spheres in a
     row, the index after the last), or None when the first statement is not one. (One call
@@ -518,7 +663,7 @@ def literal_objects(parser, named, most: int = 65536):
             at = row[-1]
             n += 1
             continue
-        got = literal_object(k, v, at, pos, named)
+        got = literal_object(k, v, at, pos, names)
         if got is None:
             break
         _flush(rows, out, parser)

@@ -16,6 +16,7 @@ from lang.errors import SceneError
 from lang.ir import Objects
 
 ROOT = Path(__file__).parent.parent
+NONE = literal.Names(lambda name: None, lambda name: None)  # no names known
 SCENES = sorted(p for d in ("examples", "goldens", "tests", "docs")
                 for p in (ROOT / d).rglob("*.scene"))
 
@@ -98,10 +99,15 @@ def test_an_exporter_s_lines_take_the_fast_path(monkeypatch):
 
 # Pieces of object statements, right and wrong, drawn at random below.
 NUMBERS = ["1", "0.25", "-2", "0", "-0", "1e-3", "3.", ".5", "1e999", "R", "2 * R", "-R",
-           "1 + 1", "(1)", "true", '"s"']
+           "1 + 1", "(1)", "true", '"s"', "sqrt(4)", "lift.y", "R / 0", "R / (1 - 1)",
+           "1e308 * 10", "-(R)", "- -R", "+R", "(R + 1) * 2", "R - 0.5", "C", "B", "pi / 4",
+           "-0 * R", "2 * -R", "R * R * R", "(((R)))", "R / 3 * 3"]
 VECTORS = ["<1, 2, 3>", "<-1, 0, 2.5>", "<0, 0, 0>", "<-0, 1, -0>", "<1, 2>",
            "<1, 2, 3, 4>", "<R, 0, 1>", "<1, 2, 3> + lift", "<1, 2, 3>.x", "<1, 2, 3> * 2",
-           "2", "-1.5", "-0", "x", "lift", "<1e999, 0, 0>", "<1, -2, 3e2>", "<1,2,3>-<0,1,0>"]
+           "2", "-1.5", "-0", "x", "lift", "<1e999, 0, 0>", "<1, -2, 3e2>", "<1,2,3>-<0,1,0>",
+           "<<1, 2, 3>, 1, 2>", "<R * 2, -R, R / 2>", "<1, 2, 3> + <1, 2>", "2 * lift",
+           "lift * 2 - 1", "-lift", "<1, 2, 3> / 0", "<C, 1, 1>", "y * R + lift", "<1, R>",
+           "(lift + x) / 2", "V2", "V2 + <1, 1>"]
 COLORS = ["rgb <0.8, 0.2, 0.1>", "rgb 0.5", "rgb -0.2", "rgbf <1, 1, 1, 0.9>",
           "rgbf <1, 1, 1, 1.5>", "rgbt <1, 1, 1, 0.5>", "rgbt 0.5", "rgbft <1, 1, 1, 0.2, 0.3>",
           "rgbft <1, 1, 1, 0.2>", "rgbf <1, 1, 1, -0.1>", "<0.2, 0.3, 0.4>",
@@ -129,6 +135,9 @@ SHAPES = {
 }
 PREAMBLE = """let R = 0.5
 let lift = <0, 1, 0>
+let C = rgb <1, 0, 0>
+let B = on
+let V2 = <1, 2>
 material paint { pigment rgb <0.8, 0.3, 0.2> finish { phong 0.5 } }
 """
 
@@ -207,11 +216,11 @@ def test_a_statement_after_a_declined_one_is_read_from_its_own_start():
     k, v, _, _ = tokens("sphere { center <1, 2, 3> radius R }\n" + EXPORTER_LINE)
     k.append("$END")
     v.append("")
-    assert literal.literal_object(k, v, 0, lambda i: i, lambda n: None) is None
+    assert literal.literal_object(k, v, 0, lambda i: i, NONE) is None
     start = k.index("w", 1)
     while v[start] != "sphere":
         start += 1
-    obj, end = literal.literal_object(k, v, start, lambda i: i, lambda n: None)
+    obj, end = literal.literal_object(k, v, start, lambda i: i, NONE)
     assert k[end] == "$END"
     assert obj.shape.center == (1.5, -2.25, 0.3) and obj.material.pigment.color.g == 0.2
     # a run stops before the first statement it declines, and reads at most `most`
@@ -219,13 +228,13 @@ def test_a_statement_after_a_declined_one_is_read_from_its_own_start():
     p = _Parser("\n".join([EXPORTER_LINE] * 5 + ["sphere { center 0 radius R }"]), "t.scene",
                 100)
     k, v = p.k, p.v
-    objects, end = literal.literal_objects(p, lambda n: None)
+    objects, end = literal.literal_objects(p, NONE)
     assert len(objects) == 5 and v[end] == "sphere" and v[end + 5] == "R"
     p.i = end
-    assert literal.literal_objects(p, lambda n: None) is None
-    one = literal.literal_object(k, v, 0, p.pos, lambda n: None)[1]
+    assert literal.literal_objects(p, NONE) is None
+    one = literal.literal_object(k, v, 0, p.pos, NONE)[1]
     p.i = 0
-    objects, end = literal.literal_objects(p, lambda n: None, most=2)
+    objects, end = literal.literal_objects(p, NONE, most=2)
     assert len(objects) == 2 and end == 2 * one
 
 
