@@ -383,11 +383,11 @@ STRESS = {
     "stress-area-lights": scene_area_lights,
     "stress-textures": scene_textures,
 }
-# Scenes whose parse takes long today: a reduced sweep (REDUCED_*, no adc variants) and one
-# run, or the bench would take hours.
-SLOW = {"stress-many-100k": "100,000 objects: the parse takes long today (about 85 s a "
-                            "process on the 2-core machine, which every whitted run pays), "
-                            "so a reduced sweep and one run"}
+# Scenes whose whitted process takes long today: a reduced sweep (REDUCED_*, no adc
+# variants) and one run, or the bench would take hours.
+SLOW = {"stress-many-100k": "100,000 transformed objects: about 24 s a whitted process on "
+                            "the 2-core machine (parse 5.5 s, the rest mostly the packer's "
+                            "per-object transforms), so a reduced sweep and one run"}
 REDUCED_WHITTED = ("none", "grid 2", "adaptive 0.3 d3")
 REDUCED_POVRAY = ("-A", "+A0.3 +AM2 +R3", "+A0.0 +AM1 +R3")
 
