@@ -33,6 +33,14 @@ def top_parts(objects):
     return getattr(objects, "parts", objects)
 
 
+def split_runs(objects) -> tuple[list, list]:
+    """A scene's top-level objects as (the Objects, the SphereRuns), for readers that take
+    the runs whole."""
+    parts = top_parts(objects)
+    return ([p for p in parts if type(p) is not SphereRun],
+            [p for p in parts if type(p) is SphereRun])
+
+
 def run_material_features(run: SphereRun) -> set[str]:
     """material_features of every sphere of a run together: they share a finish and an
     interior, and differ in a solid colour, which matters only as see-through or not."""
@@ -97,13 +105,10 @@ def material_features(m: Material) -> set[str]:
 def scene_features(scene: Scene) -> frozenset[str]:
     out: set[str] = set()
     from lang.defaults import MATERIAL
-    objects = []
-    for part in top_parts(scene.objects):
-        if type(part) is SphereRun:
-            out.add("sphere")
-            out |= run_material_features(part)
-        else:
-            objects.append(part)
+    objects, runs = split_runs(scene.objects)
+    for run in runs:
+        out.add("sphere")
+        out |= run_material_features(run)
     for obj in walk_objects(objects):
         kind = shape_kind(obj.shape)
         if isinstance(obj.shape, Csg):

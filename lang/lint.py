@@ -4,8 +4,8 @@ them. Each names a position; none stops a render."""
 from __future__ import annotations
 
 from lang.errors import Diagnostic
-from lang.features import top_parts, walk_objects
-from lang.ir import Scene, SphereRun
+from lang.features import split_runs, walk_objects
+from lang.ir import Scene
 
 
 def lint(scene: Scene) -> list[Diagnostic]:
@@ -19,10 +19,10 @@ def lint(scene: Scene) -> list[Diagnostic]:
                                   "repeatable, POV-Ray's is not (whitted povray renders it on "
                                   "one thread; the two will differ in the soft shadows)"))
     seen = set()
-    # (a SphereRun's spheres share one interior: read one by one only if it is to be named)
-    objects = [o for p in top_parts(scene.objects)
-               for o in ((p,) if type(p) is not SphereRun else
-                         p.objects() if _fade_without_power(p.interior) else ())]
+    objects, runs = split_runs(scene.objects)
+    for run in runs:  # (its spheres share one interior: read one by one only to be named)
+        if _fade_without_power(run.interior):
+            objects += run.objects()
     for obj in walk_objects(objects):
         m = obj.material
         if m is None or id(m) in seen:

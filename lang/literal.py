@@ -24,6 +24,7 @@ packer takes whole.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Callable, NamedTuple
 
@@ -33,7 +34,7 @@ from lang import defaults
 from lang.descent import _BOOL, _CONTINUES
 from lang.evaluate import COLOR_ARITY as _COLOR_ARITY
 from lang.geometry import collinear, flat_axis, zero_axis
-from lang.ir import (Box, Color, Cone, Cylinder, Finish, Material, Object, Reflection, Rotate,
+from lang.ir import (Box, Color, Cone, Cylinder, Material, Object, Reflection, Rotate,
                      Scale, Solid, Sphere, SphereRun, Torus, Translate, Triangle)
 
 _isfinite = math.isfinite
@@ -290,22 +291,16 @@ def color_values(k, v, i):
     return c, j
 
 
-def color(k, v, i):
-    """color_values as a Color."""
-    got = color_values(k, v, i)
-    return None if got is None else (Color(*got[0]), got[1])
-
-
 def rgb(k, v, i):
     """A colour that must be plain rgb and not negative (a finish's ambient, emission and
     reflection): its (r, g, b)."""
-    got = color(k, v, i)
+    got = color_values(k, v, i)
     if got is None:
         return None
     c, j = got
-    if c.filter != 0.0 or c.transmit != 0.0 or min(c.r, c.g, c.b) < 0.0:
+    if c[3] != 0.0 or c[4] != 0.0 or min(c[0], c[1], c[2]) < 0.0:
         return None
-    return (c.r, c.g, c.b), j
+    return c[:3], j
 
 
 # ---------------------------------------------------------------------------------- shapes
@@ -486,14 +481,9 @@ def _changed(base: Material, pigment, finish, at, pos) -> Material:
     f = base.finish
     if finish is not None:
         values, where = finish
-        f = Finish(**{name: values.get(name, getattr(f, name)) for name in _FINISH_FIELDS},
-                   pos=pos(where))
+        f = dataclasses.replace(f, **values, pos=pos(where))  # (as build_finish does)
     return Material(pigment if pigment is not None else base.pigment, f, base.interior,
                     None, pos=at)
-
-
-_FINISH_FIELDS = ("ambient", "emission", "diffuse", "brilliance", "phong", "phong_size",
-                  "specular", "roughness", "metallic", "reflection", "conserve_energy")
 
 
 # ---------------------------------------------------------------------------------- objects

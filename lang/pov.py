@@ -27,7 +27,7 @@ from lang.ir import (Box, Camera, Checker, Color, Cone, Csg, Cylinder, Disc, Fin
                      ImageMap, Interior, Light, Material, Matrix, Mesh, Object, Pigment, Plane, Prism,
                      Pos, Rotate, Scale, Scene, SmoothTriangle, Solid, Sphere, SphereRun,
                      Torus, Translate, Triangle)
-from lang.features import top_parts
+from lang.features import split_runs, top_parts
 
 INDENT = "  "
 ONE_LINE_LIMIT = 96  # a block whose body is one item stays on one line up to this width
@@ -215,7 +215,7 @@ def _pigments(p: Pigment):
 def image_files(scene: Scene) -> list[str]:
     """Every image_map file the scene uses, in first-use order."""
     seen: dict[str, None] = {}
-    objects = [o for o in top_parts(scene.objects) if type(o) is not SphereRun]  # (solid)
+    objects = split_runs(scene.objects)[0]  # (a SphereRun's pigments are solid)
     materials = list(scene.materials) + [o.material for o in _walk(objects)
                                          if o.material is not None]
     for m in materials:

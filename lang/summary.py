@@ -5,13 +5,12 @@ from __future__ import annotations
 from collections import Counter
 
 from lang import meshfile
-from lang.features import top_parts, walk_objects
-from lang.ir import Mesh, Scene, SphereRun, shape_kind
+from lang.features import split_runs, walk_objects
+from lang.ir import Mesh, Scene, shape_kind
 
 
 def summarize(scene: Scene) -> str:
-    runs = [p for p in top_parts(scene.objects) if type(p) is SphereRun]
-    objects = [p for p in top_parts(scene.objects) if type(p) is not SphereRun]
+    objects, runs = split_runs(scene.objects)
     kinds = Counter(shape_kind(o.shape) for o in walk_objects(objects))
     if runs:  # (spheres, each with a material of its own)
         kinds["sphere"] += sum(len(r) for r in runs)

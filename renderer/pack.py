@@ -698,16 +698,17 @@ class _Packer:
         # Columns in pieces: objects one by one (lists: numpy's item by item is slower),
         # runs whole.
         pieces = []
-        one: list[tuple[int, ir.Object]] = []
-        for top, obj in run + [(None, None)]:
-            if type(obj) is ir.Object:
+        one: list[tuple[int, ir.Object]] = []  # plain spheres since the last run
+        for top, obj in run:
+            if type(obj) is not ir.SphereRun:
                 one.append((top, obj))
                 continue
             if one:
                 pieces.append(self.sphere_columns(one))
                 one = []
-            if obj is not None:
-                pieces.append(self.run_columns(top, obj))
+            pieces.append(self.run_columns(top, obj))
+        if one:
+            pieces.append(self.sphere_columns(one))
         mat, interior, pattern, flags, tops, centres, radii = (
             np.concatenate([p[k] for p in pieces]) for k in range(7))
         params, lo, hi = sphere.pack_rows(centres, radii)
