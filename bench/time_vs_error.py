@@ -35,6 +35,9 @@ scene's own kernel is compiled and cached; detached background compiles are off 
 whole bench, WHITTED_BACKGROUND_COMPILE=0), then --runs rounds, each running every setting
 once with the renderers interleaved (whitted, POV-Ray, whitted, ...); the median is kept.
 Both renderers get the same threads (--threads, default every core; POV-Ray +WT).
+whitted's timed runs are answered by its warm server (lang/warm.py: the interpreter and its
+libraries loaded once), as a user's renders are after the first; `--own-process` times each
+run as a process of its own instead.
 
 Output in --out (default bench/results/): time_vs_error.csv, time_vs_error.txt (the printed
 table and the summary lines), plots/SCENE.png (a Pareto plot per scene, when matplotlib is
@@ -464,9 +467,28 @@ class Row:
         return d
 
 
+# Whether whitted's runs may be answered by a warm server (lang/warm.py), as a user's are
+# after their first render; --own-process: each run in a process of its own.
+SERVED = True
+
+
 def bench_env() -> dict[str, str]:
     # No detached compiles stealing the cores while we time.
-    return dict(os.environ, WHITTED_BACKGROUND_COMPILE="0")
+    return dict(os.environ, WHITTED_BACKGROUND_COMPILE="0",
+                WHITTED_SERVER="1" if SERVED else "0")
+
+
+def wait_for_server(timeout_s: float = 30.0) -> bool:
+    """Wait until the warm server that whitted's runs under bench_env() use listens."""
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        r = subprocess.run([sys.executable, "-c", "import lang.cli; from lang import warm; "
+                            "print(warm.server_pid())"], env=bench_env(), cwd=ROOT,
+                           capture_output=True, text=True)
+        if r.stdout.strip() not in ("", "None"):
+            return True
+        time.sleep(0.1)
+    return False
 
 
 class RenderFailed(RuntimeError):
@@ -714,6 +736,9 @@ class SceneBench:
                  f"{len(self.whitted)} whitted and {len(self.povray)} POV-Ray settings")
         for s in self.whitted + self.povray:
             self.run_one(s, warm=True)
+        if SERVED and self.whitted and not wait_for_server():
+            self.log(f"[{self.name}] no warm server answered: whitted's runs are their own "
+                     "processes")
         order = interleave(self.whitted, self.povray)
         for r in range(self.runs):
             start = time.perf_counter()
@@ -944,7 +969,13 @@ def main(argv=None) -> int:
     ap.add_argument("--match", default="mean_own", choices=ERROR_COLUMNS,
                     help="the error the summary matches on (default mean_own)")
     ap.add_argument("--list", action="store_true", help="list the scene names and exit")
+    ap.add_argument("--own-process", action="store_true",
+                    help="each whitted run in a process of its own (WHITTED_SERVER=0); by "
+                         "default runs after the first are served by a warm server, as a "
+                         "user's are")
     a = ap.parse_args(argv)
+    global SERVED
+    SERVED = not a.own_process
 
     examples = example_scenes()
     if a.list:
@@ -988,7 +1019,7 @@ def main(argv=None) -> int:
         log("povray is not installed (apt-get install -y povray): whitted only, no POV-Ray "
             "points and no summary ratios")
     log(f"time vs error: {len(names)} scene(s), {runs} run(s), {a.threads} thread(s), "
-        f"out {out}")
+        f"whitted {'in processes of its own' if a.own_process else 'served warm'}, out {out}")
     all_rows: list[Row] = []
     summaries: list[str] = []
     failures: list[str] = []

@@ -1,6 +1,14 @@
 """whitted's scene language: `.scene` text -> validated, frozen IR (lang.ir)."""
 
-from lang.errors import Diagnostic, SceneError
+
+
+def __getattr__(name):
+    # Loaded on first use, so that `import lang.cli` (the console script) costs no numpy:
+    # a render a warm server serves (lang/warm.py) needs none in the asking process.
+    if name in ("Diagnostic", "SceneError"):
+        import lang.errors
+        return getattr(lang.errors, name)
+    raise AttributeError(f"module 'lang' has no attribute {name!r}")
 
 
 def parse_text(text: str, filename: str = "<string>"):

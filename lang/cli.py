@@ -11,7 +11,6 @@ import sys
 # while the process starts up, taking cores from it; whitted's kernels make no BLAS calls.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from lang.errors import SceneError
 
 # Subcommands that other modules add: command -> module with a `register(subparsers)`.
 # Only the module of the command being run is imported, so `whitted render` does not pay
@@ -108,6 +107,7 @@ def _main(argv):
     parser = build_parser(command)
     args = parser.parse_args(argv)
     fast = getattr(args, "fast_exit", False)
+    from lang.errors import SceneError
     handlers = {}
     try:
         for sig in (signal.SIGTERM, signal.SIGHUP):
@@ -136,8 +136,21 @@ def entry() -> None:
     """The `whitted` console script and `python -m lang.cli`. A command that closes all its
     outputs itself (`fast_exit`, the render command) ends the process with os._exit after
     flushing stdout and stderr: the interpreter's teardown (freeing every module, the image
-    buffers and the JIT's memory) took 60-90 ms of a 1080p render and writes nothing."""
+    buffers and the JIT's memory) took 60-90 ms of a 1080p render and writes nothing.
+    A command a warm server serves (lang/warm.py) runs there when one answers; else here,
+    and then a server is started for the runs that follow."""
+    from lang import warm
+    argv = sys.argv[1:]
+    served = bool(argv) and argv[0] in warm.SERVED and warm.enabled()
+    if served:
+        code = warm.run_served(argv)
+        if code is not None:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(code)
     code, fast = _main(None)
+    if served:
+        warm.start_server()
     if fast:
         sys.stdout.flush()
         sys.stderr.flush()

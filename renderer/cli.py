@@ -50,6 +50,31 @@ def add_render_options(p) -> None:
                         "always the scene's own; 'all': the all-features kernel")
 
 
+def warm() -> None:
+    """What a warm server (lang/warm.py) loads once for all the renders it serves: the
+    modules a render imports, and Numba's typing and lowering registries, which it fills on
+    the first call of any compiled function (0.15 s). Nothing here starts a thread or
+    renders: the server forks its children after this."""
+    import OpenImageIO  # noqa: F401
+    from numba.core.registry import cpu_target
+
+    import lang.build  # noqa: F401
+    import lang.imagesize  # noqa: F401
+    import lang.outfiles  # noqa: F401
+    import renderer.image  # noqa: F401
+    import renderer.memory  # noqa: F401
+    import renderer.pack  # noqa: F401
+    import renderer.render  # noqa: F401
+    import renderer.specialise  # noqa: F401
+    import renderer.stats  # noqa: F401
+    cpu_target.target_context.refresh()
+    cpu_target.typing_context.refresh()
+    # OpenImageIO reads its colour configuration on the first write that names a colour
+    # space (30 ms); this reads it and starts no thread (an EXR output would start
+    # OpenEXR's pool, which a fork must not inherit).
+    OpenImageIO.equivalent_colorspace("sRGB", "lin_rec709")
+
+
 def _usage(msg: str) -> int:
     print(f"whitted render: error: {msg}", file=sys.stderr)
     return EXIT_USAGE
@@ -157,6 +182,8 @@ def render_once(args, quiet: bool, freeze: bool = True):
             info, over, written = _render_streamed(scene, options, rows, out, args, width,
                                                    height, half)
         info["times"] = {"parse": parse_time, **info["times"], "write": written}
+        from lang import warm
+        info["process"] = "warm server" if warm.SERVING else "own"
         _warn(info, over, HALF_MAX)
         if args.stats_json:
             write_text(args.stats_json, st.to_json(info) + "\n")

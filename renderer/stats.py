@@ -67,6 +67,8 @@ def format_table(stats: dict) -> str:
     if "kernel" in stats:
         how = "compiled now" if stats.get("kernel_compiled") else "from the kernel cache"
         lines.append(f"Kernel: {stats['kernel']} ({how})")
+    if stats.get("process") == "warm server":
+        lines.append("Run in a warm server's child (start-up already paid; lang/warm.py)")
     if stats.get("band_rows"):
         lines.append(f"Streamed to the file in bands of {stats['band_rows']:,} rows")
     lines.append(rule)

@@ -11,6 +11,9 @@ import pytest
 # No detached kernel compiles while tests run (they would take the cores the tests time and
 # outlive the session); tests/test_kernel_serving.py turns them on where it tests them.
 os.environ["WHITTED_BACKGROUND_COMPILE"] = "0"
+# Nor warm render servers (lang/warm.py): every CLI run is its own process, as tests expect
+# of it; tests/test_warm.py turns them on and stops the one it starts.
+os.environ["WHITTED_SERVER"] = "0"
 
 
 def pytest_addoption(parser):

@@ -101,7 +101,9 @@ def test_the_summary_takes_whitteds_fastest_point_at_matched_or_lower_error():
 @needs_povray
 def test_quick_runs_end_to_end_and_prints_a_summary(tmp_path):
     out = tmp_path / "results"
-    proc = subprocess.run([sys.executable, str(SCRIPT), "--quick", "--out", str(out)],
+    # --own-process: no warm server left behind by a test (tests/test_warm.py tests those)
+    proc = subprocess.run([sys.executable, str(SCRIPT), "--quick", "--own-process",
+                           "--out", str(out)],
                           cwd=tmp_path, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     summary = [line for line in proc.stdout.splitlines() if line.startswith("summary quick")]
