@@ -65,6 +65,69 @@ def compose(transforms) -> Mat4:
     return m
 
 
+def compose_stack(transform_lists):
+    """`compose` of each list of transforms, as an (n, 4, 4) float64 array, for many at
+    once: lists whose transforms are of the same kinds (and rotations about the same axes)
+    are composed together, each product the same sums in the same order as `matmul` and
+    each rotation's cosine and sine from `math`, so every entry is the same bits as
+    `compose` gives (tests/test_pack_shortcuts.py)."""
+    import numpy as np
+
+    out = np.empty((len(transform_lists), 4, 4))
+    groups: dict[tuple, list[int]] = {}
+    for i, ts in enumerate(transform_lists):
+        groups.setdefault(tuple(map(_kind_of, ts)), []).append(i)
+    for kinds, rows in groups.items():
+        m = np.broadcast_to(np.array(IDENTITY), (len(rows), 4, 4))
+        for at, kind in enumerate(kinds):
+            m = _matmul_stack(_matrix_stack(kind, [transform_lists[i][at] for i in rows]), m)
+        out[rows] = m
+    return out
+
+
+def _kind_of(t: Transform):
+    if type(t) is Rotate:
+        return ("rotate", tuple(axis for axis in range(3) if t.v[axis] != 0.0))
+    return type(t).__name__
+
+
+def _matmul_stack(a, b):
+    """`matmul` of stacks of matrices (n, 4, 4): the same operations on every entry."""
+    return (0.0 + a[:, :, 0, None] * b[:, None, 0, :] + a[:, :, 1, None] * b[:, None, 1, :]
+            + a[:, :, 2, None] * b[:, None, 2, :] + a[:, :, 3, None] * b[:, None, 3, :])
+
+
+def _matrix_stack(kind, ts: list):
+    """`matrix_of` of transforms of one kind, (n, 4, 4)."""
+    import numpy as np
+
+    m = np.zeros((len(ts), 4, 4))
+    m[:, 3, 3] = 1.0
+    if kind == "Translate" or kind == "Scale":
+        v = np.array([t.v for t in ts], float)
+        if kind == "Translate":
+            m[:, 0, 0] = m[:, 1, 1] = m[:, 2, 2] = 1.0
+            m[:, :3, 3] = v
+        else:
+            m[:, 0, 0], m[:, 1, 1], m[:, 2, 2] = v[:, 0], v[:, 1], v[:, 2]
+        return m
+    if kind == "Matrix":
+        r = np.array([t.m for t in ts], float)  # row-major 4x3 row vectors, transposed
+        m[:, :3, :] = r.reshape(-1, 4, 3).transpose(0, 2, 1)
+        return m
+    m[:, 0, 0] = m[:, 1, 1] = m[:, 2, 2] = 1.0
+    for axis in kind[1]:  # as matrix_of: x first, then y, then z, each onto the last
+        r = np.zeros((len(ts), 4, 4))
+        r[:, 0, 0] = r[:, 1, 1] = r[:, 2, 2] = r[:, 3, 3] = 1.0
+        i, j = [(1, 2), (2, 0), (0, 1)][axis]
+        rad = [math.radians(t.v[axis]) for t in ts]
+        c = np.array([math.cos(x) for x in rad])
+        s = np.array([math.sin(x) for x in rad])
+        r[:, i, i], r[:, i, j], r[:, j, i], r[:, j, j] = c, -s, s, c
+        m = _matmul_stack(r, m)
+    return m
+
+
 # ------------------------------------------------------------------ limits on transforms
 # The renderer inverts every primitive's combined transform (its transforms and those of
 # every object around it, and the frame it places a cylinder or cone in) in float64, and

@@ -21,7 +21,7 @@ import numpy as np
 from lang import ir, meshfile
 from lang.defaults import CAMERA_LOOK_AT, CAMERA_UP, MATERIAL
 from lang.errors import error_at
-from lang.transform import compose
+from lang.transform import compose, compose_stack
 from lang.imagesize import image_size
 from renderer import bvh
 from renderer.config import (EPSILON, MAX_DISTANCE, MAX_DISTANCE_SCENE, MAX_INTERIORS,
@@ -194,7 +194,7 @@ class _Block:
     (or one value for all)."""
 
     start: int
-    kind: int
+    kind: np.ndarray | int
     params: np.ndarray  # (n, 18)
     lo: np.ndarray      # (n, 3)
     hi: np.ndarray
@@ -204,6 +204,11 @@ class _Block:
     object: np.ndarray | int
     flags: np.ndarray | int
     placed: bool = True  # False: an instanced mesh's triangles, reached through its instances
+    # A block of transformed primitives (`_Packer.primitives`): which rows have a frame, and
+    # its 3x4 rows (world from object, object from world); None: none has.
+    hasx: np.ndarray | None = None
+    wfo: np.ndarray | None = None
+    ofw: np.ndarray | None = None
 
     def column(self, name: str) -> np.ndarray:
         return np.broadcast_to(np.asarray(getattr(self, name), np.int64), len(self.params))
@@ -223,6 +228,13 @@ class _Definition:
 # Plain spheres (no transform, no inverse, not in CSG) in a run at least this long are
 # packed as one block (a run shorter keeps the per-object path, and the direct loops).
 SPHERE_BLOCK_FROM = 256
+# So are top-level primitives of these kinds (bounded, with an inside, their transform kept
+# as a frame, not baked into their parameters), transformed or not, in a run at least as
+# long: their transforms composed, inverted and bounded as stacks of matrices, where one by
+# one each cost about 80 microseconds. (Plain spheres go to the sphere blocks first.)
+_BLOCK_TYPES = frozenset(m.IR for k, m in enumerate(SHAPES)
+                         if hasattr(m, "pack") and not hasattr(m, "bake")
+                         and getattr(m, "SOLID", True) and k != K_PLANE)
 _SOLID = object()  # the head of a solid pigment's key in _Packer.canon_by_value
 
 
@@ -262,7 +274,8 @@ class _Packer:
         self.camera = np.zeros(3)  # (a placement around the camera is not instanced)
         # Matrices met as the objects are walked, worked on together (`frames`): (primitive,
         # its frame, its position) and (pattern space, matrix to invert).
-        self.framed: list[tuple[dict, np.ndarray, ir.Pos]] = []
+        self.framed: list[tuple[dict, np.ndarray, ir.Pos, int]] = []  # (and its number)
+        self.framed_blocks: list[tuple[_Block, np.ndarray, list]] = []  # (frames, positions)
         self.patterns_to_invert: list[tuple[int, np.ndarray]] = []
 
     # ---- materials and pigments
@@ -457,7 +470,10 @@ class _Packer:
 
     # ---- objects
     def walk(self, obj: ir.Object, parent_m, inherited, parent_node, top, flags):
-        m = parent_m @ _np(compose(obj.transforms)) if obj.transforms else parent_m
+        m = parent_m
+        if obj.transforms:  # (at the top, the composed matrix itself: `primitives` has it)
+            m = _np(compose(obj.transforms))
+            m = m if parent_m is EYE4 else parent_m @ m
         if obj.material is not None:
             mat = self.material(obj.material)
             owner = self.owner(obj.material, m)
@@ -542,7 +558,7 @@ class _Packer:
                     interior=owner[0], pattern=owner[1], object=top, flags=flags, node=-1,
                     lo=lo, hi=hi)
         if full is not EYE4:
-            self.framed.append((prim, full, pos))  # (see `frames`)
+            self.framed.append((prim, full, pos, self.n_prims))  # (see `frames`)
         self.place(prim, parent_node, flags)
 
     def frames(self) -> None:
@@ -552,14 +568,33 @@ class _Packer:
         one's own floats (inverses, determinants and the products of the bounds alike),
         where a call per matrix cost 50 microseconds an object. A singular frame is an
         error, found by its determinant first, as before."""
+        first_singular = None  # (its primitive's number, its position): the first one
+        moved_blocks = []
+        for block, full, positions in self.framed_blocks:
+            moved = np.flatnonzero(~(full == EYE4).all(axis=(1, 2)))
+            singular = np.flatnonzero(np.linalg.det(full[moved, :3, :3]) == 0.0)
+            if singular.size:
+                k = int(moved[singular[0]])
+                first_singular = min(first_singular or (math.inf,), (block.start + k,
+                                                                     positions[k]))
+            moved_blocks.append((block, full[moved], moved))
         if self.framed:
-            full = np.stack([f for _, f, _ in self.framed])
+            full = np.stack([f for _, f, _, _ in self.framed])
             moved = np.flatnonzero(~(full == EYE4).all(axis=(1, 2)))  # (`rotate 0` is none)
             full = full[moved]
             singular = np.flatnonzero(np.linalg.det(full[:, :3, :3]) == 0.0)
             if singular.size:
-                raise error_at(self.framed[moved[singular[0]]][2],
-                               "singular transform (a scale of zero?)")
+                _, _, pos, number = self.framed[moved[singular[0]]]
+                first_singular = min(first_singular or (math.inf,), (number, pos))
+        if first_singular is not None:
+            raise error_at(first_singular[1], "singular transform (a scale of zero?)")
+        for block, frames, rows in moved_blocks:  # (every row of a block is bounded)
+            block.hasx[rows] = 1
+            block.wfo[rows] = _rows_of(frames)
+            block.ofw[rows] = _rows_of(np.linalg.inv(frames))
+            block.lo[rows], block.hi[rows] = _world_bounds_of(frames, block.lo[rows],
+                                                              block.hi[rows])
+        if self.framed:
             prims = [self.framed[k][0] for k in moved.tolist()]
             for prim, wfo, ofw in zip(prims, _rows_of(full), _rows_of(np.linalg.inv(full))):
                 prim["hasx"], prim["wfo"], prim["ofw"] = 1, wfo, ofw
@@ -575,7 +610,7 @@ class _Packer:
             inverses = _rows_of(np.linalg.inv(np.stack([m for _, m in self.patterns_to_invert])))
             for k, rows in zip(at, inverses):
                 self.patterns[k] = rows
-        self.framed, self.patterns_to_invert = [], []
+        self.framed, self.framed_blocks, self.patterns_to_invert = [], [], []
 
     def place(self, prim: dict, parent_node, flags) -> None:
         """Add a primitive: a leaf of the CSG node `parent_node`, or a top-level item."""
@@ -714,6 +749,63 @@ class _Packer:
         params, lo, hi = sphere.pack_rows(centres, radii)
         block = _Block(self.n_prims, CODE["sphere"], params, lo, hi, mat, interior, pattern,
                        tops, flags)
+        self.n_prims += n
+        self.blocks.append(block)
+        self.items.append(block)
+
+    def primitives(self, run: list) -> None:
+        """Top-level primitives of `_BLOCK_TYPES` in scene order, (number, Object) each: a
+        block when there are many, else one by one (`walk`); the same rows either way. Each
+        object's material, interior and parameters are found as `walk` finds them; its
+        transform is composed with the others (`compose_stack`), and its frame, inverse and
+        world bounds are worked out by `frames` for the block at once."""
+        if len(run) < SPHERE_BLOCK_FROM:
+            for top, obj in run:
+                self.walk(obj, EYE4, None, None, top, 0)
+            return
+        n = len(run)
+        kinds, mat, flags = (np.empty(n, np.int64) for _ in range(3))
+        params, lo, hi = np.empty((n, 18)), np.empty((n, 3)), np.empty((n, 3))
+        first_interior, first_pattern = len(self.interiors), len(self.patterns)
+        framed = []  # (row, its canonical frame), for the kinds packed in a frame
+        by_kind: dict[int, list[int]] = {}
+        for r, (_, obj) in enumerate(run):
+            material = obj.material if obj.material is not None else MATERIAL
+            mat[r] = self.material(material)
+            self.interiors.append(material.interior.ior)
+            flags[r] = ((FLAG_NO_SHADOW if obj.no_shadow else 0)
+                        | (FLAG_INVERSE if obj.inverse else 0))
+            by_kind.setdefault(BY_IR[type(obj.shape)][0], []).append(r)
+        for kind, rows in by_kind.items():
+            kinds[rows] = kind
+            many = getattr(SHAPES[kind], "pack_many", None)
+            if many is not None:
+                params[rows], local, lo[rows], hi[rows] = many([run[r][1].shape for r in rows])
+                if local is not None:
+                    framed.extend(zip(rows, local))
+                continue
+            for r in rows:
+                _, params[r], local, lo[r], hi[r] = _primitive(run[r][1].shape)
+                if local is not EYE4:
+                    framed.append((r, local))
+        self.patterns.extend([EYE_ROWS] * n)
+        moved = [r for r, (_, obj) in enumerate(run) if obj.transforms]
+        full = np.broadcast_to(EYE4, (n, 4, 4)).copy()
+        if moved:
+            m = compose_stack([run[r][1].transforms for r in moved])
+            full[moved] = m
+            # pattern spaces (`owner`): each object's own transform, inverted in `frames`
+            turned = np.flatnonzero(~(m == EYE4).all(axis=(1, 2))).tolist()
+            self.patterns_to_invert.extend((first_pattern + moved[k], m[k]) for k in turned)
+        for r, local in framed:  # (`leaf_row`: the frame under the object's transform)
+            full[r] = full[r] @ local if run[r][1].transforms else local
+        block = _Block(self.n_prims, kinds, params, lo, hi, mat,
+                       np.arange(first_interior, first_interior + n, dtype=np.int64),
+                       np.arange(first_pattern, first_pattern + n, dtype=np.int64),
+                       np.array([top for top, _ in run], np.int64), flags,
+                       hasx=np.zeros(n, np.int64), wfo=np.tile(EYE_ROWS, (n, 1)),
+                       ofw=np.tile(EYE_ROWS, (n, 1)))
+        self.framed_blocks.append((block, full, [obj.shape.pos for _, obj in run]))
         self.n_prims += n
         self.blocks.append(block)
         self.items.append(block)
@@ -1136,16 +1228,28 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     pk = _Packer()
     pk.instanced = {k for k, n in instance_placements(scene.objects).items() if n >= INSTANCE_FROM}
     pk.camera = np.array(scene.camera.location, float)
-    run: list[tuple] = []
+    run: list[tuple] = []  # plain spheres (`spheres`) or other primitives (`primitives`)
+    packer = None
     for top, obj in numbered(scene.objects):
-        if type(obj) is ir.SphereRun or (isinstance(obj.shape, ir.Sphere) and not obj.transforms
-                                         and not obj.inverse):
+        if type(obj) is ir.SphereRun:
+            this = pk.spheres
+        elif type(obj.shape) not in _BLOCK_TYPES:
+            this = None
+        elif (type(obj.shape) is ir.Sphere and not obj.transforms and not obj.inverse
+              and packer != pk.primitives):  # (plain spheres: in a run of primitives, with it)
+            this = pk.spheres
+        else:
+            this = pk.primitives
+        if this != packer and run:  # (bound methods: equal, not identical)
+            packer(run)
+            run = []
+        packer = this
+        if this is None:
+            pk.walk(obj, EYE4, None, None, top, 0)
+        else:
             run.append((top, obj))
-            continue
-        pk.spheres(run)
-        run = []
-        pk.walk(obj, EYE4, None, None, top, 0)
-    pk.spheres(run)
+    if run:
+        packer(run)
     pk.frames()
 
     # Items: bounded ones go into the BVH, the rest (`unbounded`) are tested one by one.
@@ -1208,10 +1312,11 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
         i, at = at, at + (len(it.params) if isinstance(it, _Block) else 1)
         if isinstance(it, _Block):
             inside = (it.column("flags") & FLAG_INVERSE) != 0
-            if getattr(SHAPES[it.kind], "SOLID", True):
-                for k in np.flatnonzero(near[i:i + len(it.params)]):
-                    inside[k] ^= _inside_prim(dict(kind=it.kind, p=it.params[k], ofw=EYE_ROWS),
-                                              loc)
+            kinds = it.column("kind")
+            for k in np.flatnonzero(near[i:i + len(it.params)]):
+                inside[k] ^= _inside_prim(dict(kind=int(kinds[k]), p=it.params[k],
+                                               ofw=EYE_ROWS if it.ofw is None else it.ofw[k]),
+                                          loc)
             owners = it.column("interior")
             for owner in owners[inside].tolist():
                 if owner not in seen and len(seen) < MAX_INTERIORS:
@@ -1293,11 +1398,12 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     for b in pk.blocks:
         rows = slice(b.start, b.start + len(b.params))
         prim_f[rows, :18] = b.params
-        prim_f[rows, X_OFW:X_OFW + 12] = EYE_ROWS
-        prim_f[rows, X_WFO:X_WFO + 12] = EYE_ROWS
+        prim_f[rows, X_OFW:X_OFW + 12] = EYE_ROWS if b.ofw is None else b.ofw
+        prim_f[rows, X_WFO:X_WFO + 12] = EYE_ROWS if b.wfo is None else b.wfo
         prim_f[rows, X_SCALE] = np.maximum.reduce([np.abs(b.lo[:, k]) for k in range(3)]
                                                   + [np.abs(b.hi[:, k]) for k in range(3)])
-        prim_i[rows] = np.stack([np.full(len(b.params), b.kind), np.zeros(len(b.params)),
+        prim_i[rows] = np.stack([b.column("kind"), b.column("hasx") if b.hasx is not None
+                                 else np.zeros(len(b.params)),
                                  b.column("mat"), b.column("interior"), b.column("object"),
                                  b.column("flags"), b.column("pattern"),
                                  np.full(len(b.params), -1)], axis=1)

@@ -141,3 +141,120 @@ def test_sphere_runs_pack_into_the_arrays_of_their_objects(seed, block_from, mon
     assert a.init_interiors[0] > 3
     for name in a._fields:
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
+
+
+BLOCK_SHAPES = [
+    "sphere {{ center <{x}, {y}, {z}> radius {r} }}",
+    "box {{ corner1 <{x} + {r}, {y} - {r}, {z}> corner2 <{x} - {r}, {y} + {r}, {z} + {r}> }}",
+    "cylinder {{ base <{x}, {y}, {z}> cap <{x} + {r}, {y} + {r}, {z}> radius {r} / 2 }}",
+    "cylinder {{ base <{x}, {y}, {z}> cap <{x}, {y}, {z} - {r}> radius 0.1 open }}",
+    "cone {{ base <{x}, {y}, {z}> base_radius {r} cap <{x}, {y} + {r}, {z}> cap_radius 0.1 }}",
+    "torus {{ major {r} minor {r} / 3 }}",
+    "disc {{ center <{x}, {y}, {z}> normal <1, {r}, 0> radius {r} }}",
+]
+TRANSFORMS = ["", "translate <{x}, {y}, {z}>", "rotate <0, {a}, 0>", "rotate <{a}, 0, {a}>",
+              "rotate 0", "scale <{r}, -1, 2>", "scale 2 rotate <90, 180, 0> translate 1",
+              "matrix <1, 0, 0, 0.5, 1, 0, 0, 0, 1, {x}, {y}, {z}>"]
+
+
+def transformed_scene(seed: int, n: int = 900, singular=()) -> str:
+    """Primitives of every kind a block takes, each transformed or not, with materials of
+    their own (some with patterns, whose spaces follow the object), some inverted, some
+    without shadows, the camera inside several; a plane, a union and plain spheres break the
+    runs. `singular`: the objects whose transform is made singular."""
+    rng = random.Random(seed)
+    lines = ["camera { location <0.1, 0.2, 0.3> look_at <0, 0, 1> }",
+             "light point { location <5, 5, -5> }",
+             "material m { pigment checker { rgb 1, rgb 0 scale 0.3 } }"]
+    for i in range(n):
+        if i in (200, 205, 450):  # (205: a run of 5, walked object by object)
+            lines.append("plane { normal y offset -5 }")
+        if i == 700:
+            lines.append("union { sphere { center 0 radius 1 } box { corner1 0 corner2 1 } "
+                         "translate <0, 0, 7> }")
+        x, y, z = (round(rng.uniform(-3, 3), 3) for _ in range(3))
+        r = round(rng.uniform(0.2, 2.5), 3)
+        a = rng.choice([0, 90, 180, 270, round(rng.uniform(-360, 360), 2)])
+        text = rng.choice(BLOCK_SHAPES).format(x=x, y=y, z=z, r=r)
+        t = rng.choice(TRANSFORMS).format(x=x, y=y, z=z, r=r, a=a)
+        if i in singular:
+            t = "matrix <1, 0, 0, 2, 0, 0, 0, 0, 1, 0, 0, 0>"
+        mat = rng.choice(["", "material m", f"pigment rgbf <{rng.random():.2f}, 0.5, 0.5, "
+                          f"{rng.choice([0, 0.5])}>", "material m pigment { gradient { "
+                          "direction y color_map { [0 rgb 0] [1 rgb 1] } } }"])
+        flags = rng.choice(["", "", "inverse", "no_shadow"])
+        lines.append(text[:-1] + f"{t} {mat} {flags} }}")
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize("block_from", [16, P.SPHERE_BLOCK_FROM])
+@pytest.mark.parametrize("seed", range(3))
+def test_transformed_primitives_pack_as_blocks_into_the_same_arrays(seed, block_from,
+                                                                    monkeypatch):
+    """Runs of top-level primitives (`_Packer.primitives`) pack, in blocks, into every array
+    the object-by-object walk gives, bit for bit; their transforms composed as stacks
+    (`compose_stack`) and their kinds packed many at once (`pack_many`). (The scene's plain
+    spheres go to the sphere blocks and end the runs: 16 makes many blocks of them.)"""
+    scene = lang.parse_text(transformed_scene(seed, n=900 if block_from == 16 else 3000),
+                            "t.scene")
+    runs = []
+    original = P._Packer.primitives
+    monkeypatch.setattr(P._Packer, "primitives",
+                        lambda self, run: (runs.append(len(run)), original(self, run)))
+    monkeypatch.setattr(P, "SPHERE_BLOCK_FROM", block_from)
+    blocked = P.pack(scene)
+    assert max(runs) >= block_from  # blocks were made
+    monkeypatch.setattr(P, "SPHERE_BLOCK_FROM", 10**9)
+    one_by_one = P.pack(scene)
+    assert blocked.init_interiors[0] > 2
+    assert np.any(blocked.prim_i[:, P.I_HASX] == 0) and np.any(blocked.prim_i[:, P.I_HASX] == 1)
+    for name in one_by_one._fields:
+        a, b = np.asarray(getattr(blocked, name)), np.asarray(getattr(one_by_one, name))
+        assert a.shape == b.shape and a.tobytes() == b.tobytes(), name
+
+
+@pytest.mark.parametrize("singular", [(30, 600), (30, 202), (202, 600), (600, 800), (820,)])
+def test_the_first_singular_transform_is_the_one_reported(singular, monkeypatch):
+    """In a block or not, the error names the first object whose transform is singular.
+    (The builder refuses a singular `matrix`, so the IR is made singular by hand, as a
+    program building IR could.)"""
+    import dataclasses
+    from lang.ir import Matrix
+    scene = lang.parse_text(transformed_scene(1), "t.scene")
+    flat = Matrix((1.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0))
+    objects = list(scene.objects)
+    plain = [k for k, o in enumerate(objects) if type(o.shape).__name__ != "Plane"
+             and type(o.shape).__name__ != "Csg"]
+    for k in singular:
+        objects[plain[k]] = dataclasses.replace(objects[plain[k]], transforms=(flat,))
+    scene = dataclasses.replace(scene, objects=tuple(objects))
+    first = objects[plain[singular[0]]].shape.pos
+    for block_from in (16, 10**9):
+        monkeypatch.setattr(P, "SPHERE_BLOCK_FROM", block_from)
+        with pytest.raises(lang.SceneError) as e:
+            P.pack(scene)
+        assert f"t.scene:{first.line}:{first.col}:" in str(e.value)
+        assert "singular transform" in str(e.value)
+
+
+def test_compose_stack_gives_the_bits_of_compose():
+    from lang.ir import Matrix, Rotate, Scale, Translate
+    from lang.transform import compose, compose_stack
+    rng = random.Random(3)
+
+    def value():
+        return rng.choice([0.0, -0.0, 1.0, -1.0, 90.0, 180.0, 45.0, rng.uniform(-400, 400),
+                           rng.uniform(-1e-3, 1e-3), 1e10])
+
+    def transform():
+        k = rng.randrange(4)
+        if k == 0:
+            return Translate((value(), value(), value()))
+        if k == 1:
+            return Rotate((value(), value(), value()))
+        if k == 2:
+            return Scale((value() or 1.0, value() or 2.0, value() or 0.5))
+        return Matrix(tuple(value() for _ in range(12)))
+
+    lists = [tuple(transform() for _ in range(rng.randrange(0, 5))) for _ in range(3000)]
+    assert compose_stack(lists).tobytes() == np.array([compose(ts) for ts in lists]).tobytes()

@@ -8,7 +8,7 @@ import numpy as np
 
 from lang import ir
 from renderer.config import jit
-from renderer.shapes.frames import EYE, params
+from renderer.shapes.frames import EYE, N_PARAMS, params
 
 NAME, IR = "box", ir.Box
 INF = math.inf
@@ -18,6 +18,16 @@ def pack(shape: ir.Box):
     lo = np.minimum(shape.corner1, shape.corner2)
     hi = np.maximum(shape.corner1, shape.corner2)
     return params(*lo, *hi), EYE, lo, hi
+
+
+def pack_many(shapes: list):
+    """`pack` of many boxes, the same floats: (rows, no frames, lo, hi)."""
+    c1 = np.array([s.corner1 for s in shapes], float).reshape(-1, 3)
+    c2 = np.array([s.corner2 for s in shapes], float).reshape(-1, 3)
+    lo, hi = np.minimum(c1, c2), np.maximum(c1, c2)
+    rows = np.zeros((len(shapes), N_PARAMS))
+    rows[:, :3], rows[:, 3:6] = lo, hi
+    return rows, None, lo, hi
 
 
 @jit

@@ -10,19 +10,28 @@ import numpy as np
 from lang import ir
 from renderer.config import jit
 from renderer.intersect import sort_roots
-from renderer.shapes.frames import frame, params, perpendicular_basis
+from renderer.shapes.frames import N_PARAMS, axial, first, frames
 
 NAME, IR = "cone", ir.Cone
 INF = math.inf
 
 
 def pack(shape: ir.Cone):
-    base, cap = np.array(shape.base, float), np.array(shape.cap, float)
-    axis = cap - base
-    e1, e2 = perpendicular_basis(axis)
-    rm = max(shape.base_radius, shape.cap_radius)
-    return (params(shape.base_radius, shape.cap_radius, 1.0 if shape.open else 0.0),
-            frame(base, e1, e2, axis), np.array([-rm, -rm, 0.0]), np.array([rm, rm, 1.0]))
+    return first(pack_many([shape]))
+
+
+def pack_many(shapes: list):
+    """`pack` of many: rows (n, 18), frames (n, 4, 4), canonical bounds lo, hi (n, 3)."""
+    base, axis, e1, e2 = axial(shapes)
+    r1 = np.array([s.base_radius for s in shapes], float)
+    r2 = np.array([s.cap_radius for s in shapes], float)
+    rm = np.maximum(r1, r2)
+    rows = np.zeros((len(shapes), N_PARAMS))
+    rows[:, 0], rows[:, 1] = r1, r2
+    rows[:, 2] = [1.0 if s.open else 0.0 for s in shapes]
+    zero, one = np.zeros(len(shapes)), np.ones(len(shapes))
+    return (rows, frames(base, e1, e2, axis), np.stack([-rm, -rm, zero], axis=1),
+            np.stack([rm, rm, one], axis=1))
 
 
 @jit

@@ -8,18 +8,24 @@ import numpy as np
 from lang import ir
 from renderer.config import jit
 from renderer.shapes.cone import cone_hits, cone_inside, cone_normal
-from renderer.shapes.frames import frame, params, perpendicular_basis
+from renderer.shapes.frames import N_PARAMS, axial, first, frames
 
 NAME, IR = "cylinder", ir.Cylinder
 
 
 def pack(shape: ir.Cylinder):
-    base, cap = np.array(shape.base, float), np.array(shape.cap, float)
-    axis = cap - base
-    e1, e2 = perpendicular_basis(axis)
-    r = shape.radius
-    return (params(1.0 if shape.open else 0.0), frame(base, e1 * r, e2 * r, axis),
-            np.array([-1.0, -1.0, 0.0]), np.array([1.0, 1.0, 1.0]))
+    return first(pack_many([shape]))
+
+
+def pack_many(shapes: list):
+    """`pack` of many: rows (n, 18), frames (n, 4, 4), canonical bounds lo, hi (n, 3)."""
+    base, axis, e1, e2 = axial(shapes)
+    r = np.array([s.radius for s in shapes], float)[:, None]
+    rows = np.zeros((len(shapes), N_PARAMS))
+    rows[:, 0] = [1.0 if s.open else 0.0 for s in shapes]
+    n = len(shapes)
+    return (rows, frames(base, e1 * r, e2 * r, axis), np.tile([-1.0, -1.0, 0.0], (n, 1)),
+            np.ones((n, 3)))
 
 
 @jit

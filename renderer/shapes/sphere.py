@@ -21,6 +21,13 @@ def pack(shape: ir.Sphere):
     return rows[0], EYE, lo[0], hi[0]
 
 
+def pack_many(shapes: list):
+    """`pack` of many spheres, the same floats: (rows, no frames, lo, hi)."""
+    rows, lo, hi = pack_rows(np.array([s.center for s in shapes], float).reshape(-1, 3),
+                             np.array([s.radius for s in shapes], float))
+    return rows, None, lo, hi
+
+
 def pack_rows(centres: np.ndarray, radii: np.ndarray):
     """`pack` of many spheres at once, in world coordinates: (parameter rows (n, 18), bounds
     lo, hi (n, 3))."""

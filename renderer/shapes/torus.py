@@ -10,7 +10,7 @@ import numpy as np
 from lang import ir
 from renderer.config import ROOT_TOL, TORUS_OFFSET_REL, jit
 from renderer.intersect import sort4
-from renderer.shapes.frames import EYE, params
+from renderer.shapes.frames import EYE, N_PARAMS, params
 
 NAME, IR = "torus", ir.Torus
 INF = math.inf
@@ -20,6 +20,16 @@ def pack(shape: ir.Torus):
     e = shape.major + shape.minor
     return (params(shape.major, shape.minor), EYE, np.array([-e, -shape.minor, -e]),
             np.array([e, shape.minor, e]))
+
+
+def pack_many(shapes: list):
+    """`pack` of many tori, the same floats: (rows, no frames, lo, hi)."""
+    major = np.array([s.major for s in shapes], float)
+    minor = np.array([s.minor for s in shapes], float)
+    e = major + minor
+    rows = np.zeros((len(shapes), N_PARAMS))
+    rows[:, 0], rows[:, 1] = major, minor
+    return rows, None, np.stack([-e, -minor, -e], axis=1), np.stack([e, minor, e], axis=1)
 
 
 @jit
