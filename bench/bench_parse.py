@@ -13,7 +13,8 @@ Two forms of scene (--form):
            writes, and the form of the scale targets ("100k spheres written out one per line")
 
 With --render it also times the whole `whitted render` at 320x240 (warm kernel cache: one
-untimed run first; its parse, pack and render phases from --stats-json; peak memory) and
+untimed run first; its parse, pack and render phases from --stats-json; peak memory; each
+run a process of its own, WHITTED_SERVER=0, so that its memory is counted) and
 `povray` on the scene's translation (`whitted pov`, done once, untimed), in turn, --runs
 times each, and prints the medians and their ratio.
 
@@ -29,6 +30,7 @@ import cProfile
 import io
 import pstats
 import random
+import os
 import shutil
 import subprocess
 import sys
@@ -127,8 +129,11 @@ def peak_rss_mb(cmd: list[str], cwd: Path | None = None) -> tuple[float, float, 
     """(wall seconds, peak resident MB, exit status) of one command, run by a process of its
     own that measures it (so that the peak is that command's alone)."""
     import json
+    # Each whitted run in a process of its own (WHITTED_SERVER=0): a warm server's child is
+    # not this measurer's child, so its memory would go uncounted.
     out = subprocess.run([sys.executable, "-c", _MEASURE, str(cwd or Path.cwd()), *cmd],
-                         capture_output=True, text=True, check=True)
+                         capture_output=True, text=True, check=True,
+                         env=dict(os.environ, WHITTED_SERVER="0"))
     wall, peak_kb, code, err = json.loads(out.stdout)
     if code != 0:
         sys.stderr.write(err)
