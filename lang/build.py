@@ -198,6 +198,36 @@ class _Frame:
 
 _ONE = _Extent(1, 0)  # a primitive placed in its own frame (no transforms inside)
 
+# An object of at most _PLAIN_COUNT translations, rotations and scales, each scale factor and
+# each coordinate moved within 1/_PLAIN.._PLAIN, of a shape whose own frame is within them
+# too, is within the transform limits whatever their order: combined, a direction shrinks
+# or stretches by at most _PLAIN^5 = 1e75 and a point moves at most about 7e75, short of
+# MIN_TRANSFORM_SCALE and MAX_TRANSFORM_SCALE (1e-100, 1e100). `check_extent` skips the
+# transform-by-transform scan (12 microseconds an object) for such objects, nearly all.
+_PLAIN = 1e15
+_PLAIN_COUNT = 4
+_LOG_PLAIN = math.log(_PLAIN)
+
+
+def _plainly_within(transforms, inner: _Extent) -> bool:
+    if (len(transforms) > _PLAIN_COUNT or inner.move != -math.inf
+            or not -_LOG_PLAIN <= inner.lo <= inner.hi <= _LOG_PLAIN):
+        return False
+    for t in transforms:
+        kind = type(t)
+        if kind is Translate:
+            x, y, z = t.v
+            if not (abs(x) <= _PLAIN and abs(y) <= _PLAIN and abs(z) <= _PLAIN):
+                return False
+        elif kind is Scale:
+            x, y, z = t.v
+            if not (1.0 / _PLAIN <= abs(x) <= _PLAIN and 1.0 / _PLAIN <= abs(y) <= _PLAIN
+                    and 1.0 / _PLAIN <= abs(z) <= _PLAIN):
+                return False
+        elif kind is not Rotate:  # (a matrix: the scan)
+            return False
+    return True
+
 
 @dataclasses.dataclass
 class _Binding:
@@ -1016,7 +1046,8 @@ class _Builder:
 
     def check_extent(self, obj: Object) -> None:
         """Refuse an object whose transforms scale or move it beyond the limits."""
-        if obj.transforms or self.extent(obj.shape) is not _ONE:  # (a bare primitive is within)
+        inner = self.extent(obj.shape)
+        if (obj.transforms or inner is not _ONE) and not _plainly_within(obj.transforms, inner):
             self.object_extent(obj, check=True)
 
     # ------------------------------------------------------------------ expanded size

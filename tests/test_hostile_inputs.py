@@ -479,3 +479,36 @@ def test_a_spot_light_aimed_far_or_near_keeps_its_direction(location, point_at, 
                             "sphere { center 0 radius 1 }\n", "t.scene")
     d = P.pack(scene, 8, 6).light_f[0, P.LF_DIR:P.LF_DIR + 3]
     assert np.allclose(d, unit, rtol=1e-15, atol=0)
+
+
+def test_objects_the_quick_limit_test_passes_are_within_the_limits():
+    """`_plainly_within` (check_extent's shortcut) passes only objects the scan of their
+    transforms would pass too: random transforms at the edges of its bounds, in any order,
+    never cross a limit (the scan is run on each to be sure)."""
+    import random
+
+    from lang import build as B
+    from lang.ir import Cylinder, Pos, Rotate, Scale, Translate
+    rng = random.Random(7)
+    edge = [B._PLAIN, 1.0 / B._PLAIN, -B._PLAIN, -1.0 / B._PLAIN, 1.0, 0.5]
+    builder = B._Builder("t.scene")
+    passed = 0
+    for _ in range(3000):
+        ts = []
+        for _ in range(rng.randrange(0, 9)):
+            kind = rng.randrange(3)
+            v = tuple(rng.choice(edge) for _ in range(3))
+            ts.append((Translate, Scale, Rotate)[kind](v, pos=Pos("t.scene", 1, 1)))
+        r = rng.choice([1.0, B._PLAIN, 1.0 / B._PLAIN, 1e-16, 1e16])
+        shape = Cylinder((0.0, 0.0, 0.0), (0.0, rng.choice([1.0, B._PLAIN]), 0.0), r, False,
+                         pos=Pos("t.scene", 1, 1))
+        inner = builder.extent(shape)
+        if B._plainly_within(tuple(ts), inner):
+            passed += 1
+            lo, hi, move = builder.scan_transforms(tuple(ts), inner, check=False)
+            assert lo >= B.LOG_MIN_SCALE and hi <= B.LOG_MAX_SCALE and move <= B.LOG_MAX_SCALE
+            for k in range(1, len(ts)):  # every prefix (the scan checks each) too
+                lo, hi, move = builder.scan_transforms(tuple(ts[:k]), inner, check=False)
+                assert lo >= B.LOG_MIN_SCALE and hi <= B.LOG_MAX_SCALE
+                assert move <= B.LOG_MAX_SCALE
+    assert 300 < passed < 3000
