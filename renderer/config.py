@@ -95,6 +95,10 @@ CHECKER_BIAS = 1e-10
 # Slab test: pad t_far by 1 + 2*gamma(3) (Ize 2013) so boxes are never wrongly culled.
 _U = 2.0 ** -53
 SLAB_PAD = 1.0 + 2.0 * (3 * _U) / (1 - 3 * _U)
+# A CSG leaf's inside test is skipped for a point outside its box widened by this much of
+# the coordinates: the box's corners and the point carry rounding of ~1e-16 of them, so a
+# point inside the primitive is never outside the widened box.
+CSG_BOX_PAD_REL = 1e-12
 # Quartic/cubic root bisection stops at this relative interval width.
 ROOT_TOL = 1e-14
 # Interior lists (objects a ray is inside) hold at most this many entries.

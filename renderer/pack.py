@@ -132,6 +132,7 @@ Packed = namedtuple("Packed", [
     "bvh_f", "bvh_i", "bvh_items", "unbounded",
     "direct_f", "direct_i", "direct_n",  # spheres, then planes, outside the BVH (see pack)
     "node_i",                      # CSG nodes, pre-order: op, flags, parent, end, prim
+    "node_f",                      # and their boxes (lo, hi): a leaf's its primitive's
     "mat_f", "interior_ior", "pattern_x",         # materials, interiors, pattern spaces
     "pig_f", "pig_i", "cmap", "tex_data", "tex_info",  # pigment nodes, colour maps, images
     "light_f", "light_i", "area_w", "cam", "settings", "init_interiors",
@@ -1417,6 +1418,18 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     pig_i = np.array([(g["kind"], g["a"], g["b"]) for g in nodes], np.int32).reshape(-1, 3)
     node_i = np.array([(n["op"], n["flags"], n["parent"], n["end"], n["prim"])
                        for n in pk.nodes], np.int32).reshape(-1, 5)
+    # A leaf's box is its primitive's world bounds (those the BVH holds it by); the kernel
+    # skips the leaf's ray test where the ray misses it, and its inside test for a point
+    # outside it (renderer/kernel/csg.py), so a kind whose inside reaches beyond its surface
+    # (INSIDE_BOUNDED False: a disc) gets none. Other nodes: infinite (not used).
+    def leaf_box(n):
+        p = pk.prims[n["prim"]] if n["op"] == OP_LEAF else None
+        if (p is None or p["lo"] is None
+                or not getattr(SHAPES[p["kind"]], "INSIDE_BOUNDED", True)):
+            return (*INF3[0], *INF3[1])
+        return (*p["lo"], *p["hi"])
+
+    node_f = np.array([leaf_box(n) for n in pk.nodes], float).reshape(-1, 6)
 
     def mat2(rows, width_):
         return np.ascontiguousarray(np.array(rows, dtype=np.float64).reshape(-1, width_))
@@ -1435,7 +1448,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
         direct_i=np.stack([item_index[direct_items], item_flags[direct_items]],
                           axis=1).astype(np.int32).reshape(-1, 2),
         direct_n=np.array([len(direct[K_SPHERE]), len(direct[K_PLANE])], np.int32),
-        node_i=node_i,
+        node_i=node_i, node_f=node_f,
         mat_f=mat_f, interior_ior=np.array(pk.interiors, np.float64),
         pattern_x=mat2(pk.patterns, 12), pig_f=pig_f, pig_i=pig_i, cmap=mat2(pk.cmap, 6),
         tex_data=tex_data, tex_info=tex_info, light_f=np.ascontiguousarray(lf), light_i=li,

@@ -251,3 +251,69 @@ def test_shadows_pass_through_csg_and_transparent_merge():
                           W_, H_), kernel="all")
     on_floor = opaque.object_ids == 0
     assert np.any(opaque.rgb[on_floor][:, 0] == 0.0)
+
+
+CULLING_SCENE = """// CSG of many leaf kinds: transformed, inverted, half-spaces, a prism, a mesh
+settings { image 96 72  max_trace_level 6 }
+camera { location <0, 4, -9>  look_at <0, 0.5, 0>  angle 50 }
+light point { location <-5, 9, -7> }
+light point { location <6, 5, -6>  color rgb 0.4 }
+plane { normal y  offset -1  pigment checker { rgb 0.8, rgb 0.3 } }
+difference {
+  intersection {
+    box { corner1 -1  corner2 1  rotate <10, 20, 30> }
+    sphere { center 0  radius 1.35 }
+    plane { normal <1, 1, -1>  offset 1.1 }
+  }
+  cylinder { base <-2, 0, 0>  cap <2, 0, 0>  radius 0.4 }
+  torus { major 0.8  minor 0.2  rotate <90, 0, 0>  translate <0, 0, -1> }
+  cone { base <0, -2, 0>  base_radius 0.5  cap <0, 2, 0>  cap_radius 0.1  scale <1, 1, 0.5> }
+  pigment rgb <0.8, 0.6, 0.3>  finish { phong 0.5  reflection 0.2 }
+  translate <-2.2, 0.3, 0>
+}
+merge {
+  sphere { center <0, 0, 0>  radius 0.9 }
+  sphere { center <0.7, 0.5, 0>  radius 0.7 }
+  prism { height1 -0.5  height2 0.5  points { <-1, -1>, <1, -1>, <1, 1>, <-1, 1>, <-1, -1> }
+          rotate <90, 0, 0> }
+  material { pigment rgbf <0.9, 1, 0.9, 0.8>  interior { ior 1.4 } }
+  translate <0.8, 0.4, -0.5>
+}
+merge {
+  mesh { vertices { <-1, -1, -1>, <1, -1, -1>, <0, 1.5, 0>, <0, -1, 1> }
+         faces { <0, 1, 2>, <0, 2, 3>, <1, 3, 2>, <0, 3, 1> } }
+  intersection { sphere { center 0  radius 1.2 }  box { corner1 -0.9  corner2 0.9  inverse } }
+  pigment rgb <0.3, 0.5, 0.9>
+  translate <3, 0.2, 0.5>
+}
+"""
+
+
+@pytest.mark.parametrize("source", ["csg", "lenses-prisms", "culling"])
+def test_leaf_boxes_skip_tests_and_change_no_pixel(source, monkeypatch):
+    """A CSG leaf whose box the ray misses is not tested, and a point outside it is outside
+    its primitive: the image is the same bits as with every leaf tested (infinite boxes),
+    with fewer tests."""
+    import importlib
+    from pathlib import Path
+
+    import lang
+    R = importlib.import_module("renderer.render")
+    if source == "culling":
+        scene_ = lang.parse_text(CULLING_SCENE, "t.scene")
+    else:
+        path = Path(__file__).resolve().parents[1] / "examples" / f"{source}.scene"
+        scene_ = lang.parse_file(path)
+    culled = render(scene_, width=96, height=72, kernel="all")
+    packer = R.P.pack
+
+    def unboxed(*args, **kw):
+        S = packer(*args, **kw)
+        return S._replace(node_f=np.full_like(S.node_f, np.inf) * [-1, -1, -1, 1, 1, 1])
+
+    monkeypatch.setattr(R.P, "pack", unboxed)
+    every = render(scene_, width=96, height=72, kernel="all")
+    assert culled.rgb.tobytes() == every.rgb.tobytes()
+    assert culled.object_ids.tobytes() == every.object_ids.tobytes()
+    tests = lambda img: sum(img.stats["tests"].values())
+    assert tests(culled) < tests(every)

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import math
 
-from renderer.config import CSG_PROBE_FLOOR, CSG_PROBE_REL
+from renderer.bvh import node_slab
+from renderer.config import CSG_BOX_PAD_REL, CSG_PROBE_FLOOR, CSG_PROBE_REL
 from renderer.pack import (FLAG_INVERSE, I_KIND, I_NODE, N_END, N_FLAGS, N_OP, N_PARENT, N_PRIM,
                            OP_DIFFERENCE, OP_INTERSECTION, OP_LEAF, OP_MERGE, OP_XOR, X_SCALE)
 from renderer.stats import C_HITS, C_TESTS
@@ -51,6 +52,18 @@ def window(hit_t, nh, k, h):
 
 
 @internal
+def in_leaf_box(nf, j, q):
+    """Whether point q may be inside leaf j's primitive: within its box, widened by
+    CSG_BOX_PAD_REL of the coordinates (the box's corners are rounded, as q is)."""
+    for a in range(3):
+        lo, hi = nf[j, a], nf[j, 3 + a]
+        pad = CSG_BOX_PAD_REL * (abs(lo) + abs(hi) + abs(q[a]))
+        if not (lo - pad <= q[a] <= hi + pad):
+            return False
+    return True
+
+
+@internal
 def node_inside(S, k, P, d, s, val):
     """Inside test of the CSG subtree at node k (with inverse flags) at the point q = P + s d,
     bottom-up over its pre-order range; `val` is scratch indexed by node. A parity node (a
@@ -61,13 +74,13 @@ def node_inside(S, k, P, d, s, val):
         if op == OP_LEAF:
             if F_PRISM and j > k and S.node_i[S.node_i[j, N_PARENT], N_OP] == OP_XOR:
                 continue  # its parity node tests it
-            v = prim_inside(S, S.node_i[j, N_PRIM], q)
+            v = in_leaf_box(S.node_f, j, q) and prim_inside(S, S.node_i[j, N_PRIM], q)
         elif F_PRISM and op == OP_XOR:
             x = to_object(S, S.node_i[j + 1, N_PRIM], q)  # the leaves share one frame
             v = False
             c = j + 1
             while c < S.node_i[j, N_END]:
-                if prim_inside_object(S, S.node_i[c, N_PRIM], x):
+                if in_leaf_box(S.node_f, c, q) and prim_inside_object(S, S.node_i[c, N_PRIM], x):
                     v = not v
                 c += 1
         else:
@@ -192,10 +205,13 @@ def csg_hits(S, root, o, d, tmin, tmax, W, cnt):
     hit_t, hit_p = W[W_HIT_T], W[W_HIT_PRIM]
     nh = 0
     shared, oo, dd = -1, o, d  # a parity node's leaves share one frame: the ray moved once
+    inv = (1.0 / d[0], 1.0 / d[1], 1.0 / d[2])
     for j in range(root, S.node_i[root, N_END]):
         prim = S.node_i[j, N_PRIM]
         if prim < 0:
             continue
+        if not node_slab(o, d, inv, S.node_f, j, tmax)[0]:
+            continue  # (it misses the leaf's box: its primitive has no hit to give)
         parent = S.node_i[j, N_PARENT]
         if F_PRISM and j > root and S.node_i[parent, N_OP] == OP_XOR:
             if parent != shared:

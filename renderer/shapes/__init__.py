@@ -16,6 +16,8 @@ Each kind is a module of this package holding all of it:
     offset_size(pf, i)  how far off in object space its hits may be beyond the rounding of
                         world coordinates (ray offsets add it; default 0: the torus's roots)
     SOLID = False       it has no inside (triangles): `inside` is always False
+    INSIDE_BOUNDED = False  its inside reaches beyond its bounds (a disc's is a half-space):
+                        a CSG leaf of it gets no box (renderer/kernel/csg.py)
     pack_many(shapes)   `pack` of many at once, the same floats: (parameters (n, 18),
                         frames (n, 4, 4) or None where every one is the identity, bounds
                         lo (n, 3), hi (n, 3)) (the packer's blocks of top-level primitives)

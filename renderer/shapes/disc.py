@@ -11,6 +11,7 @@ from renderer.config import jit
 from renderer.shapes.frames import frame, params, perpendicular_basis
 
 NAME, IR = "disc", ir.Disc
+INSIDE_BOUNDED = False  # (inside: the half-space behind it, as POV-Ray's)
 INF = math.inf
 
 
