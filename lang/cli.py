@@ -34,6 +34,15 @@ def _load(path):
     return parse_file(path)
 
 
+def warm() -> None:
+    """What a warm server (lang/warm.py) loads for the language's own commands."""
+    import lang.build  # noqa: F401
+    import lang.fmt  # noqa: F401
+    import lang.irjson  # noqa: F401
+    import lang.lint  # noqa: F401
+    import lang.summary  # noqa: F401
+
+
 def cmd_check(args) -> int:
     from lang.lint import lint
     from lang.summary import summarize

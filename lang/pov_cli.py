@@ -14,6 +14,12 @@ from pathlib import Path
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
 
+def warm() -> None:
+    """What a warm server (lang/warm.py) loads for `pov`."""
+    import lang.build  # noqa: F401
+    import lang.pov  # noqa: F401
+
+
 def register(subparsers) -> None:
     pov = subparsers.add_parser(
         "pov", help="translate a scene to POV-Ray 3.7 SDL",

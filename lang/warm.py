@@ -1,4 +1,4 @@
-"""A warm server for `whitted render`: start-up paid once, not on every run.
+"""A warm server for `whitted render` (and check, ir, fmt, pov): start-up paid once.
 
 A render's fixed cost is start-up, not tracing: the interpreter, numpy, Numba and its typing
 and lowering registries, lark and OpenImageIO take about 0.75 s of the 0.9 s a tiny scene
@@ -26,8 +26,9 @@ sockets, fd passing); elsewhere every run is in-process. Kernels are not held by
 server: each child loads its scene's kernel from the kernel cache as a process does
 (0.02 s).
 
-Commands served: those in `SERVED`, whose plugin module has a `warm()` that imports what
-the command needs. The language half imports no renderer module here either; the server
+Commands served: those in `SERVED` (not `povray`, `compare`, `golden` or `watch`, which
+run other programs or run long), whose module has a `warm()` that imports what the command
+needs. The language half imports no renderer module here either; the server
 imports the plugin by name, as lang/cli.py does.
 """
 
@@ -41,7 +42,9 @@ import socket
 import struct
 import sys
 
-SERVED = {"render": "renderer.cli"}
+# Commands a server runs, and the module whose warm() loads what each needs.
+SERVED = {"render": "renderer.cli", "check": "lang.cli", "ir": "lang.cli", "fmt": "lang.cli",
+          "pov": "lang.pov_cli"}
 # A server with nothing to do for this long exits (WHITTED_SERVER_IDLE overrides, seconds).
 IDLE_S = 900.0
 # How often an idle server looks whether its files changed (then it exits at once, so that
@@ -233,7 +236,10 @@ def serve(key: str) -> None:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as lang/cli.py, before numpy loads
     import lang.cli  # noqa: F401
     for module in dict.fromkeys(SERVED.values()):
-        importlib.import_module(module).warm()
+        try:
+            importlib.import_module(module).warm()
+        except ImportError:  # (Numba missing: the language's commands are served still)
+            pass
     if server_key() != key:
         return  # this interpreter would load other files than its clients: serve none
     gc.collect()

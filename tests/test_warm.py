@@ -120,6 +120,24 @@ def test_errors_and_exit_codes_are_the_same(served, tmp_path, args, code, text):
     assert got["served"][0] == code and text in (got["served"][1] + got["served"][2])
 
 
+@pytest.mark.parametrize("command", [["check"], ["ir"], ["fmt"], ["pov"],
+                                     ["pov", "--width", "0"]])
+@pytest.mark.parametrize("good", [True, False])
+def test_the_language_commands_served_say_what_their_own_process_says(served, tmp_path,
+                                                                     command, good):
+    """check, ir, fmt and pov are served too: the same output, errors and exit status."""
+    env, pid, scene = served
+    text = TINY_SCENE if good else TINY_SCENE.replace("radius 0.7", "radius 0.7 radios 2")
+    (tmp_path / "s.scene").write_text(text)
+    got = {}
+    for name, e in (("own", dict(env, WHITTED_SERVER="0")), ("served", env)):
+        r = whitted(command[0], "s.scene", *command[1:], cwd=tmp_path, env=e)
+        got[name] = (r.returncode, r.stdout, r.stderr)
+    assert got["own"] == got["served"]
+    assert got["own"][0] == (2 if "--width" in command else 0 if good else 1)
+    assert got["own"][1] or got["own"][2]
+
+
 def test_a_scene_error_is_printed_by_the_child(served, tmp_path):
     env, pid, scene = served
     bad = tmp_path / "bad.scene"
