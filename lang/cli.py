@@ -150,16 +150,16 @@ def entry() -> None:
     and then a server is started for the runs that follow."""
     from lang import warm
     argv = sys.argv[1:]
-    served = bool(argv) and argv[0] in warm.SERVED and warm.enabled()
-    if served:
-        code = warm.run_served(argv)
+    key = warm.server_key() if argv and argv[0] in warm.SERVED and warm.enabled() else None
+    if key is not None:
+        code = warm.run_served(argv, key)
         if code is not None:
             sys.stdout.flush()
             sys.stderr.flush()
             os._exit(code)
     code, fast = _main(None)
-    if served:
-        warm.start_server()
+    if key is not None:
+        warm.start_server(key)
     if fast:
         sys.stdout.flush()
         sys.stderr.flush()

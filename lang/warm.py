@@ -116,10 +116,14 @@ def _address(key: str) -> bytes:
     return f"\0whitted-{os.getuid()}-{key}".encode()
 
 
-def _same_user(sock: socket.socket) -> bool:
+def _peer(sock: socket.socket) -> tuple[int, int, int]:
+    """(pid, uid, gid) of the process at the other end."""
     creds = sock.getsockopt(socket.SOL_SOCKET, socket.SO_PEERCRED, struct.calcsize("3i"))
-    _pid, uid, _gid = struct.unpack("3i", creds)
-    return uid == os.getuid()
+    return struct.unpack("3i", creds)
+
+
+def _same_user(sock: socket.socket) -> bool:
+    return _peer(sock)[1] == os.getuid()
 
 
 def server_pid() -> int | None:
@@ -127,10 +131,8 @@ def server_pid() -> int | None:
     try:
         with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as sock:
             sock.connect(_address(server_key()))
-            creds = sock.getsockopt(socket.SOL_SOCKET, socket.SO_PEERCRED,
-                                    struct.calcsize("3i"))
             sock.sendall(_LEN.pack(0))  # not a request: the server drops it at once
-            return struct.unpack("3i", creds)[0]
+            return _peer(sock)[0]
     except OSError:
         return None
 
@@ -156,12 +158,13 @@ def _lines(sock: socket.socket):
 
 
 # ---------------------------------------------------------------------------------- client
-def run_served(argv: list[str]) -> int | None:
-    """Run `whitted ARGV` in a warm server's child: its exit status, or None where no
-    server answered (nothing was run then; the caller runs the command itself)."""
+def run_served(argv: list[str], key: str) -> int | None:
+    """Run `whitted ARGV` in the child of the warm server named `key` (server_key()): its
+    exit status, or None where no server answered (nothing was run then; the caller runs
+    the command itself)."""
     try:
         sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-        sock.connect(_address(server_key()))
+        sock.connect(_address(key))
         if not _same_user(sock):
             sock.close()
             return None
@@ -186,7 +189,7 @@ def run_served(argv: list[str]) -> int | None:
         signal.signal(sig, forward)
     status = next(messages, None)
     if status is None:
-        print("whitted: the render server went away; the render's outcome is unknown",
+        print("whitted: the warm server went away; the command's outcome is unknown",
               file=sys.stderr)
         return 1
     if "signal" in status:  # the child died of a signal: die of it too, as a shell expects
@@ -203,13 +206,13 @@ def _umask() -> int:
     return mask
 
 
-def start_server() -> None:
-    """Start this process's server, detached, for the runs that follow (it exits at once
+def start_server(key: str) -> None:
+    """Start the server named `key`, detached, for the runs that follow (it exits at once
     where one is already listening). Nothing waits for it."""
     import subprocess
     parent = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     code = (f"import sys; sys.path.insert(0, {parent!r}); "
-            f"from lang.warm import serve; serve({server_key()!r})")
+            f"from lang.warm import serve; serve({key!r})")
     try:
         subprocess.Popen([sys.executable, "-P", "-c", code], cwd="/",
                          stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
@@ -234,7 +237,6 @@ def serve(key: str) -> None:
         return  # another server has the name: it serves
     listener.listen(64)
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as lang/cli.py, before numpy loads
-    import lang.cli  # noqa: F401
     for module in dict.fromkeys(SERVED.values()):
         try:
             importlib.import_module(module).warm()

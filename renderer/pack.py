@@ -161,6 +161,14 @@ EYE_ROWS = np.ascontiguousarray(EYE4[:3, :4]).reshape(12)  # the identity's 3x4 
 EYE_ROWS.flags.writeable = False  # shared by every primitive and pattern without a transform
 
 
+def _moved_and_singular(full: np.ndarray) -> tuple[np.ndarray, int | None]:
+    """Of a stack of frames: the rows that are not the identity (`rotate 0` is none), and
+    the first of them that is singular (its determinant 0), or None."""
+    moved = np.flatnonzero(~(full == EYE4).all(axis=(1, 2)))
+    singular = np.flatnonzero(np.linalg.det(full[moved, :3, :3]) == 0.0)
+    return moved, (int(moved[singular[0]]) if singular.size else None)
+
+
 def _is_identity(m) -> bool:
     return bool((m == EYE4).all())  # (np.array_equal's checks cost 6 microseconds more)
 
@@ -569,26 +577,23 @@ class _Packer:
         one's own floats (inverses, determinants and the products of the bounds alike),
         where a call per matrix cost 50 microseconds an object. A singular frame is an
         error, found by its determinant first, as before."""
-        first_singular = None  # (its primitive's number, its position): the first one
+        singular = []  # (primitive number, position) of the first singular frame of each
         moved_blocks = []
         for block, full, positions in self.framed_blocks:
-            moved = np.flatnonzero(~(full == EYE4).all(axis=(1, 2)))
-            singular = np.flatnonzero(np.linalg.det(full[moved, :3, :3]) == 0.0)
-            if singular.size:
-                k = int(moved[singular[0]])
-                first_singular = min(first_singular or (math.inf,), (block.start + k,
-                                                                     positions[k]))
+            moved, k = _moved_and_singular(full)
+            if k is not None:
+                singular.append((block.start + k, positions[k]))
             moved_blocks.append((block, full[moved], moved))
         if self.framed:
             full = np.stack([f for _, f, _, _ in self.framed])
-            moved = np.flatnonzero(~(full == EYE4).all(axis=(1, 2)))  # (`rotate 0` is none)
+            moved, k = _moved_and_singular(full)
             full = full[moved]
-            singular = np.flatnonzero(np.linalg.det(full[:, :3, :3]) == 0.0)
-            if singular.size:
-                _, _, pos, number = self.framed[moved[singular[0]]]
-                first_singular = min(first_singular or (math.inf,), (number, pos))
-        if first_singular is not None:
-            raise error_at(first_singular[1], "singular transform (a scale of zero?)")
+            if k is not None:
+                _, _, pos, number = self.framed[k]
+                singular.append((number, pos))
+        if singular:  # the first in scene order, in a block or not
+            raise error_at(min(singular, key=lambda s: s[0])[1],
+                           "singular transform (a scale of zero?)")
         for block, frames, rows in moved_blocks:  # (every row of a block is bounded)
             block.hasx[rows] = 1
             block.wfo[rows] = _rows_of(frames)
