@@ -434,17 +434,24 @@ def _box_area(lo, hi, i):
 
 @jit
 def node_slab(o, d, inv, box, node, tmax):
-    """(hit, t_near) of the ray with node's box (box[node] = lo, hi) over [0, tmax]. Zero
-    direction components are decided by the origin alone (0 * inf would be NaN); t_far is
-    padded; NaN never counts as a hit."""
+    """(hit, t_near) of the ray with node's box (box[node] = lo, hi) over [0, tmax]: `slab`."""
+    return slab(o, d, inv, (box[node, 0], box[node, 1], box[node, 2]),
+                (box[node, 3], box[node, 4], box[node, 5]), tmax)
+
+
+@jit
+def slab(o, d, inv, lo, hi, tmax):
+    """(hit, t_near) of the ray with the box lo, hi over [0, tmax]. Zero direction
+    components are decided by the origin alone (0 * inf would be NaN); t_far is padded; NaN
+    never counts as a hit."""
     t0, t1 = 0.0, tmax
     for k in range(3):
         if d[k] == 0.0:
-            if not box[node, k] <= o[k] <= box[node, 3 + k]:
+            if not lo[k] <= o[k] <= hi[k]:
                 return False, t0
         else:
-            tn = (box[node, k] - o[k]) * inv[k]
-            tf = (box[node, 3 + k] - o[k]) * inv[k]
+            tn = (lo[k] - o[k]) * inv[k]
+            tf = (hi[k] - o[k]) * inv[k]
             if tn > tf:
                 tn, tf = tf, tn
             tf *= SLAB_PAD

@@ -24,8 +24,9 @@ from lang.errors import error_at
 from lang.transform import compose, compose_stack
 from lang.imagesize import image_size
 from renderer import bvh
-from renderer.config import (EPSILON, MAX_DISTANCE, MAX_DISTANCE_SCENE, MAX_INTERIORS,
-                             SHADOW_TOLERANCE)
+from renderer.config import (CSG_BOX_PAD_REL, CSG_PROBE_REL, EPSILON, MAX_DISTANCE,
+                             MAX_DISTANCE_SCENE, MAX_INTERIORS, SHADOW_TOLERANCE)
+from renderer.halfspaces import halfspace_box
 from renderer.shapes import BY_IR, CODE, K_PLANE, K_SPHERE, SHAPES
 from renderer.shapes import prism, sphere
 from renderer.shapes.frames import EYE
@@ -44,6 +45,9 @@ _LIGHT_KIND = {"point": L_POINT, "spot": L_SPOT, "parallel": L_PARALLEL, "area":
 FLAG_INVERSE, FLAG_NO_SHADOW = 1, 2
 # CSG node columns (node_i), nodes in pre-order: a node's subtree ends before its N_END.
 N_OP, N_FLAGS, N_PARENT, N_END, N_PRIM = range(5)
+# node_f columns: the box lo (0-2), hi (3-5); at a tree's root what its probes reach beyond
+# it, per unit of the coordinates (N_REACH), and the tree's own coordinates (N_SCALE).
+N_REACH, N_SCALE, N_NODE_F = 6, 7, 8
 # Top-level item kinds (item_i[:, 0]): a primitive, the root node of a CSG tree, or an
 # instance of a shared mesh (its index: the instance's row of prim_f / prim_i, see
 # `_Packer.mesh_instance`).
@@ -192,6 +196,36 @@ def _world_bounds_of(m, lo, hi):
 
 
 INF3 = (np.full(3, -np.inf), np.full(3, np.inf))
+
+
+def _plane_halfspace(p):
+    """(w, c) of a packed plane primitive's inside, w . x < c in world space: its object
+    space's n . x' < offset with x' = R x + t (its object_from_world rows)."""
+    n, off = np.asarray(p["p"][:3], float), float(p["p"][3])
+    if not p["hasx"]:
+        return n, off
+    rows = np.asarray(p["ofw"], float).reshape(3, 4)
+    return rows[:, :3].T @ n, off - float(n @ rows[:, 3])
+
+
+def _largest(grows):
+    """The largest of these grows, None where all are None."""
+    out = None
+    for g in grows:
+        if g is not None:
+            out = g if out is None else max(out, g)
+    return out
+
+
+def halfspace_pad(grow, lo, hi, scale):
+    """How far beyond the box of a region bounded by planes a hit that the CSG rule keeps
+    may lie: its probes look CSG_PROBE_REL of the coordinates away from the hit (and the
+    leaf boxes they test are widened by CSG_BOX_PAD_REL), which moves each face out by that,
+    and the box's corners by `grow` times it (halfspace_box); 8 x for the rounding of the
+    hit point and of the solve. Relative to the tree's own coordinates (`scale`, the box):
+    the kernel's test of a tree's box adds the ray origin's (csg.misses_tree)."""
+    ends = np.concatenate([np.abs(lo[np.isfinite(lo)]), np.abs(hi[np.isfinite(hi)]), [scale]])
+    return 8.0 * grow * max(CSG_PROBE_REL, CSG_BOX_PAD_REL) * float(ends.max())
 _ZERO5, _ZERO3 = (0.0,) * 5, (0.0,) * 3  # a solid pigment's colour and direction to begin with
 
 
@@ -890,23 +924,85 @@ class _Packer:
     # ---- bounds
     def node_bounds(self, n, surface=False):
         """Bounds of node n's inside region (infinite when inverted), or with `surface` of
-        the surfaces it can show (inverting changes the region, not the surfaces)."""
+        the surfaces it can show (inverting changes the region, not the surfaces). Where
+        planes bound it (an intersection of planes, planes subtracted), the box of the
+        half-spaces (renderer/halfspaces.py), padded by what a CSG probe may reach beyond
+        it (`halfspace_pad`)."""
+        lo, hi, grow = self.node_box(n, surface)
+        if grow is None:
+            return lo, hi
+        pad = halfspace_pad(grow, lo, hi, self.tree_scale(n))
+        return lo - pad, hi + pad
+
+    def node_box(self, n, surface=False):
+        """(lo, hi, grow) of node n (see node_bounds), unpadded; grow is None where no
+        half-space bounds it or any operand (the box is then its operands' boxes, as it
+        always was), else how far its corners move per unit its faces move out
+        (halfspace_box)."""
+        lo, hi, hs, grow = self.node_region(n, surface)
+        if not hs:
+            return lo, hi, grow
+        axes = [(a, 1.0) for a in range(3) if np.isfinite(hi[a])] \
+            + [(a, -1.0) for a in range(3) if np.isfinite(lo[a])]
+        w = [h[0] for h in hs] + [sign * np.eye(3)[a] for a, sign in axes]
+        c = [h[1] for h in hs] + [hi[a] if sign > 0 else -lo[a] for a, sign in axes]
+        slack = [np.abs(h[0]).sum() for h in hs] + [grow or 1.0] * len(axes)
+        hlo, hhi, g = halfspace_box(np.array(w), np.array(c), np.array(slack))
+        return np.maximum(lo, hlo), np.minimum(hi, hhi), max(g, grow or 1.0)
+
+    def node_region(self, n, surface=False):
+        """(lo, hi, halfspaces, grow): a box and half-spaces [(w, c): w . x <= c, world
+        space] that hold node n's inside region (with `surface`, the region of its own
+        operator uninverted), and the largest `grow` of the operands' boxes resolved from
+        half-spaces (None where none was). A plane gives its half-space (the other side when
+        inverted); an intersection the boxes and half-spaces of all its operands; a
+        difference its first operand's and the other side of each plane it subtracts; a
+        union or merge the box of its operands' boxes."""
         nd = self.nodes[n]
+        inverted = bool(nd["flags"] & FLAG_INVERSE) and not surface
         if nd["op"] == OP_LEAF:
             p = self.prims[nd["prim"]]
-            b = (p["lo"], p["hi"]) if p["lo"] is not None else INF3
-        else:
-            kids = self.children(n)
-            bs = [self.node_bounds(k) for k in kids]
-            if nd["op"] == OP_INTERSECTION:
-                b = (np.max([x[0] for x in bs], axis=0), np.min([x[1] for x in bs], axis=0))
-            elif nd["op"] == OP_DIFFERENCE:
-                b = bs[0]
-            else:
-                b = (np.min([x[0] for x in bs], axis=0), np.max([x[1] for x in bs], axis=0))
-        if nd["flags"] & FLAG_INVERSE and not surface:
-            return INF3
-        return b
+            if p["kind"] == K_PLANE:
+                if surface:
+                    return INF3[0], INF3[1], [], None
+                w, c = _plane_halfspace(p)
+                return INF3[0], INF3[1], [(-w, -c) if inverted else (w, c)], None
+            if (inverted or p["lo"] is None
+                    or not getattr(SHAPES[p["kind"]], "INSIDE_BOUNDED", True)):
+                return INF3[0], INF3[1], [], None  # (a disc's inside: beyond its bounds)
+            return p["lo"], p["hi"], [], None
+        if inverted:
+            return INF3[0], INF3[1], [], None
+        kids = self.children(n)
+        if nd["op"] == OP_INTERSECTION:
+            parts = [self.node_region(k) for k in kids]
+            return (np.max([x[0] for x in parts], axis=0), np.min([x[1] for x in parts], axis=0),
+                    [h for x in parts for h in x[2]], _largest(x[3] for x in parts))
+        if nd["op"] == OP_DIFFERENCE:
+            lo, hi, hs, grow = self.node_region(kids[0])
+            hs = list(hs)
+            for k in kids[1:]:
+                kd = self.nodes[k]
+                if kd["op"] == OP_LEAF and self.prims[kd["prim"]]["kind"] == K_PLANE:
+                    (w, c), = self.node_region(k)[2]
+                    hs.append((-w, -c))  # outside what it subtracts
+            return lo, hi, hs, grow
+        boxes = [self.node_box(k) for k in kids]
+        return (np.min([x[0] for x in boxes], axis=0), np.max([x[1] for x in boxes], axis=0),
+                [], _largest(x[2] for x in boxes))
+
+    def tree_scale(self, n):
+        """The largest coordinate magnitude the leaves under node n stand for (their bounds'
+        and planes' offsets), which a CSG probe's reach is relative to."""
+        out = 0.0
+        for j in range(n, self.nodes[n]["end"] if self.nodes[n]["op"] != OP_LEAF else n + 1):
+            if self.nodes[j]["op"] == OP_LEAF:
+                p = self.prims[self.nodes[j]["prim"]]
+                if p["kind"] == K_PLANE:
+                    out = max(out, abs(_plane_halfspace(p)[1]))
+                elif p["lo"] is not None:
+                    out = max(out, float(np.abs(p["lo"]).max()), float(np.abs(p["hi"]).max()))
+        return out
 
     def children(self, n):
         out, k = [], n + 1
@@ -1426,15 +1522,29 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     # A leaf's box is its primitive's world bounds (those the BVH holds it by); the kernel
     # skips the leaf's ray test where the ray misses it, and its inside test for a point
     # outside it (renderer/kernel/csg.py), so a kind whose inside reaches beyond its surface
-    # (INSIDE_BOUNDED False: a disc) gets none. Other nodes: infinite (not used).
+    # (INSIDE_BOUNDED False: a disc) gets none. A tree's root has the box of its surfaces
+    # (node_box: planes bound an intersection), and in N_REACH and N_SCALE what a probe may
+    # reach beyond it (see halfspace_pad): a ray that misses it, so widened, has no hit the
+    # tree keeps; a tree of a kind whose hits may be off by more than the rounding (offset_size:
+    # the torus, the prism) gets no box. Other nodes: infinite (not used).
     def leaf_box(n):
         p = pk.prims[n["prim"]] if n["op"] == OP_LEAF else None
         if (p is None or p["lo"] is None
                 or not getattr(SHAPES[p["kind"]], "INSIDE_BOUNDED", True)):
-            return (*INF3[0], *INF3[1])
-        return (*p["lo"], *p["hi"])
+            return (*INF3[0], *INF3[1], 0.0, 0.0)
+        return (*p["lo"], *p["hi"], 0.0, 0.0)
 
-    node_f = np.array([leaf_box(n) for n in pk.nodes], float).reshape(-1, 6)
+    node_f = np.array([leaf_box(n) for n in pk.nodes], float).reshape(-1, N_NODE_F)
+    for root in item_index[item_kind == ITEM_CSG].tolist():
+        leaves = [pk.nodes[j]["prim"] for j in range(root, pk.nodes[root]["end"])
+                  if pk.nodes[j]["op"] == OP_LEAF]
+        if any(hasattr(SHAPES[pk.prims[q]["kind"]], "offset_size") for q in leaves):
+            continue
+        lo, hi, grow = pk.node_box(root, surface=True)
+        ends = [np.abs(lo[np.isfinite(lo)]), np.abs(hi[np.isfinite(hi)]),
+                [pk.tree_scale(root)]]
+        node_f[root] = (*lo, *hi, 8.0 * (grow or 1.0) * max(CSG_PROBE_REL, CSG_BOX_PAD_REL),
+                        float(np.concatenate(ends).max()))
 
     def mat2(rows, width_):
         return np.ascontiguousarray(np.array(rows, dtype=np.float64).reshape(-1, width_))

@@ -309,7 +309,9 @@ def test_leaf_boxes_skip_tests_and_change_no_pixel(source, monkeypatch):
 
     def unboxed(*args, **kw):
         S = packer(*args, **kw)
-        return S._replace(node_f=np.full_like(S.node_f, np.inf) * [-1, -1, -1, 1, 1, 1])
+        f = np.zeros_like(S.node_f)
+        f[:, :3], f[:, 3:6] = -np.inf, np.inf
+        return S._replace(node_f=f)
 
     monkeypatch.setattr(R.P, "pack", unboxed)
     every = render(scene_, width=96, height=72, kernel="all")
@@ -317,3 +319,90 @@ def test_leaf_boxes_skip_tests_and_change_no_pixel(source, monkeypatch):
     assert culled.object_ids.tobytes() == every.object_ids.tobytes()
     tests = lambda img: sum(img.stats["tests"].values())
     assert tests(culled) < tests(every)
+
+
+POLYTOPE_SCENE = """// Intersections of planes: prisms and gems, turned, moved, cut, inverted, in glass
+settings { image 96 72  max_trace_level 8 }
+camera { location <0, 5, -10>  look_at <0, 0.5, 0>  angle 55 }
+light point { location <-5, 9, -7> }
+light point { location <6, 5, -6>  color rgb 0.4 }
+plane { normal y  offset -1  pigment checker { rgb 0.8, rgb 0.3 } }
+object prism3 = intersection {
+  plane { normal <0, 0, 1>  offset 0.5 }
+  plane { normal <0.866025, 0, -0.5>  offset 0.5 }
+  plane { normal <-0.866025, 0, -0.5>  offset 0.5 }
+  plane { normal y  offset 1.2 }
+  plane { normal -y  offset 0 }
+}
+object gem = intersection {
+  plane { normal <1, 1, 1>  offset 0.8 }  plane { normal <-1, 1, -1>  offset 0.8 }
+  plane { normal <1, -1, -1>  offset 0.8 }  plane { normal <-1, -1, 1>  offset 0.8 }
+  plane { normal <1, 0, 0>  offset 0.6 }  plane { normal <-1, 0, 0>  offset 0.6 }
+}
+use prism3 { rotate <0, 25, 0>  translate <-3, -0.99, 0>  pigment rgb <0.8, 0.3, 0.2> }
+use prism3 { rotate <0, -40, 0>  scale <1, 0.5, 2>  translate <-1.2, -0.99, 1.5>
+             material { pigment rgbf <0.95, 1, 0.95, 0.9>  interior { ior 1.5 } } }
+use gem { rotate <10, 30, 0>  translate <1, 0.2, 0>  pigment rgb <0.2, 0.6, 0.9>
+          finish { phong 0.6  reflection 0.3 } }
+use gem { scale 0.6  translate <3, 0, -1.5>
+          material { pigment rgbf <1, 0.9, 0.9, 0.8>  interior { ior 1.7 } } }
+difference {
+  box { corner1 -0.8  corner2 0.8 }
+  plane { normal <1, 1, 0>  offset 0.3 }
+  plane { normal <0, 0, -1>  offset 0.2  inverse }
+  rotate <0, 20, 0>  translate <-0.5, -0.2, -2.5>  pigment rgb <0.9, 0.8, 0.2>
+}
+intersection {
+  sphere { center 0  radius 0.9 }
+  plane { normal <0, 1, 0.3>  offset 0.2 }
+  plane { normal <0, -1, 0.3>  offset 0.2  inverse }
+  translate <2.6, 0, 1.8>  pigment rgb <0.4, 0.9, 0.4>
+}
+sphere { center <0, -0.5, 3>  radius 0.5  pigment rgb 0.7 }
+sphere { center <-3, -0.6, -2.5>  radius 0.4  pigment rgb <0.7, 0.2, 0.7> }
+"""
+
+
+def test_half_space_boxes_change_no_pixel(monkeypatch):
+    """Trees that planes bound get the box of their half-spaces (renderer/halfspaces.py):
+    items with it go into the BVH and rays that miss it skip the tree, and the image is the
+    same bits as where such trees have infinite boxes (the way before), with fewer plane
+    tests."""
+    import importlib
+
+    import lang
+    R = importlib.import_module("renderer.render")
+    scene_ = lang.parse_text(POLYTOPE_SCENE, "t.scene")
+    S = R.P.pack(scene_)
+    assert S.bvh_i.shape[0] > 0  # (there is a BVH, and every tree is in it)
+    roots = S.item_i[S.item_i[:, 0] == 1, 1]
+    assert len(roots) == 6 and np.all(np.isfinite(S.node_f[roots, :6]))
+    boxed = render(scene_, kernel="all")
+    monkeypatch.setattr(R.P, "halfspace_box",
+                        lambda *a: (np.full(3, -np.inf), np.full(3, np.inf), 1.0))
+    assert np.all(np.isinf(R.P.pack(scene_).node_f[roots[:4], :6]))
+    unboxed = render(scene_, kernel="all")
+    assert boxed.rgb.tobytes() == unboxed.rgb.tobytes()
+    assert boxed.object_ids.tobytes() == unboxed.object_ids.tobytes()
+    assert boxed.stats["tests"]["plane"] < unboxed.stats["tests"]["plane"] / 2
+
+
+def test_a_disc_bounds_no_intersection_in_the_bvh():
+    """A disc's inside is the half-space behind it, not its flat bounds: an intersection
+    with one is bounded by its other operands (it was bounded by the disc's bounds too, and
+    the BVH then lost the dome of this hemisphere). The same image as the hemisphere made
+    with a plane, with many items so that the BVH holds them."""
+    import lang
+
+    def text(cut):
+        return ("settings { image 64 48 }\ncamera { location <0, 3, -6>  look_at <0, 0.5, 0> }\n"
+                "light point { location <-4, 8, -6> }\n"
+                + "".join(f"sphere {{ center <{x}, -2, 3>  radius 0.3  pigment rgb 0.5 }}\n"
+                          for x in range(-4, 5))
+                + f"intersection {{ sphere {{ center 0  radius 1 }}  {cut}  pigment rgb 0.8 }}\n")
+
+    disc = lang.parse_text(text("disc { center 0  normal -y  radius 2 }"), "d.scene")
+    plane = lang.parse_text(text("plane { normal -y  offset 0 }"), "p.scene")
+    a, b = render(disc, kernel="all"), render(plane, kernel="all")
+    assert np.array_equal(a.object_ids, b.object_ids)
+    assert np.abs(a.rgb - b.rgb).max() < 1e-6

@@ -5,10 +5,11 @@ from __future__ import annotations
 
 import math
 
-from renderer.bvh import node_slab
+from renderer.bvh import node_slab, slab
 from renderer.config import CSG_BOX_PAD_REL, CSG_PROBE_FLOOR, CSG_PROBE_REL
 from renderer.pack import (FLAG_INVERSE, I_KIND, I_NODE, N_END, N_FLAGS, N_OP, N_PARENT, N_PRIM,
-                           OP_DIFFERENCE, OP_INTERSECTION, OP_LEAF, OP_MERGE, OP_XOR, X_SCALE)
+                           N_REACH, N_SCALE, OP_DIFFERENCE, OP_INTERSECTION, OP_LEAF, OP_MERGE,
+                           OP_XOR, X_SCALE)
 from renderer.stats import C_HITS, C_TESTS
 from renderer.vec import madd, max_abs
 
@@ -199,13 +200,27 @@ def csg_keep_near(S, root, hit_t, hit_p, val, nh, k, o, d):
 
 
 @internal
+def misses_tree(o, d, inv, nf, root, tmax):
+    """Whether the ray over [0, tmax] misses the box of the tree's surfaces (pack's node_f
+    at its root: planes bound an intersection of them), widened by what the keep rule's
+    probes may reach beyond it: N_REACH of the larger of the coordinates of the ray's origin
+    and of the tree (N_SCALE), as probe_distance's reach is. Such a ray has no hit that the
+    tree keeps. (node_slab's test on the widened box; an infinite box is never missed.)"""
+    pad = nf[root, N_REACH] * max(max_abs(o), nf[root, N_SCALE]) * max(max_abs(d), 1.0)
+    return not slab(o, d, inv, (nf[root, 0] - pad, nf[root, 1] - pad, nf[root, 2] - pad),
+                    (nf[root, 3] + pad, nf[root, 4] + pad, nf[root, 5] + pad), tmax)[0]
+
+
+@internal
 def csg_hits(S, root, o, d, tmin, tmax, W, cnt):
     """Every operand hit of the CSG tree at `root` in (tmin, tmax), sorted: counts into
-    W's scratch (hit_t, hit_p)."""
+    W's scratch (hit_t, hit_p). None where the ray misses the tree's box (misses_tree)."""
     hit_t, hit_p = W[W_HIT_T], W[W_HIT_PRIM]
     nh = 0
     shared, oo, dd = -1, o, d  # a parity node's leaves share one frame: the ray moved once
     inv = (1.0 / d[0], 1.0 / d[1], 1.0 / d[2])
+    if misses_tree(o, d, inv, S.node_f, root, tmax):
+        return 0
     for j in range(root, S.node_i[root, N_END]):
         prim = S.node_i[j, N_PRIM]
         if prim < 0:
