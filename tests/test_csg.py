@@ -45,15 +45,16 @@ def classify(o: ir.Object, p) -> bool:
 
 def kept(K, S, root, W, nh, k, o, d) -> bool:
     """The kernel's decision on hit k of the sorted hit list, as its callers make it."""
-    r = K.csg_keep(S, root, W[2], W[3], W[4], nh, k, o, d)
-    return r == 1 or (r == NEAR and K.csg_keep_near(S, root, W[2], W[3], W[4], nh, k, o, d))
+    C = K.csg_scene(S)
+    r = K.csg_keep(C, root, W[2], W[3], W[4], nh, k, o, d)
+    return r == 1 or (r == NEAR and K.csg_keep_near(C, root, W[2], W[3], W[4], nh, k, o, d))
 
 
 def kept_hits(S, o, d):
     W = K.make_work(S, max_csg_leaves(S))
     cnt = np.zeros(N_COUNTERS, np.int64)
     root = S.item_i[0, 1]
-    nh = K.csg_hits(S, root, o, d, 0.0, 1e9, W, cnt)
+    nh = K.csg_hits(K.csg_scene(S), root, o, d, 0.0, 1e9, W[2], W[3], cnt)
     return [float(W[2][k]) for k in range(nh) if kept(K, S, root, W, nh, k, o, d)]
 
 

@@ -140,7 +140,8 @@ def _edge_distances(points, u, v):
 
 def kept_ts(S, W, o, d):
     root = S.item_i[0, 1]
-    nh = K.csg_hits(S, root, o, d, 0.0, 1e9, W, np.zeros(N_COUNTERS, np.int64))
+    nh = K.csg_hits(K.csg_scene(S), root, o, d, 0.0, 1e9, W[2], W[3],
+                    np.zeros(N_COUNTERS, np.int64))
     return [float(W[2][k]) for k in range(nh)
             if kept(K, S, root, W, nh, k, o, d)]
 

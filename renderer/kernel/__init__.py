@@ -16,7 +16,7 @@ The package is also the template: `renderer.specialise` copies it whole per feat
 on, it is the all-features kernel. Below: what callers (render, tests) use.
 """
 
-from .csg import csg_hits, csg_keep, csg_keep_near
+from .csg import csg_hits, csg_keep, csg_keep_near, csg_scene
 from .pigments import pigment_at
 from .pixels import (adaptive_rows, camera_ray, corner_rows, n_counters, render_rows,
                      sample_call)
@@ -25,6 +25,6 @@ from .scratch import make_work
 from .traverse import closest_hit
 
 __all__ = ["adaptive_rows", "camera_ray", "closest_hit", "corner_rows", "csg_hits", "csg_keep",
-           "csg_keep_near",
+           "csg_keep_near", "csg_scene",
            "hit_point", "make_work", "n_counters", "offset_origin", "pigment_at", "prim_hits",
            "prim_inside", "prim_normals", "render_rows", "sample_call"]

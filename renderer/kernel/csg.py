@@ -4,6 +4,7 @@ and POV-Ray's rule for which of them the tree keeps."""
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 from renderer.bvh import node_slab, slab
 from renderer.config import CSG_BOX_PAD_REL, CSG_PROBE_FLOOR, CSG_PROBE_REL
@@ -16,9 +17,20 @@ from renderer.vec import madd, max_abs
 from .flags import F_PRISM, internal
 from .primitives import (kind_error, prim_hits, prim_hits_object, prim_inside,
                          prim_inside_object, ray_to_object, to_object)
-from .scratch import W_HIT_PRIM, W_HIT_T, W_NODE_VAL
 
 INF = math.inf
+
+# The arrays the CSG routines read. A call between compiled functions passes every field of
+# every array argument one by one (nine for a 2-d array): the whole packed scene is about
+# 230 of them, these four 36, and the routines are too large for the compiler to inline.
+# (The other routines they call read the same names from it as from the packed scene.)
+CsgScene = namedtuple("CsgScene", ("prim_f", "prim_i", "node_i", "node_f"))
+
+
+@internal(inline='always')
+def csg_scene(S):
+    """The packed scene's CsgScene."""
+    return CsgScene(S.prim_f, S.prim_i, S.node_i, S.node_f)
 
 
 # The rules below need the inside of an operand at a surface point P, where POV-Ray counts
@@ -212,10 +224,10 @@ def misses_tree(o, d, inv, nf, root, tmax):
 
 
 @internal
-def csg_hits(S, root, o, d, tmin, tmax, W, cnt):
-    """Every operand hit of the CSG tree at `root` in (tmin, tmax), sorted: counts into
-    W's scratch (hit_t, hit_p). None where the ray misses the tree's box (misses_tree)."""
-    hit_t, hit_p = W[W_HIT_T], W[W_HIT_PRIM]
+def csg_hits(S, root, o, d, tmin, tmax, hit_t, hit_p, cnt):
+    """Every operand hit of the CSG tree at `root` in (tmin, tmax), sorted: counts into the
+    scratch hit_t, hit_p (scratch.W_HIT_T, W_HIT_PRIM). None where the ray misses the tree's
+    box (misses_tree). S: a CsgScene."""
     nh = 0
     shared, oo, dd = -1, o, d  # a parity node's leaves share one frame: the ray moved once
     inv = (1.0 / d[0], 1.0 / d[1], 1.0 / d[2])
@@ -255,9 +267,10 @@ def csg_hits(S, root, o, d, tmin, tmax, W, cnt):
 
 
 @internal
-def csg_closest(S, root, o, d, tmin, tmax, W, cnt):
-    nh = csg_hits(S, root, o, d, tmin, tmax, W, cnt)
-    hit_t, hit_p, val = W[W_HIT_T], W[W_HIT_PRIM], W[W_NODE_VAL]
+def csg_closest(S, root, o, d, tmin, tmax, hit_t, hit_p, val, cnt):
+    """The nearest hit (t, prim) the CSG tree at `root` keeps in (tmin, tmax), or (inf, -1);
+    S: a CsgScene, the rest scratch (scratch.W_HIT_T, W_HIT_PRIM, W_NODE_VAL)."""
+    nh = csg_hits(S, root, o, d, tmin, tmax, hit_t, hit_p, cnt)
     for k in range(nh):
         r = csg_keep(S, root, hit_t, hit_p, val, nh, k, o, d)
         if r == 1 or (r == NEAR and csg_keep_near(S, root, hit_t, hit_p, val, nh, k, o, d)):

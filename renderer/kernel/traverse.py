@@ -19,7 +19,7 @@ from renderer.shapes.sphere import sphere_hits
 from renderer.stats import C_BVH_NODES, C_HITS, C_TESTS
 from renderer.vec import hadamard, max3
 
-from .csg import NEAR, csg_closest, csg_hits, csg_keep, csg_keep_near
+from .csg import NEAR, csg_closest, csg_hits, csg_keep, csg_keep_near, csg_scene
 from .flags import (F_BVH, F_CSG, F_GENERIC, F_INSTANCE, F_NO_SHADOW, F_PLANE, F_SPHERE,
                     F_TRANSPARENCY, internal)
 from .pigments import pigment_at
@@ -30,16 +30,26 @@ from .scratch import (BVH_STACK, MESH_STACK_AT, SLOT_SHADOW, W_BVH_STACK, W_HIT_
 INF = math.inf
 
 
-@internal
+@internal(inline='always')
 def item_hit(S, it, o, d, tmin, tmax, W, cnt):
     """Nearest hit of top-level item `it` in (tmin, tmax): (t, prim) or (inf, -1); for an
-    instance, prim is its mesh's triangle (see `instance_slot`)."""
+    instance, prim is its mesh's triangle (see `instance_slot`). Inlined, so that a CSG tree
+    is called with the four arrays it reads (csg.CsgScene), not the whole packed scene: a
+    call passes every field of every array one by one, and a CSG scene spent most of its
+    time passing them (see the README, Speed)."""
     idx = S.item_i[it, 1]
     if F_CSG and S.item_i[it, 0] == ITEM_CSG:
-        return csg_closest(S, idx, o, d, tmin, tmax, W, cnt)
+        return csg_closest(csg_scene(S), idx, o, d, tmin, tmax, W[W_HIT_T], W[W_HIT_PRIM],
+                           W[W_NODE_VAL], cnt)
     if F_INSTANCE and S.item_i[it, 0] == ITEM_INSTANCE:
         t, p, _ = instance_walk(S, idx, o, d, tmin, tmax, W, cnt, np.bool_(False))
         return t, p
+    return primitive_hit(S, idx, o, d, tmin, tmax, cnt)
+
+
+@internal
+def primitive_hit(S, idx, o, d, tmin, tmax, cnt):
+    """item_hit of a primitive item (small: the compiler inlines it)."""
     n, t0, t1, t2, t3 = prim_hits(S, idx, o, d)
     kind = S.prim_i[idx, I_KIND]
     cnt[C_TESTS + kind] += 1
@@ -303,12 +313,13 @@ def item_filter(S, it, o, d, tmax, W, cnt):
     if F_INSTANCE and S.item_i[it, 0] == ITEM_INSTANCE:
         return instance_walk(S, idx, o, d, 0.0, tmax, W, cnt, np.bool_(True))[2]
     if F_CSG and S.item_i[it, 0] == ITEM_CSG:
-        nh = csg_hits(S, idx, o, d, 0.0, tmax, W, cnt)
+        C = csg_scene(S)
         hit_t, hit_p, val = W[W_HIT_T], W[W_HIT_PRIM], W[W_NODE_VAL]
+        nh = csg_hits(C, idx, o, d, 0.0, tmax, hit_t, hit_p, cnt)
         for k in range(nh):
             prim, t = hit_p[k], hit_t[k]
-            r = csg_keep(S, idx, hit_t, hit_p, val, nh, k, o, d)
-            if r == 1 or (r == NEAR and csg_keep_near(S, idx, hit_t, hit_p, val, nh, k, o, d)):
+            r = csg_keep(C, idx, hit_t, hit_p, val, nh, k, o, d)
+            if r == 1 or (r == NEAR and csg_keep_near(C, idx, hit_t, hit_p, val, nh, k, o, d)):
                 f = hadamard(f, crossing_filter(S, prim, o, d, t))
                 if max3(f) <= 0.0:
                     return (0.0, 0.0, 0.0)
