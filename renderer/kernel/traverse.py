@@ -37,19 +37,22 @@ def item_hit(S, it, o, d, tmin, tmax, W, cnt):
     is called with the four arrays it reads (csg.CsgScene), not the whole packed scene: a
     call passes every field of every array one by one, and a CSG scene spent most of its
     time passing them (see the README, Speed)."""
-    idx = S.item_i[it, 1]
     if F_CSG and S.item_i[it, 0] == ITEM_CSG:
-        return csg_closest(csg_scene(S), idx, o, d, tmin, tmax, W[W_HIT_T], W[W_HIT_PRIM],
-                           W[W_NODE_VAL], cnt)
-    if F_INSTANCE and S.item_i[it, 0] == ITEM_INSTANCE:
-        t, p, _ = instance_walk(S, idx, o, d, tmin, tmax, W, cnt, np.bool_(False))
-        return t, p
-    return primitive_hit(S, idx, o, d, tmin, tmax, cnt)
+        return csg_closest(csg_scene(S), S.item_i[it, 1], o, d, tmin, tmax, W[W_HIT_T],
+                           W[W_HIT_PRIM], W[W_NODE_VAL], cnt)
+    return other_item_hit(S, it, o, d, tmin, tmax, W, cnt)
 
 
 @internal
-def primitive_hit(S, idx, o, d, tmin, tmax, cnt):
-    """item_hit of a primitive item (small: the compiler inlines it)."""
+def other_item_hit(S, it, o, d, tmin, tmax, W, cnt):
+    """item_hit of a primitive or an instance: small, and the compiler inlines it. (Its
+    primitive branch as a call of its own, given the packed scene or its primitive arrays
+    alone, made `asymmetric` or `stress-many-10k` render 1.5 times as long: the compiler
+    then stopped inlining it.)"""
+    idx = S.item_i[it, 1]
+    if F_INSTANCE and S.item_i[it, 0] == ITEM_INSTANCE:
+        t, p, _ = instance_walk(S, idx, o, d, tmin, tmax, W, cnt, np.bool_(False))
+        return t, p
     n, t0, t1, t2, t3 = prim_hits(S, idx, o, d)
     kind = S.prim_i[idx, I_KIND]
     cnt[C_TESTS + kind] += 1
