@@ -76,7 +76,7 @@ def in_leaf_box(nf, j, q):
     return True
 
 
-@internal
+@internal(inline='always')
 def node_inside(S, k, P, d, s, val):
     """Inside test of the CSG subtree at node k (with inverse flags) at the point q = P + s d,
     bottom-up over its pre-order range; `val` is scratch indexed by node. A parity node (a
