@@ -226,6 +226,8 @@ def halfspace_pad(grow, lo, hi, scale):
     the kernel's test of a tree's box adds the ray origin's (csg.misses_tree)."""
     ends = np.concatenate([np.abs(lo[np.isfinite(lo)]), np.abs(hi[np.isfinite(hi)]), [scale]])
     return 8.0 * grow * max(CSG_PROBE_REL, CSG_BOX_PAD_REL) * float(ends.max())
+
+
 _ZERO5, _ZERO3 = (0.0,) * 5, (0.0,) * 3  # a solid pigment's colour and direction to begin with
 
 
