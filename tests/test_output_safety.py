@@ -257,7 +257,8 @@ def test_povray_stopped_on_a_signal_leaves_no_process_or_folder(scene, tmp_path,
     before = {p for p in os.listdir(tempfile.gettempdir()) if p.startswith("whitted-povray-")}
     proc = subprocess.Popen([sys.executable, "-m", "lang.cli", "povray", str(scene), "-o",
                              str(tmp_path / "a.png"), "--width", "2000", "--height", "1500",
-                             "--aa", "2"], stderr=subprocess.PIPE, text=True)
+                             "--aa", "2"], stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_default_sigint)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not _povray_pids():
         time.sleep(0.05)
@@ -270,6 +271,13 @@ def test_povray_stopped_on_a_signal_leaves_no_process_or_folder(scene, tmp_path,
     after = {p for p in os.listdir(tempfile.gettempdir()) if p.startswith("whitted-povray-")}
     assert after <= before
     assert not (tmp_path / "a.png").exists()
+
+
+def _default_sigint():
+    """In the child: Ctrl-C's default action, as an interactive shell gives it. A test run
+    started in the background inherits SIGINT ignored, and Python then keeps it ignored
+    (as it should), so whitted would never see the signal."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _povray_pids():
