@@ -6,8 +6,10 @@ centroid order on each axis (exact SAH): numpy-vectorised per node for a few ite
 (`_build_compiled`, the same tree node for node, tested) for many, where the per-node Python
 cost dominated (the Stanford bunny's 69,451 triangles took 6 s). From BINNED_FROM items it
 costs only the splits between 32 slices of each node's centroid extent (`_build_binned`):
-linear work per node where the sweep sorts. The traversal lives in the kernel; `node_slab`
-is its box test.
+linear work per node where the sweep sorts, in two passes over a node's items: one bins
+them on all three axes, one partitions them and gathers each side's bounds for its child
+(the same tree as one pass for the bounds and one per axis, 0.7x of its time on a million
+triangles). The traversal lives in the kernel; `node_slab` is its box test.
 """
 
 from __future__ import annotations
@@ -138,7 +140,10 @@ def _build_segment(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, bins):
     scratch = _binned_scratch(max(bins, 1))
     sweep = _sweep_scratch(count if bins == 0 else 0)
     st_s, st_e, st_p = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap, np.int64)
+    st_b = np.empty((cap, N_BOUNDS))  # pending nodes' bounds (binned: from their parent)
     st_s[0], st_e[0], st_p[0] = s0, e0, -1
+    if bins > 0:
+        _segment_bounds(lo, hi, cent, buf, s0, e0, st_b, 0)
     sp, nodes, n_items = 1, 0, 0
     while sp > 0:
         sp -= 1
@@ -152,7 +157,7 @@ def _build_segment(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, bins):
                                      node_lo, node_hi, me, sweep)
         else:
             cut, axis = _binned_split(lo, hi, cent, buf, a0, b0, leaf_size, traversal_cost,
-                                      bins, node_lo, node_hi, me, scratch)
+                                      bins, node_lo, node_hi, me, st_b[sp], scratch)
         if cut <= 0:
             node_a[me] = n_items
             node_n[me] = b0 - a0
@@ -161,17 +166,22 @@ def _build_segment(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, bins):
                 n_items += 1
             continue
         node_axis[me] = axis
-        sp = _push_children(st_s, st_e, st_p, sp, a0, a0 + cut, b0, me)
+        sp = _push_children(st_s, st_e, st_p, st_b, sp, a0, a0 + cut, b0, me, scratch[-1])
     return (node_lo[:nodes].copy(), node_hi[:nodes].copy(), node_a[:nodes].copy(),
             node_n[:nodes].copy(), node_axis[:nodes].copy(), items_out)
 
 
 @jit
-def _push_children(st_s, st_e, st_p, sp, s0, cut, e0, me):
-    """Push node me's children [s0, cut) and [cut, e0): the right one first, so that the
-    left is visited (and numbered) next, the right after the whole left subtree."""
+def _push_children(st_s, st_e, st_p, st_b, sp, s0, cut, e0, me, kids):
+    """Push node me's children [s0, cut) and [cut, e0), with their bounds kids[0], kids[1]
+    (binned builds): the right one first, so that the left is visited (and numbered) next,
+    the right after the whole left subtree."""
     st_s[sp], st_e[sp], st_p[sp] = cut, e0, me
     st_s[sp + 1], st_e[sp + 1], st_p[sp + 1] = s0, cut, -1
+    if kids.shape[0] == 2:
+        for k in range(N_BOUNDS):
+            st_b[sp, k] = kids[1, k]
+            st_b[sp + 1, k] = kids[0, k]
     return sp + 2
 
 
@@ -241,67 +251,97 @@ def _sweep_split(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, node_lo, 
     return cut, best_axis
 
 
+# A pending node's bounds in a binned build: its box (lo, hi) and its centroids' box (lo, hi).
+N_BOUNDS = 12
+
+
 @jit_alloc
 def _binned_scratch(bins):
-    return (np.zeros(bins, np.int64), np.empty((bins, 3)), np.empty((bins, 3)),
-            np.empty(bins), np.empty(bins, np.int64), np.empty(3), np.empty(3))
+    """Per axis and bin: item count, box lo, hi; sweep areas and counts; the node's bounds
+    while it is split (the stack row it came from is reused by its children); the
+    children's bounds, gathered by the partition."""
+    return (np.zeros((3, bins), np.int64), np.empty((3, bins, 3)), np.empty((3, bins, 3)),
+            np.empty(bins), np.empty(bins, np.int64), np.empty(N_BOUNDS),
+            np.empty((2, N_BOUNDS)))
+
+
+@jit
+def _segment_bounds(lo, hi, cent, buf, s0, e0, out, row):
+    """The bounds (N_BOUNDS) of the items buf[s0:e0] into out[row]."""
+    for k in range(3):
+        out[row, k], out[row, 3 + k] = np.inf, -np.inf
+        out[row, 6 + k], out[row, 9 + k] = np.inf, -np.inf
+    for j in range(s0, e0):
+        it = buf[j]
+        for k in range(3):
+            out[row, k] = min(out[row, k], lo[it, k])
+            out[row, 3 + k] = max(out[row, 3 + k], hi[it, k])
+            out[row, 6 + k] = min(out[row, 6 + k], cent[it, k])
+            out[row, 9 + k] = max(out[row, 9 + k], cent[it, k])
 
 
 @jit
 def _binned_split(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, bins, node_lo,
-                  node_hi, me, scratch):
-    """Node `me` over buf[s0:e0]: its bounds into node_lo/node_hi[me], and the best binned
-    split: (items going left, axis), buf[s0:e0] partitioned accordingly; (-1, -1) for a
-    leaf."""
-    b_n, b_lo, b_hi, r_area, r_n, c_lo, c_hi = scratch
+                  node_hi, me, bounds, scratch):
+    """Node `me` over buf[s0:e0], whose bounds (N_BOUNDS) are `bounds`: its box into
+    node_lo/node_hi[me], and the best binned split: (items going left, axis), buf[s0:e0]
+    partitioned accordingly and the two sides' bounds in the scratch's last array; (-1, -1)
+    for a leaf. One pass bins the items on all three axes, one partitions them and gathers
+    the sides' bounds (the same numbers as a pass over each side: min and max are exact),
+    where a pass for the bounds and one per axis read every item five times."""
+    b_n, b_lo, b_hi, r_area, r_n, nb, kids = scratch
+    for k in range(N_BOUNDS):
+        nb[k] = bounds[k]
     for k in range(3):
-        node_lo[me, k], node_hi[me, k] = np.inf, -np.inf
-        c_lo[k], c_hi[k] = np.inf, -np.inf
-    for j in range(s0, e0):
-        it = buf[j]
-        for k in range(3):
-            node_lo[me, k] = min(node_lo[me, k], lo[it, k])
-            node_hi[me, k] = max(node_hi[me, k], hi[it, k])
-            c_lo[k] = min(c_lo[k], cent[it, k])
-            c_hi[k] = max(c_hi[k], cent[it, k])
+        node_lo[me, k], node_hi[me, k] = nb[k], nb[3 + k]
     n = e0 - s0
     if n <= leaf_size:
         return -1, -1
+    s_0 = bins / (nb[9] - nb[6]) if nb[9] - nb[6] > 0.0 else 0.0
+    s_1 = bins / (nb[10] - nb[7]) if nb[10] - nb[7] > 0.0 else 0.0
+    s_2 = bins / (nb[11] - nb[8]) if nb[11] - nb[8] > 0.0 else 0.0
+    for axis in range(3):
+        for b in range(bins):
+            b_n[axis, b] = 0
+            for k in range(3):
+                b_lo[axis, b, k], b_hi[axis, b, k] = np.inf, -np.inf
+    for j in range(s0, e0):
+        it = buf[j]
+        l0, l1, l2, h0, h1, h2 = lo[it, 0], lo[it, 1], lo[it, 2], hi[it, 0], hi[it, 1], hi[it, 2]
+        for axis in range(3):
+            scale = s_0 if axis == 0 else (s_1 if axis == 1 else s_2)
+            if scale == 0.0:
+                continue
+            b = min(int((cent[it, axis] - nb[6 + axis]) * scale), bins - 1)
+            b_n[axis, b] += 1
+            b_lo[axis, b, 0] = min(b_lo[axis, b, 0], l0)
+            b_lo[axis, b, 1] = min(b_lo[axis, b, 1], l1)
+            b_lo[axis, b, 2] = min(b_lo[axis, b, 2], l2)
+            b_hi[axis, b, 0] = max(b_hi[axis, b, 0], h0)
+            b_hi[axis, b, 1] = max(b_hi[axis, b, 1], h1)
+            b_hi[axis, b, 2] = max(b_hi[axis, b, 2], h2)
     best, best_axis, best_bin = np.inf, -1, -1
     for axis in range(3):
-        extent = c_hi[axis] - c_lo[axis]
-        if not extent > 0.0:
+        if not nb[9 + axis] - nb[6 + axis] > 0.0:
             continue
-        scale = bins / extent
-        for b in range(bins):
-            b_n[b] = 0
-            for k in range(3):
-                b_lo[b, k], b_hi[b, k] = np.inf, -np.inf
-        for j in range(s0, e0):
-            it = buf[j]
-            b = min(int((cent[it, axis] - c_lo[axis]) * scale), bins - 1)
-            b_n[b] += 1
-            for k in range(3):
-                b_lo[b, k] = min(b_lo[b, k], lo[it, k])
-                b_hi[b, k] = max(b_hi[b, k], hi[it, k])
         # Right-hand sweep: the boxes of bins b.. together.
         x0, x1, x2, y0, y1, y2, m = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf, 0
         for b in range(bins - 1, 0, -1):
-            if b_n[b] > 0:
-                x0, y0 = min(x0, b_lo[b, 0]), max(y0, b_hi[b, 0])
-                x1, y1 = min(x1, b_lo[b, 1]), max(y1, b_hi[b, 1])
-                x2, y2 = min(x2, b_lo[b, 2]), max(y2, b_hi[b, 2])
-                m += b_n[b]
+            if b_n[axis, b] > 0:
+                x0, y0 = min(x0, b_lo[axis, b, 0]), max(y0, b_hi[axis, b, 0])
+                x1, y1 = min(x1, b_lo[axis, b, 1]), max(y1, b_hi[axis, b, 1])
+                x2, y2 = min(x2, b_lo[axis, b, 2]), max(y2, b_hi[axis, b, 2])
+                m += b_n[axis, b]
             r_n[b] = m
             e0_, e1_, e2_ = max(y0 - x0, 0.0), max(y1 - x1, 0.0), max(y2 - x2, 0.0)
             r_area[b] = e0_ * e1_ + e1_ * e2_ + e2_ * e0_ if m > 0 else 0.0
         x0, x1, x2, y0, y1, y2, m = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf, 0
         for b in range(bins - 1):  # split between bin b and b + 1
-            if b_n[b] > 0:
-                x0, y0 = min(x0, b_lo[b, 0]), max(y0, b_hi[b, 0])
-                x1, y1 = min(x1, b_lo[b, 1]), max(y1, b_hi[b, 1])
-                x2, y2 = min(x2, b_lo[b, 2]), max(y2, b_hi[b, 2])
-                m += b_n[b]
+            if b_n[axis, b] > 0:
+                x0, y0 = min(x0, b_lo[axis, b, 0]), max(y0, b_hi[axis, b, 0])
+                x1, y1 = min(x1, b_lo[axis, b, 1]), max(y1, b_hi[axis, b, 1])
+                x2, y2 = min(x2, b_lo[axis, b, 2]), max(y2, b_hi[axis, b, 2])
+                m += b_n[axis, b]
             if m == 0 or r_n[b + 1] == 0:
                 continue
             e0_, e1_, e2_ = max(y0 - x0, 0.0), max(y1 - x1, 0.0), max(y2 - x2, 0.0)
@@ -311,16 +351,38 @@ def _binned_split(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, bins, no
     parent_area = _box_area(node_lo, node_hi, me)
     if best_axis < 0 or (parent_area > 0 and traversal_cost + best / parent_area >= n):
         return -1, -1
-    # Partition the segment: bins up to best_bin to the left.
-    scale = bins / (c_hi[best_axis] - c_lo[best_axis])
+    # Partition the segment: bins up to best_bin to the left; each item's bounds go to its
+    # side as it is classified (every item once: the one swapped in is looked at next).
+    scale = bins / (nb[9 + best_axis] - nb[6 + best_axis])
+    c0 = nb[6 + best_axis]
+    # Each side's box and centroid box in scalars (registers), not in the scratch array.
+    a0, a1, a2, a3, a4, a5 = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf
+    a6, a7, a8, a9, a10, a11 = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf
+    z0, z1, z2, z3, z4, z5 = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf
+    z6, z7, z8, z9, z10, z11 = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf
     i, j = s0, e0 - 1
     while i <= j:
-        b = min(int((cent[buf[i], best_axis] - c_lo[best_axis]) * scale), bins - 1)
+        it = buf[i]
+        l0, l1, l2, h0, h1, h2 = lo[it, 0], lo[it, 1], lo[it, 2], hi[it, 0], hi[it, 1], hi[it, 2]
+        m0, m1, m2 = cent[it, 0], cent[it, 1], cent[it, 2]
+        b = min(int((cent[it, best_axis] - c0) * scale), bins - 1)
         if b <= best_bin:
+            a0, a1, a2, a3, a4, a5 = min(a0, l0), min(a1, l1), min(a2, l2), \
+                max(a3, h0), max(a4, h1), max(a5, h2)
+            a6, a7, a8, a9, a10, a11 = min(a6, m0), min(a7, m1), min(a8, m2), \
+                max(a9, m0), max(a10, m1), max(a11, m2)
             i += 1
         else:
+            z0, z1, z2, z3, z4, z5 = min(z0, l0), min(z1, l1), min(z2, l2), \
+                max(z3, h0), max(z4, h1), max(z5, h2)
+            z6, z7, z8, z9, z10, z11 = min(z6, m0), min(z7, m1), min(z8, m2), \
+                max(z9, m0), max(z10, m1), max(z11, m2)
             buf[i], buf[j] = buf[j], buf[i]
             j -= 1
+    left = (a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11)
+    right = (z0, z1, z2, z3, z4, z5, z6, z7, z8, z9, z10, z11)
+    for k in range(N_BOUNDS):
+        kids[0, k], kids[1, k] = left[k], right[k]
     cut = i - s0
     if cut <= 0 or cut >= n:
         return -1, -1
@@ -340,7 +402,9 @@ def _binned_top(lo, hi, cent, buf, leaf_size, traversal_cost, bins, task_size):
     kind, seg_s, seg_e = np.zeros(cap, np.int64), np.zeros(cap, np.int64), np.zeros(cap, np.int64)
     scratch = _binned_scratch(bins)
     st_s, st_e, st_p = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap, np.int64)
+    st_b = np.empty((cap, N_BOUNDS))
     st_s[0], st_e[0], st_p[0] = 0, count, -1
+    _segment_bounds(lo, hi, cent, buf, 0, count, st_b, 0)
     sp, nodes = 1, 0
     while sp > 0:
         sp -= 1
@@ -354,12 +418,12 @@ def _binned_top(lo, hi, cent, buf, leaf_size, traversal_cost, bins, task_size):
             kind[me] = 2
             continue
         cut, axis = _binned_split(lo, hi, cent, buf, a0, b0, leaf_size, traversal_cost, bins,
-                                  node_lo, node_hi, me, scratch)
+                                  node_lo, node_hi, me, st_b[sp], scratch)
         if cut <= 0:
             kind[me] = 1
             continue
         node_axis[me] = axis
-        sp = _push_children(st_s, st_e, st_p, sp, a0, a0 + cut, b0, me)
+        sp = _push_children(st_s, st_e, st_p, st_b, sp, a0, a0 + cut, b0, me, scratch[-1])
     return (node_lo[:nodes], node_hi[:nodes], node_a[:nodes], node_axis[:nodes],
             kind[:nodes], seg_s[:nodes], seg_e[:nodes])
 

@@ -171,8 +171,14 @@ def _check_tree(tree, lo, hi, leaf_max):
         if n[i] > 0:
             its = items[a[i]:a[i] + n[i]]
             assert np.all(node_lo[i] <= lo[its]) and np.all(hi[its] <= node_hi[i])
+            # Tight: the box of its items (the binned build gathers a child's box while it
+            # partitions the parent's items, not from a pass of its own).
+            assert np.array_equal(node_lo[i], lo[its].min(axis=0))
+            assert np.array_equal(node_hi[i], hi[its].max(axis=0))
         else:
             assert a[i] > i + 1
+            assert np.array_equal(node_lo[i], np.minimum(node_lo[i + 1], node_lo[a[i]]))
+            assert np.array_equal(node_hi[i], np.maximum(node_hi[i + 1], node_hi[a[i]]))
             stack += [(a[i], i), (i + 1, i)]
     assert seen == len(node_lo)
 
