@@ -2,6 +2,7 @@
 
 import importlib.util
 import os
+import re
 import shutil
 import sys
 from pathlib import Path
@@ -14,6 +15,28 @@ os.environ["WHITTED_BACKGROUND_COMPILE"] = "0"
 # Nor warm render servers (lang/warm.py): every CLI run is its own process, as tests expect
 # of it; tests/test_warm.py turns them on and stops the one it starts.
 os.environ["WHITTED_SERVER"] = "0"
+
+
+# Tests that render with the all-features kernel (`kernel="all"`, `--kernel all`), which
+# most of them share so that one compile serves many feature sets.
+_ALL_KERNEL = re.compile(r"""kernel\W{1,6}all\b""")
+
+
+def pytest_collection_finish(session):
+    """Under pytest-xdist's two workers (pyproject's addopts), the all-features kernel's two
+    groups of entry points are compiled at the start, one a worker and at the same time:
+    gw0 the rows entry point, gw1 the adaptive ones; each worker then loads the other's from
+    the shared Numba cache. Left to the tests, both workers compiled both groups, each when
+    a test first needed it (8.6 min for the suite; see the README, Development). Only where
+    a collected test module uses that kernel, so a run of a few files pays nothing."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "")
+    if worker not in ("gw0", "gw1"):
+        return
+    files = {str(item.fspath) for item in session.items}
+    if not any(_ALL_KERNEL.search(Path(f).read_text(errors="replace")) for f in files):
+        return
+    from renderer.precompile import compile_kernel
+    compile_kernel(None, "rows" if worker == "gw0" else "adaptive")
 
 
 def pytest_addoption(parser):

@@ -60,6 +60,7 @@ def test_kernel_sources_list_every_file_of_the_package(tmp_path, monkeypatch):
 
 def test_a_generated_kernel_is_the_whole_package_with_its_flags(tmp_path, monkeypatch):
     monkeypatch.setenv("WHITTED_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(specialise, "_loaded", {})  # not one an earlier test loaded elsewhere
     flags = {k: k in ("F_SPHERE", "F_PLANE") for k in specialise.FLAGS}
     K = specialise.kernel_module(flags)
     path = Path(K.__file__).parent
