@@ -132,3 +132,30 @@ def test_a_kernel_dispatches_over_its_own_kinds_only(tmp_path, monkeypatch):
     flags_mod = sys.modules[f"{K.__name__}.flags"]
     assert flags_mod.KINDS == ("plane", "torus")
     assert flags_mod.F_TORUS and flags_mod.F_PLANE and not flags_mod.F_SPHERE
+
+
+def test_no_called_kernel_function_gets_a_literal_bool_or_int():
+    """Numba compiles a called (not inlined) function again for every literal bool or int
+    it is passed: `sample_call(..., False)` and `(..., True)` made the adaptive pass compile
+    the whole trace twice (classic's adaptive kernel 28-30 s, 16-19 s with typed booleans).
+    So no call in the kernel package passes a bare literal to such a function."""
+    decorators = ("internal", "internal_alloc", "jit", "jit_alloc")
+    called, calls = set(), []
+    for path in sorted((RENDERER / "kernel").glob("*.py")):
+        tree = ast.parse(path.read_text())
+        for node in tree.body:
+            if not isinstance(node, ast.FunctionDef):
+                continue
+            for d in node.decorator_list:
+                name = getattr(d.func if isinstance(d, ast.Call) else d, "id", None)
+                inlined = isinstance(d, ast.Call) and any(k.arg == "inline"
+                                                          for k in d.keywords)
+                if name in decorators and not inlined:
+                    called.add(node.name)
+        calls += [(path.name, n) for n in ast.walk(tree) if isinstance(n, ast.Call)
+                  and isinstance(n.func, ast.Name)]
+    assert {"sample_call", "push_ray", "csg_hits"} <= called
+    bad = [f"{name}:{n.lineno} {n.func.id}" for name, n in calls if n.func.id in called
+           and any(isinstance(a, ast.Constant) and isinstance(a.value, (bool, int))
+                   for a in n.args)]
+    assert bad == []
