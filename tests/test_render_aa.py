@@ -16,8 +16,6 @@ from renderer.stats import N_COUNTERS
 
 from test_render_helpers import classic, light, material, obj, scene
 
-K = kernel_module(python_calls=True)  # the all-features kernel, callable from Python
-
 W, H = 32, 24
 
 
@@ -69,13 +67,20 @@ def test_pov_method_1_threshold_supersamples_only_where_neighbours_differ():
 
 
 def test_adaptive_threshold_0_is_the_tent_weighted_corner_grid():
+    """Threshold 0 splits every square down to 2^(depth-1) cells: each pixel is the
+    tent-weighted mean of the samples at i + a/m, j + b/m. Those samples are the corner grid
+    of the same scene m times the size (a camera ray's position is taken as a fraction of
+    the image: (m x) / (m W) is x / W exactly), from the all-features kernel's corner pass,
+    which the adaptive render compiled: not one sample at a time through a Python-callable
+    copy of the kernel (which compiled the whole trace again for this test alone, 60 s)."""
     depth = 2
     m = 1 << (depth - 1)
-    sc = base_scene()
-    img = render(sc, antialias=ir.Antialias("adaptive", 1, 0.0, depth), kernel="all")
-    S = pack(sc)
-    Wk = K.make_work(S, max_csg_leaves(S))
-    cnt = np.zeros(N_COUNTERS, np.int64)
+    img = render(base_scene(), antialias=ir.Antialias("adaptive", 1, 0.0, depth), kernel="all")
+    fine = pack(classic(m * W, m * H))
+    KA = kernel_module()  # what kernel="all" renders with
+    corners = np.zeros((m * H + 1, m * W + 1, 4))
+    KA.corner_rows(fine, 0, m * H + 1, KA.make_work(fine, max_csg_leaves(fine)), corners,
+                   np.zeros((m * H + 1, N_COUNTERS), np.int64))
     rng = np.random.default_rng(0)
     for _ in range(25):
         i, j = int(rng.integers(W)), int(rng.integers(H))
@@ -83,7 +88,7 @@ def test_adaptive_threshold_0_is_the_tent_weighted_corner_grid():
         for a in range(m + 1):
             for b in range(m + 1):
                 w = (1 if a in (0, m) else 2) * (1 if b in (0, m) else 2) / (4 * m * m)
-                acc += w * np.array(K.sample_call(S, i + a / m, j + b / m, Wk, cnt, False)[:3])
+                acc += w * corners[m * j + b, m * i + a, :3]
         assert np.allclose(img.rgb[j, i], acc, atol=1e-6), (i, j)
 
 
