@@ -22,6 +22,9 @@ os.environ["WHITTED_SERVER"] = "0"
 _ALL_KERNEL = re.compile(r"""kernel\W{1,6}all\b""")
 
 
+PREWARM_WAIT_S = 600  # at most this long for the other worker's group (then compile it)
+
+
 def pytest_collection_finish(session):
     """Under pytest-xdist's two workers (pyproject's addopts), the all-features kernel's two
     groups of entry points are compiled at the start, one a worker and at the same time:
@@ -35,8 +38,16 @@ def pytest_collection_finish(session):
     files = {str(item.fspath) for item in session.items}
     if not any(_ALL_KERNEL.search(Path(f).read_text(errors="replace")) for f in files):
         return
+    import time
+    from renderer import specialise
     from renderer.precompile import compile_kernel
-    compile_kernel(None, "rows" if worker == "gw0" else "adaptive")
+    mine, theirs = ("rows", "adaptive") if worker == "gw0" else ("adaptive", "rows")
+    compile_kernel(None, mine)
+    # Then wait for the other worker's group: a test here that needed it first compiled it
+    # again (146 s of one run) where waiting costs the difference of the two compiles.
+    deadline = time.monotonic() + PREWARM_WAIT_S
+    while not specialise.is_ready(specialise.ALL_FLAGS, theirs) and time.monotonic() < deadline:
+        time.sleep(0.5)
 
 
 def pytest_addoption(parser):
