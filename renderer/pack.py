@@ -217,15 +217,22 @@ def _largest(grows):
     return out
 
 
-def halfspace_pad(grow, lo, hi, scale):
+def probe_reach(grow, lo, hi, scale):
     """How far beyond the box of a region bounded by planes a hit that the CSG rule keeps
-    may lie: its probes look CSG_PROBE_REL of the coordinates away from the hit (and the
-    leaf boxes they test are widened by CSG_BOX_PAD_REL), which moves each face out by that,
-    and the box's corners by `grow` times it (halfspace_box); 8 x for the rounding of the
-    hit point and of the solve. Relative to the tree's own coordinates (`scale`, the box):
-    the kernel's test of a tree's box adds the ray origin's (csg.misses_tree)."""
+    may lie, as (factor, coordinates): the reach is their product. Its probes look
+    CSG_PROBE_REL of the coordinates away from the hit (and the leaf boxes they test are
+    widened by CSG_BOX_PAD_REL), which moves each face out by that, and the box's corners by
+    `grow` times it (halfspace_box); 8 x for the rounding of the hit point and of the solve.
+    The coordinates are the tree's own (`scale`, the box): the kernel's test of a tree's box
+    adds the ray origin's (csg.misses_tree, from node_f's N_REACH and N_SCALE)."""
     ends = np.concatenate([np.abs(lo[np.isfinite(lo)]), np.abs(hi[np.isfinite(hi)]), [scale]])
-    return 8.0 * grow * max(CSG_PROBE_REL, CSG_BOX_PAD_REL) * float(ends.max())
+    return 8.0 * grow * max(CSG_PROBE_REL, CSG_BOX_PAD_REL), float(ends.max())
+
+
+def halfspace_pad(grow, lo, hi, scale):
+    """The reach of `probe_reach`, as one length."""
+    factor, coordinates = probe_reach(grow, lo, hi, scale)
+    return factor * coordinates
 
 
 _ZERO5, _ZERO3 = (0.0,) * 5, (0.0,) * 3  # a solid pigment's colour and direction to begin with
@@ -292,6 +299,7 @@ class _Packer:
         self.blocks: list[_Block] = []
         self.n_prims = 0
         self.nodes: list[dict] = []
+        self.boxes: dict = {}  # node_box's, by (node, surface), once every node is packed
         # Items in scene order: (kind 0 prim / 1 csg, index, flags), or a _Block's triangles.
         self.items: list = []
         self.mats: dict[tuple, int] = {}
@@ -940,7 +948,13 @@ class _Packer:
         """(lo, hi, grow) of node n (see node_bounds), unpadded; grow is None where no
         half-space bounds it or any operand (the box is then its operands' boxes, as it
         always was), else how far its corners move per unit its faces move out
-        (halfspace_box)."""
+        (halfspace_box). Memoised: pack asks for a root's twice (its item box, node_f)."""
+        key = (n, surface)
+        if key not in self.boxes:
+            self.boxes[key] = self._node_box(n, surface)
+        return self.boxes[key]
+
+    def _node_box(self, n, surface):
         lo, hi, hs, grow = self.node_region(n, surface)
         if not hs:
             return lo, hi, grow
@@ -1542,11 +1556,8 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
                   if pk.nodes[j]["op"] == OP_LEAF]
         if any(hasattr(SHAPES[pk.prims[q]["kind"]], "offset_size") for q in leaves):
             continue
-        lo, hi, grow = pk.node_box(root, surface=True)
-        ends = [np.abs(lo[np.isfinite(lo)]), np.abs(hi[np.isfinite(hi)]),
-                [pk.tree_scale(root)]]
-        node_f[root] = (*lo, *hi, 8.0 * (grow or 1.0) * max(CSG_PROBE_REL, CSG_BOX_PAD_REL),
-                        float(np.concatenate(ends).max()))
+        lo, hi, grow = pk.node_box(root, surface=True)  # (item_boxes found it: memoised)
+        node_f[root] = (*lo, *hi, *probe_reach(grow or 1.0, lo, hi, pk.tree_scale(root)))
 
     def mat2(rows, width_):
         return np.ascontiguousarray(np.array(rows, dtype=np.float64).reshape(-1, width_))
