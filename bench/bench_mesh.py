@@ -5,8 +5,9 @@ Each mesh is a finely tessellated, slightly perturbed unit sphere written as a p
 (`v` lines, then `f i j k`), in a scene with a plane and a point light. For each size:
 
   read       lang.meshfile.load, cold (the file's first read in this process)
-  build      the hierarchy over the triangles' bounds (renderer.bvh.build), best of 3,
-             with the triangles per second and seconds per million triangles
+  build      the hierarchy over the triangles' bounds (renderer.bvh.build: two threads
+             from BINNED_FROM triangles on), best of 3, with seconds per million triangles;
+             and the same on one thread
   pack       renderer.pack.pack of the parsed scene (the build included), best of 3
   whitted    whole `whitted render` at --width x --height (warm kernel cache: one untimed run
              first), median of --runs, and its render phase per camera ray (`--stats-json`)
@@ -90,6 +91,9 @@ def one_size(tmp: Path, triangles: int, width: int, height: int, runs: int) -> d
     bvh.build(lo[:40000], hi[:40000])  # compile (or load) both builders first
     bvh.build(lo[:3000], hi[:3000])
     build = best(lambda: bvh.build(lo, hi))
+    lo64, hi64 = np.ascontiguousarray(lo, np.float64), np.ascontiguousarray(hi, np.float64)
+    build1 = (best(lambda: bvh.build_binned(lo64, hi64, 1)) if len(lo) >= bvh.BINNED_FROM
+              else build)  # (below it the build is on one thread anyway)
     scene = lang.parse_file(folder / "s.scene")
     pk = best(lambda: pack.pack(scene, width, height))
     ours = whitted() + ["render", "s.scene", "-o", "ours.png", "--width", str(width),
@@ -111,7 +115,7 @@ def one_size(tmp: Path, triangles: int, width: int, height: int, runs: int) -> d
         t0 = time.perf_counter()
         subprocess.run(theirs, cwd=folder, capture_output=True, check=True)
         p.append(time.perf_counter() - t0)
-    return dict(triangles=made, read=read, build=build, pack=pk,
+    return dict(triangles=made, read=read, build=build, build1=build1, pack=pk,
                 whitted=statistics.median(w), povray=statistics.median(p),
                 per_ray=statistics.median(per_ray))
 
@@ -129,7 +133,8 @@ def main(argv=None) -> int:
             rows.append(one_size(Path(tmp), n, args.width, args.height, args.runs))
             r = rows[-1]
             print(f"{r['triangles']:>9,} triangles: read {r['read']:.2f} s, build "
-                  f"{r['build']:.3f} s ({r['build'] / r['triangles'] * 1e6:.2f} s per 1M), "
+                  f"{r['build']:.3f} s ({r['build'] / r['triangles'] * 1e6:.2f} s per 1M; "
+                  f"one thread {r['build1'] / r['triangles'] * 1e6:.2f} s per 1M), "
                   f"pack {r['pack']:.2f} s; whole process whitted {r['whitted']:.2f} s, "
                   f"povray {r['povray']:.2f} s, ratio {r['whitted'] / r['povray']:.2f}; "
                   f"render {r['per_ray'] * 1e9:.0f} ns a camera ray", flush=True)
