@@ -35,8 +35,8 @@ def pytest_collection_finish(session):
     worker = os.environ.get("PYTEST_XDIST_WORKER", "")
     if worker not in ("gw0", "gw1"):
         return
-    files = {str(item.fspath) for item in session.items}
-    if not any(_ALL_KERNEL.search(Path(f).read_text(errors="replace")) for f in files):
+    files = {item.path for item in session.items}
+    if not any(_ALL_KERNEL.search(f.read_text(errors="replace")) for f in files):
         return
     import time
     from renderer import specialise
