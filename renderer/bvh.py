@@ -174,14 +174,13 @@ def _build_segment(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, bins):
 @jit
 def _push_children(st_s, st_e, st_p, st_b, sp, s0, cut, e0, me, kids):
     """Push node me's children [s0, cut) and [cut, e0), with their bounds kids[0], kids[1]
-    (binned builds): the right one first, so that the left is visited (and numbered) next,
-    the right after the whole left subtree."""
+    (read by binned builds only; the sweep finds its own): the right one first, so that the
+    left is visited (and numbered) next, the right after the whole left subtree."""
     st_s[sp], st_e[sp], st_p[sp] = cut, e0, me
     st_s[sp + 1], st_e[sp + 1], st_p[sp + 1] = s0, cut, -1
-    if kids.shape[0] == 2:
-        for k in range(N_BOUNDS):
-            st_b[sp, k] = kids[1, k]
-            st_b[sp + 1, k] = kids[0, k]
+    for k in range(N_BOUNDS):
+        st_b[sp, k] = kids[1, k]
+        st_b[sp + 1, k] = kids[0, k]
     return sp + 2
 
 

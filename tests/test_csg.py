@@ -15,6 +15,7 @@ from lang.transform import compose
 from renderer.specialise import kernel_module
 from renderer import render
 from renderer.kernel.csg import NEAR
+from renderer.kernel.scratch import W_HIT_PRIM, W_HIT_T, W_NODE_VAL
 from renderer.pack import max_csg_leaves, pack
 from renderer.stats import N_COUNTERS
 
@@ -45,17 +46,17 @@ def classify(o: ir.Object, p) -> bool:
 
 def kept(K, S, root, W, nh, k, o, d) -> bool:
     """The kernel's decision on hit k of the sorted hit list, as its callers make it."""
-    C = K.csg_scene(S)
-    r = K.csg_keep(C, root, W[2], W[3], W[4], nh, k, o, d)
-    return r == 1 or (r == NEAR and K.csg_keep_near(C, root, W[2], W[3], W[4], nh, k, o, d))
+    C, hits = K.csg_scene(S), (W[W_HIT_T], W[W_HIT_PRIM], W[W_NODE_VAL])
+    r = K.csg_keep(C, root, *hits, nh, k, o, d)
+    return r == 1 or (r == NEAR and K.csg_keep_near(C, root, *hits, nh, k, o, d))
 
 
 def kept_hits(S, o, d):
     W = K.make_work(S, max_csg_leaves(S))
     cnt = np.zeros(N_COUNTERS, np.int64)
     root = S.item_i[0, 1]
-    nh = K.csg_hits(K.csg_scene(S), root, o, d, 0.0, 1e9, W[2], W[3], cnt)
-    return [float(W[2][k]) for k in range(nh) if kept(K, S, root, W, nh, k, o, d)]
+    nh = K.csg_hits(K.csg_scene(S), root, o, d, 0.0, 1e9, W[W_HIT_T], W[W_HIT_PRIM], cnt)
+    return [float(W[W_HIT_T][k]) for k in range(nh) if kept(K, S, root, W, nh, k, o, d)]
 
 
 FRAME = ((-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0),

@@ -16,6 +16,7 @@ from lang import ir
 from lang.errors import SceneError
 from lang.fmt import format_scene
 from lang.pov import to_pov
+from renderer.kernel.scratch import W_HIT_PRIM, W_HIT_T, W_NODE_VAL
 from renderer.pack import max_csg_leaves, pack
 from renderer.shapes import prism
 from renderer.stats import N_COUNTERS
@@ -140,9 +141,9 @@ def _edge_distances(points, u, v):
 
 def kept_ts(S, W, o, d):
     root = S.item_i[0, 1]
-    nh = K.csg_hits(K.csg_scene(S), root, o, d, 0.0, 1e9, W[2], W[3],
+    nh = K.csg_hits(K.csg_scene(S), root, o, d, 0.0, 1e9, W[W_HIT_T], W[W_HIT_PRIM],
                     np.zeros(N_COUNTERS, np.int64))
-    return [float(W[2][k]) for k in range(nh)
+    return [float(W[W_HIT_T][k]) for k in range(nh)
             if kept(K, S, root, W, nh, k, o, d)]
 
 

@@ -17,9 +17,6 @@ from .flags import internal, internal_alloc
 from .raystack import trace
 from .scratch import W_GRID
 
-# id_only as typed booleans, not literals: Numba compiles a callee again for every literal
-# argument, and the adaptive pass compiled `sample_call` (the whole trace) twice.
-NO, YES = np.bool_(False), np.bool_(True)
 AA_GAMMA = 2.5          # POV-Ray compares anti-aliasing samples in this gamma
 
 
@@ -45,7 +42,9 @@ def sample(S, sx, sy, W, cnt, id_only):
 
 @internal
 def sample_call(S, sx, sy, W, cnt, id_only):
-    """`sample` as a called function, for the adaptive passes (one copy of `trace` there)."""
+    """`sample` as a called function, for the adaptive passes (one copy of `trace` there:
+    callers pass id_only as np.bool_, since Numba compiles a callee again for each literal
+    argument, and literal False and True compiled the trace twice)."""
     return sample(S, sx, sy, W, cnt, id_only)
 
 
@@ -153,7 +152,7 @@ def corner_row(S, j, y, W, corners, cnt):
     """Adaptive pass 1: samples at the pixel corners (i, j) of corner-grid row j, stored in
     row y."""
     for i in range(corners.shape[1]):
-        r, g, b, a, _ = sample_call(S, float(i), float(j), W, cnt, NO)
+        r, g, b, a, _ = sample_call(S, float(i), float(j), W, cnt, np.bool_(False))
         corners[y, i, 0], corners[y, i, 1], corners[y, i, 2], corners[y, i, 3] = r, g, b, a
 
 
@@ -205,7 +204,8 @@ def adaptive_row(S, j, y, depth, threshold, W, corners, rgb, alpha, ids, cnt):
             x1, y1 = x0 + size, y0 + size
             for (cx, cy) in ((x0, y0), (x1, y0), (x0, y1), (x1, y1)):
                 if math.isnan(cache[cy, cx, 0]):
-                    r, g, b, a, _ = sample_call(S, i + cx / m, j + cy / m, W, cnt, NO)
+                    r, g, b, a, _ = sample_call(S, i + cx / m, j + cy / m, W, cnt,
+                                                  np.bool_(False))
                     cache[cy, cx, 0], cache[cy, cx, 1], cache[cy, cx, 2] = r, g, b
                     cache[cy, cx, 3] = a
             if size > 1 and differ(cache, x0, y0, x1, y1, threshold):
@@ -220,7 +220,7 @@ def adaptive_row(S, j, y, depth, threshold, W, corners, rgb, alpha, ids, cnt):
                     acc[k] += wgt * cache[cy, cx, k]
         rgb[y, i, 0], rgb[y, i, 1], rgb[y, i, 2] = acc[0], acc[1], acc[2]
         alpha[y, i] = acc[3]
-        ids[y, i] = sample_call(S, i + 0.5, j + 0.5, W, cnt, YES)[4]
+        ids[y, i] = sample_call(S, i + 0.5, j + 0.5, W, cnt, np.bool_(True))[4]
 
 
 @jit_alloc
