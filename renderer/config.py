@@ -99,7 +99,7 @@ SLAB_PAD = 1.0 + 2.0 * (3 * _U) / (1 - 3 * _U)
 # the coordinates: the box's corners and the point carry rounding of ~1e-16 of them, so a
 # point inside the primitive is never outside the widened box.
 CSG_BOX_PAD_REL = 1e-12
-# Quartic/cubic root bisection stops at this relative interval width.
+# Quartic/cubic root refinement stops at a step (or half-bracket) this small, relative.
 ROOT_TOL = 1e-14
 # Interior lists (objects a ray is inside) hold at most this many entries.
 MAX_INTERIORS = 8

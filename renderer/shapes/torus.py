@@ -1,5 +1,6 @@
 """Torus: in the x-z plane around y, major and minor radii. Its roots come from a quartic,
-isolated by its derivatives' roots and bisected (docs/robustness.md)."""
+isolated by its derivatives' roots and refined by safeguarded Newton steps
+(docs/robustness.md)."""
 
 from __future__ import annotations
 
@@ -46,18 +47,42 @@ def _poly(c4, c3, c2, c1, c0, x):
 
 
 @jit
-def _bisect(c4, c3, c2, c1, c0, lo, hi, flo):
-    """The root of the polynomial in [lo, hi], where it changes sign (flo = p(lo))."""
+def _poly_slope(c4, c3, c2, c1, c0, x):
+    """The polynomial and its derivative at x (Horner's scheme, both at once)."""
+    p, dp = c4, 0.0
+    for c in (c3, c2, c1, c0):
+        dp = dp * x + p
+        p = p * x + c
+    return p, dp
+
+
+@jit
+def _refine(c4, c3, c2, c1, c0, lo, hi, flo):
+    """The root in [lo, hi], where the polynomial changes sign (flo = p(lo)): Newton's steps
+    kept inside the shrinking bracket, a bisection wherever a step would leave it or would
+    not halve the step before last (Numerical Recipes' rtsafe), until a step is within
+    ROOT_TOL. Bisection alone took about 47 evaluations a root, most of a torus test."""
+    x = 0.5 * (lo + hi)
+    step_old = hi - lo
+    step = step_old
     for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if hi - lo <= ROOT_TOL * (1.0 + abs(mid)) or mid == lo or mid == hi:
-            break
-        fm = _poly(c4, c3, c2, c1, c0, mid)
-        if (fm < 0.0) == (flo < 0.0) and fm != 0.0:
-            lo, flo = mid, fm
+        f, df = _poly_slope(c4, c3, c2, c1, c0, x)
+        if f == 0.0:
+            return x
+        if (f < 0.0) == (flo < 0.0):
+            lo = x
         else:
-            hi = mid
-    return 0.5 * (lo + hi)
+            hi = x
+        if df != 0.0 and lo < x - f / df < hi and abs(2.0 * f) <= abs(step_old * df):
+            step_old, step = step, f / df
+            x_new = x - step
+        else:
+            step_old, step = step, 0.5 * (hi - lo)
+            x_new = lo + step
+        if abs(step) <= ROOT_TOL * (1.0 + abs(x_new)) or x_new == x:
+            return x_new
+        x = x_new
+    return x
 
 
 @jit
@@ -73,7 +98,7 @@ def _roots_between(c4, c3, c2, c1, c0, x0, x1, x2, x3, x4):
             break
         fa, fb = _poly(c4, c3, c2, c1, c0, a), _poly(c4, c3, c2, c1, c0, b)
         if (fa < 0.0) != (fb < 0.0) or fb == 0.0:
-            r = b if fb == 0.0 else _bisect(c4, c3, c2, c1, c0, a, b, fa)
+            r = b if fb == 0.0 else _refine(c4, c3, c2, c1, c0, a, b, fa)
             if n == 0:
                 out0 = r
             elif n == 1:
