@@ -108,7 +108,10 @@ S_ROW0 = 18
 # Top-level items smaller than RESOLVE_REL of their distance from the origin (see pack), and
 # the smallest such ratio: read by render for a warning, not by the kernel.
 S_TINY, S_TINY_RATIO = 19, 20
-N_SETTINGS = 21
+# 1: shadow rays test the item that last blocked their light first (traverse.shadow_pass);
+# 0 turns that off, which changes no image (tests/test_shadow_cache.py compares the two).
+S_SHADOW_CACHE = 21
+N_SETTINGS = 22
 # float64 places a surface to about 1e-16 of its coordinates, and the ray offsets and CSG
 # probes are 1e-13 and 1e-12 of them: an object smaller than this share of its distance from
 # the origin renders wrong (the stability scene, objects 0.4 to 1.7 across, is right at 1e9
@@ -1486,6 +1489,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
         else 0.0)
     settings[S_OFFSET_FLOOR] = min(1.0, size) + reach
     settings[S_TINY], settings[S_TINY_RATIO] = tiny, tiny_ratio
+    settings[S_SHADOW_CACHE] = 1.0
 
     tex_info, tex_data = texture_arrays(pk.textures)
 

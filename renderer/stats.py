@@ -22,7 +22,8 @@ C_MAX_LEVEL = 8        # deepest trace level reached (a max, not a sum)
 C_NAN = 9              # samples that came out NaN or infinite (replaced by black)
 C_STACK_FULL = 10      # secondary rays dropped because the ray stack was full
 C_BVH_NODES = 11       # BVH nodes visited
-C_TESTS = 12           # + kind: intersection tests by primitive kind
+C_SHADOW_CACHED = 12   # shadow rays blocked by the item that blocked their light's last one
+C_TESTS = 13           # + kind: intersection tests by primitive kind
 C_HITS = C_TESTS + N_KINDS  # + kind: tests that found a hit in range
 N_COUNTERS = C_HITS + N_KINDS
 
@@ -44,6 +45,7 @@ def summarize(counters: np.ndarray) -> dict:
         "tests": {k: int(c[C_TESTS + i]) for i, k in enumerate(KIND_NAMES) if c[C_TESTS + i]},
         "hits": {k: int(c[C_HITS + i]) for i, k in enumerate(KIND_NAMES) if c[C_TESTS + i]},
         "bvh_nodes_visited": int(c[C_BVH_NODES]),
+        "shadow_cache_hits": int(c[C_SHADOW_CACHED]),
         "deepest_level": level,
         "adc_bailout_cuts": int(c[C_ADC_CUT]),
         "max_trace_level_cuts": int(c[C_DEPTH_CUT]),
@@ -85,6 +87,8 @@ def format_table(stats: dict) -> str:
         lines.append(f"{label:<34}{v:>16,}")
     total = sum(v for k, v in rays.items() if k != "total_internal_reflections")
     lines.append(f"{'Rays total:':<34}{total:>16,}")
+    if stats.get("shadow_cache_hits"):
+        lines.append(f"{'Shadow rays blocked, cache hits:':<34}{stats['shadow_cache_hits']:>16,}")
     lines.append(f"{'Deepest trace level:':<34}{stats['deepest_level']:>16}")
     lines.append(f"{'Rays cut by adc_bailout:':<34}{stats['adc_bailout_cuts']:>16,}")
     lines.append(f"{'Rays refused at max_trace_level:':<34}{stats['max_trace_level_cuts']:>16,}")

@@ -106,9 +106,10 @@ def test_each_scratch_takes_its_own_slots():
     S = P.pack(lang.parse_text(_scene(f"object tile = {_grid_mesh(2)}\n"
                                       "use tile { }\nuse tile { translate x }\n")), 32, 24)
     from renderer.kernel import make_work
-    from renderer.kernel.scratch import SLOTS_AT, W_BVH_STACK
+    from renderer.kernel.scratch import SHADOW_CACHE_AT, SLOTS_AT, W_BVH_STACK
     first = int(S.settings[P.S_SLOTS])
-    rows = [tuple(make_work(S, 0)[W_BVH_STACK][SLOTS_AT:].tolist()) for _ in range(4)]
+    rows = [tuple(make_work(S, 0)[W_BVH_STACK][SLOTS_AT:SHADOW_CACHE_AT].tolist())
+            for _ in range(4)]
     assert len(set(rows)) == 4
     for a, b in rows:
         assert first <= a < len(S.prim_f) and b == a + 1

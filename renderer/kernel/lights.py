@@ -13,7 +13,8 @@ from renderer.pack import (I_INTERIOR, I_MAT, LF_AXIS1, LF_AXIS2, LF_COLOR, LF_C
                            LF_COS_RADIUS, LF_DIR, LF_FADE_DIST, LF_FADE_POWER, LF_POS,
                            LF_TIGHTNESS, LI_JITTER, LI_KIND, LI_SEED, LI_SIZE1, LI_SIZE2,
                            LI_WEIGHTS, L_PARALLEL, L_SPOT, M_FADE_COLOR, M_FADE_DIST,
-                           M_FADE_POWER, M_OPAQUE, S_ORDERED_SHADOWS, S_SHADOW_TOL, S_SKIP_SHADOW)
+                           M_FADE_POWER, M_OPAQUE, S_ORDERED_SHADOWS, S_SHADOW_CACHE, S_SHADOW_TOL,
+                           S_SKIP_SHADOW)
 from renderer.stats import C_SHADOW
 from renderer.vec import dot, hadamard, madd, max3, mul, neg, sub
 
@@ -21,7 +22,7 @@ from .flags import (F_INTERIOR_FADE, F_JITTER, F_LIGHT_FADE, F_PARALLEL, F_SPOT,
                     internal)
 from .pigments import pigment_at
 from .primitives import hit_frame, leaving, offset_origin
-from .scratch import SLOT_SHADOW, W_INTERIORS
+from .scratch import SHADOW_CACHE_AT, SLOT_SHADOW, W_INTERIORS
 from .traverse import closest_hit, shadow_pass
 
 SHADOW_CROSSINGS = 64   # transparent surfaces one shadow ray may cross
@@ -36,16 +37,19 @@ def interior_index(ilist, n, obj):
 
 
 @internal(inline='always')
-def shadow_filter(S, prim0, P, ng, L, dist, ilist0, nint0, W, cnt):
+def shadow_filter(S, l, prim0, P, ng, L, dist, ilist0, nint0, W, cnt):
     """Light fraction reaching P from distance `dist` along L: 0 behind any opaque occluder,
     else the product of `pig * filter + transmit` at every surface crossed (no refraction).
-    In one unordered pass unless an interior fade needs the crossings in order."""
+    In one unordered pass, with light l's shadow cache, unless an interior fade needs the
+    crossings in order."""
     o = offset_origin(S, prim0, P, ng, L)
     remaining = dist - S.settings[S_SHADOW_TOL]
     if not F_INTERIOR_FADE or S.settings[S_ORDERED_SHADOWS] == 0.0:
         cnt[C_SHADOW] += 1
         return shadow_pass(S, o, L, remaining, int(S.settings[S_SKIP_SHADOW]),
-                           leaving(S, prim0, ng, L), W, cnt)
+                           leaving(S, prim0, ng, L),
+                           SHADOW_CACHE_AT + l if S.settings[S_SHADOW_CACHE] != 0.0 else -1,
+                           W, cnt)
     f = (1.0, 1.0, 1.0)
     ilist = W[W_INTERIORS]
     nint = nint0
@@ -130,7 +134,7 @@ def area_shadow(S, l, prim, P, ng, ilist, nint, W, cnt):
                 q = madd(q, a2, fv / (n2 - 1) - 0.5)
             to = sub(q, P)
             dist = math.sqrt(dot(to, to))
-            f = shadow_filter(S, prim, P, ng, mul(to, 1.0 / dist), dist, ilist, nint, W, cnt)
+            f = shadow_filter(S, l, prim, P, ng, mul(to, 1.0 / dist), dist, ilist, nint, W, cnt)
             total = madd(total, f, w)
     return total
 

@@ -15,9 +15,17 @@ from renderer.stats import C_NAN, C_SAMPLES, N_COUNTERS
 
 from .flags import internal, internal_alloc
 from .raystack import trace
-from .scratch import W_GRID
+from .scratch import SHADOW_CACHE_AT, W_BVH_STACK, W_GRID
 
 AA_GAMMA = 2.5          # POV-Ray compares anti-aliasing samples in this gamma
+
+
+@internal(inline='always')
+def forget_shadows(S, W):
+    """Empty every light's shadow cache (scratch.SHADOW_CACHE_AT), at the start of a row."""
+    stack = W[W_BVH_STACK]
+    for l in range(S.light_i.shape[0]):
+        stack[SHADOW_CACHE_AT + l] = -1
 
 
 @internal(inline='always')
@@ -135,6 +143,7 @@ def render_rows(S, row0, row1, n, pov, refine, threshold, W, centre, rgb, alpha,
     thread with its own W."""
     base = int(S.settings[S_ROW0])
     for jj in range(row1 - row0):
+        forget_shadows(S, W)
         render_row(S, row0 + jj, row0 + jj - base, n, pov, refine, threshold, W, centre, rgb,
                    alpha, ids, counters[jj])
 
@@ -162,6 +171,7 @@ def corner_rows(S, row0, row1, W, corners, counters):
     row0 - S_ROW0 on, with the scratch W."""
     base = int(S.settings[S_ROW0])
     for jj in range(row1 - row0):
+        forget_shadows(S, W)
         corner_row(S, row0 + jj, row0 + jj - base, W, corners, counters[jj])
 
 
@@ -227,6 +237,7 @@ def adaptive_row(S, j, y, depth, threshold, W, corners, rgb, alpha, ids, cnt):
 def adaptive_rows(S, row0, row1, depth, threshold, W, corners, rgb, alpha, ids, counters):
     base = int(S.settings[S_ROW0])
     for jj in range(row1 - row0):
+        forget_shadows(S, W)
         adaptive_row(S, row0 + jj, row0 + jj - base, depth, threshold, W, corners, rgb, alpha,
                      ids, counters[jj])
 

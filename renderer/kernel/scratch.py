@@ -19,6 +19,11 @@ BVH_STACK = 128         # BVH nodes pending per traversal
 MESH_STACK_AT = BVH_STACK
 SLOTS_AT = 2 * BVH_STACK
 SLOT_CLOSEST, SLOT_SHADOW = SLOTS_AT, SLOTS_AT + 1
+# Then one entry per light: the top-level item that last blocked a shadow ray towards it
+# wholly (-1: none), tested first by the next (POV-Ray's shadow cache, see
+# traverse.shadow_pass); forgotten at the start of every row, so that a row's counters do
+# not depend on which rows a thread rendered before it.
+SHADOW_CACHE_AT = SLOTS_AT + 2
 
 # The members of the scratch tuple W.
 (W_RAY_F,       # pending rays, floats: origin, direction, weight, scalar weight
@@ -41,10 +46,10 @@ def make_work(S, csg_leaves, n=1):
     rendering one scene at once never share one), interior lists, the sub-pixel offsets
     (u + 0.5) / n of an n x n grid (two divisions a camera ray fewer; render_rows needs W
     made for at least its n). Plain Python (numpy): compiling it took a second."""
-    stacks = np.empty(SLOTS_AT + 2, np.int32)
+    stacks = np.full(SHADOW_CACHE_AT + max(1, S.light_i.shape[0]), -1, np.int32)
     first = int(S.settings[S_SLOTS])
-    stacks[SLOTS_AT:] = (-1 if first < 0 else
-                         first + 2 * (next(_turn) % SLOT_THREADS) + np.arange(2))
+    if first >= 0:
+        stacks[SLOTS_AT:SHADOW_CACHE_AT] = first + 2 * (next(_turn) % SLOT_THREADS) + np.arange(2)
     return (np.empty((STACK_CAP, 10)), np.empty((STACK_CAP, 5 + MAX_INTERIORS), np.int32),
             np.empty(max(1, 4 * csg_leaves)), np.empty(max(1, 4 * csg_leaves), np.int32),
             np.empty(max(1, S.node_i.shape[0]), np.bool_), stacks,

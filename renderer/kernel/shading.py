@@ -48,7 +48,7 @@ def shade_local(S, prim, P, ng, N, V, pig, ilist, nint, W, cnt):
             if F_AREA and S.light_i[l, LI_KIND] == L_AREA:
                 Lc = hadamard(Lc, area_shadow(S, l, prim, P, ng, ilist, nint, W, cnt))
             else:
-                Lc = hadamard(Lc, shadow_filter(S, prim, P, ng, L, dist, ilist, nint, W, cnt))
+                Lc = hadamard(Lc, shadow_filter(S, l, prim, P, ng, L, dist, ilist, nint, W, cnt))
             if max3(Lc) <= 0.0:
                 continue
         # Diffuse, with brilliance.

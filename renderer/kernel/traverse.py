@@ -16,7 +16,7 @@ from renderer.pack import (I_FLAGS, I_HASX, I_INTERIOR, I_KIND, I_MAT, I_NODE, I
 from renderer.shapes import K_PLANE, K_SPHERE
 from renderer.shapes.plane import plane_hits
 from renderer.shapes.sphere import sphere_hits
-from renderer.stats import C_BVH_NODES, C_HITS, C_TESTS
+from renderer.stats import C_BVH_NODES, C_HITS, C_SHADOW_CACHED, C_TESTS
 from renderer.vec import hadamard, max3
 
 from .csg import NEAR, csg_closest, csg_hits, csg_keep, csg_keep_near, csg_scene
@@ -28,6 +28,7 @@ from .scratch import (BVH_STACK, MESH_STACK_AT, SLOT_SHADOW, W_BVH_STACK, W_HIT_
                       W_HIT_T, W_NODE_VAL)
 
 INF = math.inf
+PASS_CACHED, PASS_UNBOUNDED, PASS_BVH = 0, 1, 2  # shadow_pass's item sources, in turn
 
 
 @internal(inline='always')
@@ -370,12 +371,18 @@ def direct_filter(S, o, d, tmax, skip, origin, cnt):
 
 
 @internal(inline='always')
-def shadow_pass(S, o, d, tmax, skip, origin, W, cnt):
+def shadow_pass(S, o, d, tmax, skip, origin, cache, W, cnt):
     """Light fraction along the segment (0, tmax) in one traversal, without order: the
     product of every crossing's filter, 0 at the first opaque one. Right when no interior
     fade is involved (the product does not depend on order then). The direct items come
     first (`origin` as in `closest_hit`), then the unbounded ones as a pseudo-leaf, so
-    `item_filter` is reached from one site."""
+    `item_filter` is reached from one site.
+
+    `cache` (the scratch entry of this ray's light, or -1) is POV-Ray's shadow cache: the
+    item that last blocked a ray towards the light is a first pseudo-leaf of its own. Where
+    it blocks this ray too, the answer is 0, as the whole pass would find (it meets that
+    item, and any product with a 0 is 0), without walking the BVH; where it does not, its
+    filter is not kept (the pass meets the item again) and the entry is forgotten."""
     f = direct_filter(S, o, d, tmax, skip, origin, cnt)
     if max3(f) <= 0.0 or not (F_GENERIC or F_BVH):
         return f
@@ -383,10 +390,11 @@ def shadow_pass(S, o, d, tmax, skip, origin, W, cnt):
     stack = W[W_BVH_STACK]
     sp = 0
     node = 0
-    bvh = False  # False while visiting the unbounded items
-    a, n = 0, S.unbounded.shape[0]
+    cached = stack[cache] if cache >= 0 else -1
+    phase = PASS_CACHED if cached >= 0 else PASS_UNBOUNDED
+    a, n = 0, 1 if cached >= 0 else S.unbounded.shape[0]
     while True:
-        if bvh:
+        if phase == PASS_BVH:
             cnt[C_BVH_NODES] += 1
             hit, tn = node_slab(o, d, inv, S.bvh_f, node, tmax)
             n = 0
@@ -399,16 +407,27 @@ def shadow_pass(S, o, d, tmax, skip, origin, W, cnt):
                     continue
                 a, n = S.bvh_i[node, 0], S.bvh_i[node, 1]
         for k in range(a, a + n):
-            it = S.bvh_items[k] if bvh else S.unbounded[k]
+            it = (S.bvh_items[k] if phase == PASS_BVH else
+                  S.unbounded[k] if phase == PASS_UNBOUNDED else cached)
             if F_NO_SHADOW and (S.item_i[it, 2] & skip):
                 continue
-            f = hadamard(f, item_filter(S, it, o, d, tmax, W, cnt))
-            if max3(f) <= 0.0:
+            g = item_filter(S, it, o, d, tmax, W, cnt)
+            if max3(g) <= 0.0:
+                if phase == PASS_CACHED:
+                    cnt[C_SHADOW_CACHED] += 1
+                elif cache >= 0:
+                    stack[cache] = it
                 return (0.0, 0.0, 0.0)
-        if not bvh:
+            if phase != PASS_CACHED:
+                f = hadamard(f, g)
+        if phase == PASS_CACHED:
+            stack[cache] = -1
+            phase, a, n = PASS_UNBOUNDED, 0, S.unbounded.shape[0]
+            continue
+        if phase == PASS_UNBOUNDED:
             if not F_BVH or S.bvh_i.shape[0] == 0:
                 return f
-            bvh = True
+            phase = PASS_BVH
             inv = (1.0 / d[0], 1.0 / d[1], 1.0 / d[2])
             continue
         if sp == 0:
