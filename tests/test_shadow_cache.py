@@ -1,7 +1,8 @@
 """The shadow cache (renderer/kernel/traverse.py `shadow_pass`, POV-Ray's): a shadow ray
 first tests the item that wholly blocked the last ray towards its light. It must change no
 image and no count but the work done: with it off (`pack.S_SHADOW_CACHE` 0) every pixel, id
-and ray count is the same."""
+and ray count is the same. Kernels with CSG have no cache (kernel/lights.py `shadow_cache`),
+so the scene has none and gets its own kernel."""
 
 from __future__ import annotations
 
@@ -11,12 +12,12 @@ import lang
 import renderer
 from renderer import pack as P
 
-RENDER = {"kernel": "all"}  # the suite's one all-features kernel
+RENDER = {"kernel": "exact"}  # the all-features kernel has CSG, so no cache
 
 
 def _scene() -> str:
-    """Many items in a BVH (opaque, transparent with filter and transmit, transformed, CSG,
-    an instanced mesh placed twice) under a point, an area, a spot and a parallel light."""
+    """Many items in a BVH (opaque, transparent with filter and transmit, transformed, an
+    instanced mesh placed twice) under a point, an area, a spot and a parallel light."""
     objs = []
     rng = np.random.default_rng(7)
     for k in range(48):
@@ -43,9 +44,6 @@ def _scene() -> str:
         "  radius 20  falloff 30 }",
         "light parallel { location <6, 3, 6>  point_at <0, 0, 0>  color rgb 0.3 }",
         "plane { normal y  offset 0  pigment rgb 0.8 }",
-        "difference { box { corner1 <-0.6, 0, -0.6>  corner2 <0.6, 1.2, 0.6> }"
-        "  sphere { center <0, 1.2, 0>  radius 0.7 }  translate <1.5, 0, -1.5>"
-        "  pigment rgb <0.9, 0.6, 0.3> }",
         "object gem = mesh { vertices { <0, 1, 0>, <0.6, 0, 0>, <0, 0, 0.6>, <-0.6, 0, 0>,"
         " <0, 0, -0.6> } faces { <0, 1, 2>, <0, 2, 3>, <0, 3, 4>, <0, 4, 1>, <1, 3, 2>,"
         " <1, 4, 3> } }",

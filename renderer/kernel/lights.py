@@ -18,8 +18,8 @@ from renderer.pack import (I_INTERIOR, I_MAT, LF_AXIS1, LF_AXIS2, LF_COLOR, LF_C
 from renderer.stats import C_SHADOW
 from renderer.vec import dot, hadamard, madd, max3, mul, neg, sub
 
-from .flags import (F_INTERIOR_FADE, F_JITTER, F_LIGHT_FADE, F_PARALLEL, F_SPOT, F_TRANSPARENCY,
-                    internal)
+from .flags import (F_CSG, F_INTERIOR_FADE, F_JITTER, F_LIGHT_FADE, F_PARALLEL, F_SPOT,
+                    F_TRANSPARENCY, internal)
 from .pigments import pigment_at
 from .primitives import hit_frame, leaving, offset_origin
 from .scratch import SHADOW_CACHE_AT, SLOT_SHADOW, W_INTERIORS
@@ -37,6 +37,16 @@ def interior_index(ilist, n, obj):
 
 
 @internal(inline='always')
+def shadow_cache(S, l):
+    """Light l's shadow cache entry in the scratch (traverse.shadow_pass), or -1: none in
+    kernels with CSG, where it made lenses-prisms render 1.25 times as long (the compiled
+    walk changes, whether the cache is used or not) and csg no faster."""
+    if F_CSG or S.settings[S_SHADOW_CACHE] == 0.0:
+        return -1
+    return SHADOW_CACHE_AT + l
+
+
+@internal(inline='always')
 def shadow_filter(S, l, prim0, P, ng, L, dist, ilist0, nint0, W, cnt):
     """Light fraction reaching P from distance `dist` along L: 0 behind any opaque occluder,
     else the product of `pig * filter + transmit` at every surface crossed (no refraction).
@@ -48,7 +58,7 @@ def shadow_filter(S, l, prim0, P, ng, L, dist, ilist0, nint0, W, cnt):
         cnt[C_SHADOW] += 1
         return shadow_pass(S, o, L, remaining, int(S.settings[S_SKIP_SHADOW]),
                            leaving(S, prim0, ng, L),
-                           SHADOW_CACHE_AT + l if S.settings[S_SHADOW_CACHE] != 0.0 else -1,
+                           shadow_cache(S, l),
                            W, cnt)
     f = (1.0, 1.0, 1.0)
     ilist = W[W_INTERIORS]
