@@ -22,31 +22,27 @@ from .flags import F_CSG, F_PLANE, F_SPHERE, F_TRANSFORM, internal
 @internal(inline='always')
 def prim_hits(S, i, o, d):
     """All roots of primitive i with the world ray (o, d): (n, t0, t1, t2, t3). S: the
-    packed scene or a CsgScene. A call of `prim_roots` with the two primitive arrays, but in
-    kernels with CSG, which keep the call of `operand_hits` with S (see there)."""
+    packed scene or a CsgScene. Inlined, reading the primitive arrays only, but in kernels
+    with CSG, which call `operand_hits` with S (see there). It was a call given the whole
+    packed scene, whose 26 arrays a call passes field by field (about 230 values): scenes of
+    many primitives in a BVH spent about 45 % of their render in it (a `perf` profile of
+    stress-many-1k); inlined they render in 0.26-0.35 of the time (README, Speed). As a call
+    given the two primitive arrays, cornell-box rendered 1.2 times as long."""
     if F_CSG:
         return operand_hits(S, i, o, d)
-    return prim_roots(S.prim_f, S.prim_i, np.int64(i), o, d)
-
-
-@internal
-def prim_roots(pf, pi, i, o, d):
-    """prim_hits of the primitive arrays: a call that passes two arrays, not the packed
-    scene, whose 26 arrays a call passes field by field (about 230 values). Scenes of many
-    primitives in a BVH spent about 45 % of their render in that call (a `perf` profile of
-    stress-many-1k); they now render in 0.4-0.7 of the time (README, Speed)."""
+    pf, pi = S.prim_f, S.prim_i
     if F_TRANSFORM and pi[i, I_HASX]:
         o = xform_point(pf, i, X_OFW, o)
         d = xform_vector(pf, i, X_OFW, d)
-    return object_hits(pf, pi[i, I_KIND], i, o, d)
+    return object_hits(pf, pi[i, I_KIND], np.int64(i), o, d)
 
 
 @internal
 def operand_hits(S, i, o, d):
     """prim_hits as a call given S itself: CSG operands (S a CsgScene, four arrays), and
-    every primitive in kernels with CSG, where `prim_roots` at the top level made csg and
-    lenses-prisms render 1.2-1.4 times as long (the compiler's inlining of the CSG routines
-    changed; the work done was the same)."""
+    every primitive in kernels with CSG, where the inlined test, or a call given the two
+    primitive arrays, made csg and lenses-prisms render 1.2-1.5 times as long (the same work
+    done: the compiler's inlining of the CSG routines changed)."""
     if F_TRANSFORM and S.prim_i[i, I_HASX]:
         o = xform_point(S.prim_f, i, X_OFW, o)
         d = xform_vector(S.prim_f, i, X_OFW, d)
