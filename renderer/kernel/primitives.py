@@ -26,8 +26,9 @@ def prim_hits(S, i, o, d):
     with CSG, which call `operand_hits` with S (see there). It was a call given the whole
     packed scene, whose 26 arrays a call passes field by field (about 230 values): scenes of
     many primitives in a BVH spent about 45 % of their render in it (a `perf` profile of
-    stress-many-1k); inlined they render in 0.26-0.35 of the time (README, Speed). As a call
-    given the two primitive arrays, cornell-box rendered 1.2 times as long."""
+    stress-many-1k); with the shadow cache they render in 0.26-0.38 of the time (README,
+    Speed). As a call given the two primitive arrays, cornell-box rendered 1.2 times as
+    long."""
     if F_CSG:
         return operand_hits(S, i, o, d)
     pf, pi = S.prim_f, S.prim_i

@@ -380,9 +380,10 @@ def shadow_pass(S, o, d, tmax, skip, origin, cache, W, cnt):
 
     `cache` (the scratch entry of this ray's light, or -1) is POV-Ray's shadow cache: the
     item that last blocked a ray towards the light is a first pseudo-leaf of its own. Where
-    it blocks this ray too, the answer is 0, as the whole pass would find (it meets that
-    item, and any product with a 0 is 0), without walking the BVH; where it does not, its
-    filter is not kept (the pass meets the item again) and the entry is forgotten."""
+    it blocks this ray too (a filter of exactly 0), the answer is 0, as the whole pass would
+    find (it meets that item, and any product with a 0 is 0), without walking the BVH; where
+    it does not, its filter is not kept (the pass meets the item again) and the entry is
+    forgotten."""
     f = direct_filter(S, o, d, tmax, skip, origin, cnt)
     if max3(f) <= 0.0 or not (F_GENERIC or F_BVH):
         return f
@@ -412,14 +413,19 @@ def shadow_pass(S, o, d, tmax, skip, origin, cache, W, cnt):
             if F_NO_SHADOW and (S.item_i[it, 2] & skip):
                 continue
             g = item_filter(S, it, o, d, tmax, W, cnt)
-            if max3(g) <= 0.0:
-                if phase == PASS_CACHED:
+            # (exactly 0, not just <= 0: with negative colours a product of factors <= 0
+            # can come out positive)
+            blocks = g[0] == 0.0 and g[1] == 0.0 and g[2] == 0.0
+            if phase == PASS_CACHED:
+                if blocks:
                     cnt[C_SHADOW_CACHED] += 1
-                elif cache >= 0:
+                    return (0.0, 0.0, 0.0)
+                continue
+            f = hadamard(f, g)
+            if max3(f) <= 0.0:
+                if cache >= 0 and blocks:
                     stack[cache] = it
                 return (0.0, 0.0, 0.0)
-            if phase != PASS_CACHED:
-                f = hadamard(f, g)
         if phase == PASS_CACHED:
             stack[cache] = -1
             phase, a, n = PASS_UNBOUNDED, 0, S.unbounded.shape[0]
