@@ -25,7 +25,7 @@ def prim_hits(S, i, o, d):
     packed scene or a CsgScene. Inlined, reading the primitive arrays only, but in kernels
     with CSG, which call `operand_hits` with S (see there). It was a call given the whole
     packed scene, whose 26 arrays a call passes field by field (about 230 values): scenes of
-    many primitives in a BVH spent about 45 % of their render in it (a `perf` profile of
+    many primitives in a BVH spent 28-51 % of their render in it (a `perf` profile of
     stress-many-1k); with the shadow cache they render in 0.26-0.38 of the time (README,
     Speed). As a call given the two primitive arrays, cornell-box rendered 1.2 times as
     long."""
