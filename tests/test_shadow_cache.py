@@ -53,19 +53,17 @@ def _scene() -> str:
         *objs])
 
 
-def _render(scene, cache: bool, monkeypatch, threads=None):
-    pack = P.pack
+_PACK = P.pack
 
+
+def _render(scene, cache: bool, monkeypatch, threads=None):
     def pack_with(*args, **kw):
-        S = pack(*args, **kw)
+        S = _PACK(*args, **kw)
         S.settings[P.S_SHADOW_CACHE] = 1.0 if cache else 0.0
         return S
 
     monkeypatch.setattr(P, "pack", pack_with)
-    try:
-        return renderer.render(scene, threads=threads, **RENDER)
-    finally:
-        monkeypatch.setattr(P, "pack", pack)
+    return renderer.render(scene, threads=threads, **RENDER)
 
 
 def test_the_shadow_cache_changes_no_image(monkeypatch):

@@ -57,9 +57,7 @@ def shadow_filter(S, l, prim0, P, ng, L, dist, ilist0, nint0, W, cnt):
     if not F_INTERIOR_FADE or S.settings[S_ORDERED_SHADOWS] == 0.0:
         cnt[C_SHADOW] += 1
         return shadow_pass(S, o, L, remaining, int(S.settings[S_SKIP_SHADOW]),
-                           leaving(S, prim0, ng, L),
-                           shadow_cache(S, l),
-                           W, cnt)
+                           leaving(S, prim0, ng, L), shadow_cache(S, l), W, cnt)
     f = (1.0, 1.0, 1.0)
     ilist = W[W_INTERIORS]
     nint = nint0
