@@ -253,23 +253,21 @@ def test_sigterm_during_the_render_exits_143(scene, tmp_path):
 @needs_povray
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_povray_stopped_on_a_signal_leaves_no_process_or_folder(scene, tmp_path, sig):
-    import tempfile
-    before = {p for p in os.listdir(tempfile.gettempdir()) if p.startswith("whitted-povray-")}
+    tmp = _own_tmp(tmp_path)
     proc = subprocess.Popen([sys.executable, "-m", "lang.cli", "povray", str(scene), "-o",
                              str(tmp_path / "a.png"), "--width", "2000", "--height", "1500",
                              "--aa", "2"], stderr=subprocess.PIPE, text=True,
-                            preexec_fn=_default_sigint)
+                            preexec_fn=_default_sigint, env=dict(os.environ, TMPDIR=str(tmp)))
     deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and not _povray_pids():
+    while time.monotonic() < deadline and not _povray_pids(tmp):
         time.sleep(0.05)
-    assert _povray_pids(), "POV-Ray did not start"
+    assert _povray_pids(tmp), "POV-Ray did not start"
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 128 + sig, err
     time.sleep(0.2)
-    assert _povray_pids() == []
-    after = {p for p in os.listdir(tempfile.gettempdir()) if p.startswith("whitted-povray-")}
-    assert after <= before
+    assert _povray_pids(tmp) == []
+    assert os.listdir(tmp) == []  # no whitted-povray-* folder left
     assert not (tmp_path / "a.png").exists()
 
 
@@ -280,19 +278,38 @@ def _default_sigint():
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def _povray_pids():
+def _own_tmp(tmp_path):
+    """A temporary folder (TMPDIR) for one whitted process, so that the POV-Ray it starts
+    runs in a folder of this test's: another test's POV-Ray, on the other worker, is not
+    taken for it (one run signalled whitted before its POV-Ray had started)."""
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    return tmp
+
+
+def _povray_pids(tmp):
+    """POV-Ray processes whose working folder is under tmp (run_povray's folder)."""
     r = subprocess.run(["pgrep", "-f", "povray \\+Iscene.pov"], capture_output=True, text=True)
-    return r.stdout.split()
+    pids = []
+    for pid in r.stdout.split():
+        try:
+            cwd = os.readlink(f"/proc/{pid}/cwd")
+        except OSError:  # gone meanwhile
+            continue
+        if cwd.startswith(str(tmp) + os.sep):
+            pids.append(pid)
+    return pids
 
 
 def test_povray_timeout_leaves_no_process(scene, tmp_path):
     if shutil.which("povray") is None:
         pytest.skip("POV-Ray 3.7 is not installed (apt-get install -y povray)")
+    tmp = _own_tmp(tmp_path)
     r = whitted("povray", scene, "-o", tmp_path / "a.png", "--width", "2000", "--height",
-                "1500", "--aa", "2", "--timeout", "1")
+                "1500", "--aa", "2", "--timeout", "1", env=dict(os.environ, TMPDIR=str(tmp)))
     assert r.returncode == 1 and "did not finish" in r.stderr
     time.sleep(0.2)
-    assert _povray_pids() == []
+    assert _povray_pids(tmp) == [] and os.listdir(tmp) == []
 
 
 def test_stats_json_is_whole_json(scene, tmp_path):
