@@ -75,7 +75,6 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 EXAMPLES_DIR = ROOT / "examples"
-GRAMMAR_FILE = ROOT / "lang" / "scene.lark"
 
 GENERATORS = ("grammar", "mutation", "bytes")
 WEIGHTS = (0.45, 0.40, 0.15)
@@ -659,10 +658,12 @@ def _make_fixtures(folder: Path) -> None:
 # ================================================================================ generators
 
 def _grammar_vocabulary() -> list[str]:
-    """Every keyword the grammar names, quoted or in an alternation."""
+    """Every keyword the grammar names, quoted or in an alternation (the primitives' rules
+    made from their table, as the parser has them)."""
     try:
-        text = GRAMMAR_FILE.read_text()
-    except OSError:
+        from lang._parser import grammar
+        text = grammar()
+    except (ImportError, OSError):
         return ["sphere", "union", "radius", "center"]
     words = set(re.findall(r'"([A-Za-z_][A-Za-z0-9_]*)"', text))
     for alt in re.findall(r"/\(([a-z_|]+)\)\\b/", text):

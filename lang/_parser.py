@@ -15,7 +15,7 @@ from lark.parsers.lalr_analysis import Shift
 
 from lang import descent
 from lang.errors import Diagnostic, SceneError, clip, quote, source_line
-from lang.ir import Pos
+from lang.ir import FLAG, LIGHT_KINDS, LIST, ONE, SHAPE_PARAMS, STRING, THREE, Pos
 from lang.syntax import Block, Expr, Param, Stmt
 
 GRAMMAR = Path(__file__).with_name("scene.lark")
@@ -96,6 +96,23 @@ class _WholeWords:
         return stream
 
 
+# How each form of SHAPE_PARAMS value follows its keyword in the grammar.
+_FORM_RULES = {ONE: "expr", THREE: 'expr "," expr "," expr', FLAG: "[BOOL]",
+               LIST: '"{" [expr ("," expr)*] "}"', STRING: "STRING"}
+
+
+def grammar() -> str:
+    """scene.lark with the primitives' rules made from SHAPE_PARAMS, and the light kinds."""
+    rules = []
+    for kind, params in SHAPE_PARAMS.items():
+        rules.append(f'{kind}: "{kind}" "{{" ({kind}_item | _object_item)* "}}"')
+        rules.append(f"!{kind}_item: " + " | ".join(f'"{word}" {_FORM_RULES[form]}'
+                                                     for word, form in params.items()))
+    return (GRAMMAR.read_text().replace("%%SHAPE_KINDS%%", " | ".join(SHAPE_PARAMS))
+            .replace("%%SHAPE_RULES%%", "\n".join(rules))
+            .replace("%%LIGHT_KINDS%%", "|".join(LIGHT_KINDS)))
+
+
 @lru_cache(maxsize=1)
 def _lark() -> lark.Lark:
     # The transformer runs inside the LALR parser as rules reduce: no tree is built and
@@ -103,7 +120,7 @@ def _lark() -> lark.Lark:
     # cache=True keeps the LALR tables in a temporary file named by a hash of the grammar
     # and these options: a start-up of 20 ms instead of 250.
     # The lexer callbacks count nesting as tokens are made (see _Depth).
-    return lark.Lark(GRAMMAR.read_text(), parser="lalr", keep_all_tokens=True,
+    return lark.Lark(grammar(), parser="lalr", keep_all_tokens=True,
                      maybe_placeholders=True, transformer=_TO_SYNTAX, cache=True,
                      lexer_callbacks=_LEXER_CALLBACKS, postlex=_WholeWords())
 
@@ -169,8 +186,8 @@ def parse_syntax(text: str, filename: str, shortcut=None) -> list[Stmt]:
 
 
 _STATEMENT_WORDS = frozenset(
-    "include let settings camera light material object use sphere plane box cylinder cone "
-    "disc torus triangle smooth_triangle mesh prism group union intersection difference merge".split())
+    "include let settings camera light material object use group union intersection "
+    "difference merge".split()) | frozenset(SHAPE_PARAMS)
 
 
 def _offset_of(e: UnexpectedInput, text: str) -> int:
@@ -466,9 +483,8 @@ def _pov_character(text: str, at: int) -> str | None:
 
 # `#word arg = value`: the directive, its argument (a name, a path), and what follows '='.
 _DIRECTIVE = re.compile(r"#[ \t]*([A-Za-z_]\w*)[ \t]*([^\s;=]*)[ \t]*(=?)[ \t]*([A-Za-z_]\w*)?")
-_OBJECT_WORDS = frozenset(
-    "sphere plane box cylinder cone disc torus triangle smooth_triangle mesh prism group union "
-    "intersection difference merge".split())
+_OBJECT_WORDS = frozenset("group union intersection difference merge".split()) | frozenset(
+    SHAPE_PARAMS)
 
 
 def _expected(e: UnexpectedToken) -> set[str]:
@@ -571,9 +587,8 @@ def _punctuation() -> frozenset[str]:
 
 _PARAM_RULES = frozenset(
     ("settings_item antialias_item camera_item light_item gradient_item image_map_item "
-     "finish_item reflection_item interior_item flag sphere_item plane_item box_item "
-     "cylinder_item cone_item disc_item torus_item triangle_item smooth_triangle_item "
-     "mesh_item prism_item").split())
+     "finish_item reflection_item interior_item flag").split()) | frozenset(
+    kind + "_item" for kind in SHAPE_PARAMS)
 
 
 def _shape(f, data, children, meta):
@@ -651,18 +666,9 @@ class _ToSyntax(lark.Transformer):
     material_inline = _block("material")
     gradient = _block("gradient")
     image_map = _block("image_map")
-    sphere = _block("sphere")
-    plane = _block("plane")
-    box = _block("box")
-    cylinder = _block("cylinder")
-    cone = _block("cone")
-    disc = _block("disc")
-    torus = _block("torus")
-    triangle = _block("triangle")
-    smooth_triangle = _block("smooth_triangle")
-    mesh = _block("mesh")
-    prism = _block("prism")
-    del _block
+    for _kind in SHAPE_PARAMS:  # each primitive's rule and its items' rule
+        vars()[_kind] = _block(_kind)
+    del _block, _kind
 
     def light(self, meta, children):
         kind, *items = children
@@ -728,8 +734,9 @@ class _ToSyntax(lark.Transformer):
 
     settings_item = antialias_item = camera_item = light_item = gradient_item = _param
     image_map_item = finish_item = reflection_item = interior_item = flag = _param
-    sphere_item = plane_item = box_item = cylinder_item = cone_item = disc_item = _param
-    torus_item = triangle_item = smooth_triangle_item = mesh_item = prism_item = _param
+    for _kind in SHAPE_PARAMS:
+        vars()[_kind + "_item"] = _param
+    del _kind
 
     # expressions
     def number(self, meta, children):

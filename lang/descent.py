@@ -17,7 +17,7 @@ it one (the keywords the parser state accepts there), and a value followed by `-
 
 from __future__ import annotations
 
-from lang.ir import Pos
+from lang.ir import FLAG, LIGHT_KINDS, ONE, SHAPE_PARAMS, THREE, Pos
 from lang.syntax import Block, Expr, Param, Stmt
 from lang.tokens import positions, tokens
 
@@ -34,14 +34,13 @@ _COLOR_KW = frozenset(("rgb", "rgbf", "rgbt", "rgbft"))
 _STARTS_COLOR = _COLOR_KW | {"color", "colour"}  # words that take the value after them
 _BOOL = {"true": True, "on": True, "false": False, "off": False}
 _TRANSFORMS = frozenset(("translate", "rotate", "scale", "matrix"))
-_SHAPES = frozenset(("sphere", "plane", "box", "cylinder", "cone", "disc", "torus", "triangle",
-                     "smooth_triangle", "mesh", "prism"))
+_SHAPES = frozenset(SHAPE_PARAMS)
 _CSG = frozenset(("group", "union", "intersection", "difference", "merge"))
-_LIGHT_KINDS = frozenset(("point", "spot", "parallel", "area"))
+_LIGHT_KINDS = frozenset(LIGHT_KINDS)
 
 # What follows each parameter keyword: E one value, E2 two values, E3 three separated by
 # commas, B an optional on/off, OPT_E an optional value, NONE nothing, and the special forms.
-E, E2, E3, B, OPT_E, NONE = "e", "e2", "e3", "b", "opt_e", "none"
+E, E2, E3, B, OPT_E, NONE = ONE, "e2", THREE, FLAG, "opt_e", "none"
 _PARAMS = {
     "settings": {"image": E2, "width": E, "height": E, "antialias": "antialias",
                  "max_trace_level": E, "adc_bailout": E, "background": E, "ambient_light": E},
@@ -56,18 +55,7 @@ _PARAMS = {
                "reflection": "reflection", "conserve_energy": B},
     "reflection": {"fresnel": B, "falloff": E},
     "interior": {"ior": E, "fade_distance": E, "fade_power": E, "fade_color": E},
-    "sphere": {"center": E, "radius": E},
-    "plane": {"normal": E, "offset": E},
-    "box": {"corner1": E, "corner2": E},
-    "cylinder": {"base": E, "cap": E, "radius": E, "open": B},
-    "cone": {"base": E, "base_radius": E, "cap": E, "cap_radius": E, "open": B},
-    "disc": {"center": E, "normal": E, "radius": E, "hole_radius": E},
-    "torus": {"major": E, "minor": E},
-    "triangle": {"corners": E3},
-    "smooth_triangle": {"corners": E3, "normals": E3},
-    "mesh": {"vertices": "list", "faces": "list", "normals": "list", "file": "string",
-             "flat": B},
-    "prism": {"height1": E, "height2": E, "points": "list", "conic_sweep": B, "open": B},
+    **SHAPE_PARAMS,  # (the same codes: E one value, E3 three, B a flag, "list", "string")
     "flag": {"inverse": B, "no_shadow": B},
 }
 for _kind in _CSG:

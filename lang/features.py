@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from lang.ir import (Checker, Color, Csg, Gradient, ImageMap, Material, Mesh, Scene, Solid,
-                     SphereRun, shape_kind)
+from lang.ir import (PRIMITIVE_KINDS, Checker, Color, Csg, Gradient, ImageMap, Material, Mesh,
+                     Scene, Solid, SphereRun, shape_kind)
 
 # Every feature name the language can report, grouped for `whitted check`.
-PRIMITIVE_FEATURES = ("sphere", "plane", "box", "cylinder", "cone", "disc", "torus",
-                      "triangle", "smooth_triangle", "mesh", "mesh_file", "prism")
+PRIMITIVE_FEATURES = tuple(f for kind in PRIMITIVE_KINDS  # (a mesh read from a file: mesh_file)
+                           for f in ((kind, "mesh_file") if kind == "mesh" else (kind,)))
 LIGHT_FEATURES = ("light_point", "light_spot", "light_parallel", "light_area",
                   "area_jitter", "shadowless", "light_fade")
 SHADING_FEATURES = ("emission", "phong", "specular", "metallic", "brilliance",

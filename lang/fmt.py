@@ -3,9 +3,11 @@ with exact float text, so parsing the output gives an equal IR."""
 
 from __future__ import annotations
 
-from lang.ir import (Box, Checker, Color, Cone, Csg, Cylinder, Disc, Gradient, ImageMap,
-                     Material, Matrix, Mesh, Object, Plane, Prism, Rotate, Scale, Scene, Solid,
-                     SmoothTriangle, Sphere, Torus, Translate, Triangle, shape_kind)
+from dataclasses import fields
+
+from lang.ir import (Checker, Color, Csg, Gradient, ImageMap, Material, Matrix, Mesh, Object,
+                     Prism, Rotate, Scale, Scene, Solid, SmoothTriangle, Translate, Triangle,
+                     shape_kind)
 
 INDENT = "  "
 
@@ -157,24 +159,25 @@ def _material_body(m: Material) -> list[str]:
 
 
 def _shape_params(shape) -> list[str]:
-    if isinstance(shape, Sphere):
-        return [f"center {vec(shape.center)}", f"radius {num(shape.radius)}"]
-    if isinstance(shape, Plane):
-        return [f"normal {vec(shape.normal)}", f"offset {num(shape.offset)}"]
-    if isinstance(shape, Box):
-        return [f"corner1 {vec(shape.corner1)}", f"corner2 {vec(shape.corner2)}"]
-    if isinstance(shape, Cylinder):
-        return [f"base {vec(shape.base)}", f"cap {vec(shape.cap)}",
-                f"radius {num(shape.radius)}", f"open {onoff(shape.open)}"]
-    if isinstance(shape, Cone):
-        return [f"base {vec(shape.base)}", f"base_radius {num(shape.base_radius)}",
-                f"cap {vec(shape.cap)}", f"cap_radius {num(shape.cap_radius)}",
-                f"open {onoff(shape.open)}"]
-    if isinstance(shape, Disc):
-        return [f"center {vec(shape.center)}", f"normal {vec(shape.normal)}",
-                f"radius {num(shape.radius)}", f"hole_radius {num(shape.hole_radius)}"]
-    if isinstance(shape, Torus):
-        return [f"major {num(shape.major)}", f"minor {num(shape.minor)}"]
+    """The parameters of a shape, one a line. A shape whose block keywords are its IR
+    fields, in order, each a vector, a number or an on/off flag (sphere, plane, box,
+    cylinder, cone, disc, torus, and a new kind written that way) needs no code here."""
+    special = _SPECIAL_SHAPES.get(type(shape))
+    if special is not None:
+        return special(shape)
+    return [f"{f.name} {_value(getattr(shape, f.name))}" for f in fields(shape)
+            if f.name != "pos"]
+
+
+def _value(v) -> str:
+    if isinstance(v, bool):
+        return onoff(v)
+    if isinstance(v, tuple):
+        return vec(v)
+    return num(v)
+
+
+def _special_params(shape) -> list[str]:
     if isinstance(shape, Triangle):
         return [f"corners {vec(shape.a)}, {vec(shape.b)}, {vec(shape.c)}"]
     if isinstance(shape, SmoothTriangle):
@@ -193,6 +196,10 @@ def _shape_params(shape) -> list[str]:
     if shape.normals:
         lines.append("normals { " + ", ".join(vec(n) for n in shape.normals) + " }")
     return lines + flat
+
+
+# Shapes whose keywords are not their fields one to one.
+_SPECIAL_SHAPES = {kind: _special_params for kind in (Triangle, SmoothTriangle, Prism, Mesh)}
 
 
 def _object(obj: Object, depth: int) -> list[str]:

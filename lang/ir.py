@@ -321,8 +321,29 @@ class Csg:
 Shape = Union[Sphere, Plane, Box, Cylinder, Cone, Disc, Torus, Triangle, SmoothTriangle, Mesh, Prism,
               Csg]
 
-PRIMITIVE_KINDS = ("sphere", "plane", "box", "cylinder", "cone", "disc", "torus",
-                   "triangle", "smooth_triangle", "mesh", "prism")
+# Each primitive's block: its parameter keywords and the form of the value after each.
+# The grammar's shape rules (lang/_parser.py `shape_rules`), the fast reader's table
+# (lang/descent.py), the keyword lists and the feature names all come from here, so a new
+# kind is its dataclass above, its entries here and in `_KIND_OF`, and its builder.
+ONE, THREE, FLAG, LIST, STRING = "e", "e3", "b", "list", "string"  # (descent's codes)
+SHAPE_PARAMS = {
+    "sphere": {"center": ONE, "radius": ONE},
+    "plane": {"normal": ONE, "offset": ONE},
+    "box": {"corner1": ONE, "corner2": ONE},
+    "cylinder": {"base": ONE, "cap": ONE, "radius": ONE, "open": FLAG},
+    "cone": {"base": ONE, "base_radius": ONE, "cap": ONE, "cap_radius": ONE, "open": FLAG},
+    "disc": {"center": ONE, "normal": ONE, "radius": ONE, "hole_radius": ONE},
+    "torus": {"major": ONE, "minor": ONE},
+    "triangle": {"corners": THREE},
+    "smooth_triangle": {"corners": THREE, "normals": THREE},
+    # vertices; faces as <i, j, k> indices into them; normals one per vertex; file an OBJ or
+    # PLY file; flat: no shading normals
+    "mesh": {"vertices": LIST, "faces": LIST, "normals": LIST, "file": STRING, "flat": FLAG},
+    # points: <x, z> corners in order; conic_sweep: the outline scaled by y; open: no caps
+    "prism": {"height1": ONE, "height2": ONE, "points": LIST, "conic_sweep": FLAG,
+              "open": FLAG},
+}
+PRIMITIVE_KINDS = tuple(SHAPE_PARAMS)
 
 
 def shape_kind(shape: Shape) -> str:
