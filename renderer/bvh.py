@@ -9,7 +9,10 @@ costs only the splits between 32 slices of each node's centroid extent (`_build_
 linear work per node where the sweep sorts, in two passes over a node's items: one bins
 them on all three axes, one partitions them and gathers each side's bounds for its child
 (the same tree as one pass for the bounds and one per axis, 0.7x of its time on a million
-triangles). The traversal lives in the kernel; `node_slab` is its box test.
+triangles), reading each item's box and centroid from one row of `records`, kept in the
+partitions' order (in memory order however the items came, so a mesh whose triangles are
+in no spatial order builds as fast as one whose are), and with no more bins than a node has
+items. The traversal lives in the kernel; `node_slab` is its box test.
 """
 
 from __future__ import annotations
@@ -112,7 +115,8 @@ def _build_compiled(lo, hi, leaf_size, traversal_cost):
     so the same tree, without a Python step per node."""
     cent = 0.5 * (lo + hi)
     buf = np.arange(lo.shape[0])
-    return _build_segment(lo, hi, cent, buf, 0, lo.shape[0], leaf_size, traversal_cost, 0)
+    return _build_segment(lo, hi, cent, buf, np.empty((0, N_REC)), 0, lo.shape[0], leaf_size,
+                          traversal_cost, 0)
 
 
 @jit_alloc
@@ -122,15 +126,33 @@ def _build_binned(lo, hi, leaf_size, traversal_cost, bins):
     slices are costed: linear work per node, O(n log n) in all, where the exact sweep sorts
     every node's items on every axis. A node whose centroids coincide, or that no split
     pays for, is a leaf (as the sweep makes one: halving equal boxes gains nothing)."""
-    cent = 0.5 * (lo + hi)
     buf = np.arange(lo.shape[0])
-    return _build_segment(lo, hi, cent, buf, 0, lo.shape[0], leaf_size, traversal_cost, bins)
+    return _build_segment(lo, hi, np.empty((0, 3)), buf, records(lo, hi), 0, lo.shape[0],
+                          leaf_size, traversal_cost, bins)
+
+
+# A binned build's item records, rec[j] for the item buf[j]: its box (lo, hi) and centroid.
+N_REC = 9
 
 
 @jit_alloc
-def _build_segment(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, bins):
+def records(lo, hi):
+    """Each item's box and centroid in one row, kept in buf's order by the partitions: the
+    passes over a node read its rows in order, where reading lo, hi and centroid through
+    buf jumps about memory once the top levels have shuffled it."""
+    rec = np.empty((lo.shape[0], N_REC))
+    for i in range(lo.shape[0]):
+        for k in range(3):
+            rec[i, k], rec[i, 3 + k] = lo[i, k], hi[i, k]
+            rec[i, 6 + k] = 0.5 * (lo[i, k] + hi[i, k])
+    return rec
+
+
+@jit_alloc
+def _build_segment(lo, hi, cent, buf, rec, s0, e0, leaf_size, traversal_cost, bins):
     """The hierarchy over the items buf[s0:e0] (reordered in place), depth first, nodes and
-    item positions numbered from 0; each node split by the exact sweep (bins 0) or binned."""
+    item positions numbered from 0; each node split by the exact sweep (bins 0) or binned
+    (over the records rec[s0:e0], reordered with buf)."""
     count = e0 - s0
     cap = 2 * count
     node_lo, node_hi = np.empty((cap, 3)), np.empty((cap, 3))
@@ -143,7 +165,7 @@ def _build_segment(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, bins):
     st_b = np.empty((cap, N_BOUNDS))  # pending nodes' bounds (binned: from their parent)
     st_s[0], st_e[0], st_p[0] = s0, e0, -1
     if bins > 0:
-        _segment_bounds(lo, hi, cent, buf, s0, e0, st_b, 0)
+        _segment_bounds(rec, s0, e0, st_b, 0)
     sp, nodes, n_items = 1, 0, 0
     while sp > 0:
         sp -= 1
@@ -156,8 +178,8 @@ def _build_segment(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, bins):
             cut, axis = _sweep_split(lo, hi, cent, buf, a0, b0, leaf_size, traversal_cost,
                                      node_lo, node_hi, me, sweep)
         else:
-            cut, axis = _binned_split(lo, hi, cent, buf, a0, b0, leaf_size, traversal_cost,
-                                      bins, node_lo, node_hi, me, st_b[sp], scratch)
+            cut, axis = _binned_split(rec, buf, a0, b0, leaf_size, traversal_cost, bins,
+                                      node_lo, node_hi, me, st_b[sp], scratch)
         if cut <= 0:
             node_a[me] = n_items
             node_n[me] = b0 - a0
@@ -265,26 +287,25 @@ def _binned_scratch(bins):
 
 
 @jit
-def _segment_bounds(lo, hi, cent, buf, s0, e0, out, row):
-    """The bounds (N_BOUNDS) of the items buf[s0:e0] into out[row]."""
+def _segment_bounds(rec, s0, e0, out, row):
+    """The bounds (N_BOUNDS) of the items of records rec[s0:e0] into out[row]."""
     for k in range(3):
         out[row, k], out[row, 3 + k] = np.inf, -np.inf
         out[row, 6 + k], out[row, 9 + k] = np.inf, -np.inf
     for j in range(s0, e0):
-        it = buf[j]
         for k in range(3):
-            out[row, k] = min(out[row, k], lo[it, k])
-            out[row, 3 + k] = max(out[row, 3 + k], hi[it, k])
-            out[row, 6 + k] = min(out[row, 6 + k], cent[it, k])
-            out[row, 9 + k] = max(out[row, 9 + k], cent[it, k])
+            out[row, k] = min(out[row, k], rec[j, k])
+            out[row, 3 + k] = max(out[row, 3 + k], rec[j, 3 + k])
+            out[row, 6 + k] = min(out[row, 6 + k], rec[j, 6 + k])
+            out[row, 9 + k] = max(out[row, 9 + k], rec[j, 6 + k])
 
 
 @jit
-def _binned_split(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, bins, node_lo,
-                  node_hi, me, bounds, scratch):
-    """Node `me` over buf[s0:e0], whose bounds (N_BOUNDS) are `bounds`: its box into
-    node_lo/node_hi[me], and the best binned split: (items going left, axis), buf[s0:e0]
-    partitioned accordingly and the two sides' bounds in the scratch's last array; (-1, -1)
+def _binned_split(rec, buf, s0, e0, leaf_size, traversal_cost, bins, node_lo, node_hi, me,
+                  bounds, scratch):
+    """Node `me` over buf[s0:e0] (records rec[s0:e0]), whose bounds (N_BOUNDS) are
+    `bounds`: its box into node_lo/node_hi[me], and the best binned split: (items going
+    left, axis), buf[s0:e0] and rec[s0:e0] partitioned accordingly and the two sides' bounds in the scratch's last array; (-1, -1)
     for a leaf. One pass bins the items on all three axes, one partitions them and gathers
     the sides' bounds (the same numbers as a pass over each side: min and max are exact),
     where a pass for the bounds and one per axis read every item five times."""
@@ -296,6 +317,10 @@ def _binned_split(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, bins, no
     n = e0 - s0
     if n <= leaf_size:
         return -1, -1
+    # No more bins than items: most nodes are small, and clearing and sweeping 32 bins a
+    # axis was most of their cost (a million triangles built in 0.85 of the time, SAH cost
+    # within 0.01 %).
+    bins = min(bins, n)
     s_0 = bins / (nb[9] - nb[6]) if nb[9] - nb[6] > 0.0 else 0.0
     s_1 = bins / (nb[10] - nb[7]) if nb[10] - nb[7] > 0.0 else 0.0
     s_2 = bins / (nb[11] - nb[8]) if nb[11] - nb[8] > 0.0 else 0.0
@@ -305,13 +330,12 @@ def _binned_split(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, bins, no
             for k in range(3):
                 b_lo[axis, b, k], b_hi[axis, b, k] = np.inf, -np.inf
     for j in range(s0, e0):
-        it = buf[j]
-        l0, l1, l2, h0, h1, h2 = lo[it, 0], lo[it, 1], lo[it, 2], hi[it, 0], hi[it, 1], hi[it, 2]
+        l0, l1, l2, h0, h1, h2 = rec[j, 0], rec[j, 1], rec[j, 2], rec[j, 3], rec[j, 4], rec[j, 5]
         for axis in range(3):
             scale = s_0 if axis == 0 else (s_1 if axis == 1 else s_2)
             if scale == 0.0:
                 continue
-            b = min(int((cent[it, axis] - nb[6 + axis]) * scale), bins - 1)
+            b = min(int((rec[j, 6 + axis] - nb[6 + axis]) * scale), bins - 1)
             b_n[axis, b] += 1
             b_lo[axis, b, 0] = min(b_lo[axis, b, 0], l0)
             b_lo[axis, b, 1] = min(b_lo[axis, b, 1], l1)
@@ -361,10 +385,9 @@ def _binned_split(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, bins, no
     z6, z7, z8, z9, z10, z11 = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf
     i, j = s0, e0 - 1
     while i <= j:
-        it = buf[i]
-        l0, l1, l2, h0, h1, h2 = lo[it, 0], lo[it, 1], lo[it, 2], hi[it, 0], hi[it, 1], hi[it, 2]
-        m0, m1, m2 = cent[it, 0], cent[it, 1], cent[it, 2]
-        b = min(int((cent[it, best_axis] - c0) * scale), bins - 1)
+        l0, l1, l2, h0, h1, h2 = rec[i, 0], rec[i, 1], rec[i, 2], rec[i, 3], rec[i, 4], rec[i, 5]
+        m0, m1, m2 = rec[i, 6], rec[i, 7], rec[i, 8]
+        b = min(int((rec[i, 6 + best_axis] - c0) * scale), bins - 1)
         if b <= best_bin:
             a0, a1, a2, a3, a4, a5 = min(a0, l0), min(a1, l1), min(a2, l2), \
                 max(a3, h0), max(a4, h1), max(a5, h2)
@@ -377,6 +400,10 @@ def _binned_split(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, bins, no
             z6, z7, z8, z9, z10, z11 = min(z6, m0), min(z7, m1), min(z8, m2), \
                 max(z9, m0), max(z10, m1), max(z11, m2)
             buf[i], buf[j] = buf[j], buf[i]
+            for k in range(N_REC):  # (row i's values are in the scalars above)
+                rec[i, k] = rec[j, k]
+            rec[j, 0], rec[j, 1], rec[j, 2], rec[j, 3], rec[j, 4], rec[j, 5] = l0, l1, l2, h0, h1, h2
+            rec[j, 6], rec[j, 7], rec[j, 8] = m0, m1, m2
             j -= 1
     left = (a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11)
     right = (z0, z1, z2, z3, z4, z5, z6, z7, z8, z9, z10, z11)
@@ -389,12 +416,12 @@ def _binned_split(lo, hi, cent, buf, s0, e0, leaf_size, traversal_cost, bins, no
 
 
 @jit_alloc
-def _binned_top(lo, hi, cent, buf, leaf_size, traversal_cost, bins, task_size):
+def _binned_top(rec, buf, leaf_size, traversal_cost, bins, task_size):
     """The top of the binned build, the same decisions as _build_segment, until a node
     has at most `task_size` items: those become tasks (subtrees built on their own, in
     parallel). Returns per top node, depth first: bounds, right child, axis, and its kind
     (0 split, 1 leaf, 2 task) with its segment of buf."""
-    count = lo.shape[0]
+    count = rec.shape[0]
     cap = 2 * count + 1  # (splits may peel off a few items at a time: no tighter bound)
     node_lo, node_hi = np.empty((cap, 3)), np.empty((cap, 3))
     node_a, node_axis = np.zeros(cap, np.int64), np.zeros(cap, np.int64)
@@ -403,7 +430,7 @@ def _binned_top(lo, hi, cent, buf, leaf_size, traversal_cost, bins, task_size):
     st_s, st_e, st_p = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap, np.int64)
     st_b = np.empty((cap, N_BOUNDS))
     st_s[0], st_e[0], st_p[0] = 0, count, -1
-    _segment_bounds(lo, hi, cent, buf, 0, count, st_b, 0)
+    _segment_bounds(rec, 0, count, st_b, 0)
     sp, nodes = 1, 0
     while sp > 0:
         sp -= 1
@@ -416,8 +443,8 @@ def _binned_top(lo, hi, cent, buf, leaf_size, traversal_cost, bins, task_size):
         if b0 - a0 <= task_size:
             kind[me] = 2
             continue
-        cut, axis = _binned_split(lo, hi, cent, buf, a0, b0, leaf_size, traversal_cost, bins,
-                                  node_lo, node_hi, me, st_b[sp], scratch)
+        cut, axis = _binned_split(rec, buf, a0, b0, leaf_size, traversal_cost, bins, node_lo,
+                                  node_hi, me, st_b[sp], scratch)
         if cut <= 0:
             kind[me] = 1
             continue
@@ -436,16 +463,17 @@ def build_binned(lo, hi, threads: int | None = None):
     count = len(lo)
     if threads <= 1 or count < 4 * TASK_SIZE:
         return _build_binned(lo, hi, LEAF_SIZE, TRAVERSAL_COST, BINS)
-    cent = 0.5 * (lo + hi)
+    cent = np.empty((0, 3))  # (the binned build reads the records only)
     buf = np.arange(count)
+    rec = records(lo, hi)
     t_lo, t_hi, t_a, t_axis, kind, seg_s, seg_e = _binned_top(
-        lo, hi, cent, buf, LEAF_SIZE, TRAVERSAL_COST, BINS, max(count // (4 * threads), 1))
+        rec, buf, LEAF_SIZE, TRAVERSAL_COST, BINS, max(count // (4 * threads), 1))
     tasks = np.flatnonzero(kind == 2)
     with ThreadPoolExecutor(threads) as pool:
         # Largest first, so that no thread is left with a big one at the end.
         order = tasks[np.argsort(seg_s[tasks] - seg_e[tasks], kind="stable")]
         built = dict(zip(order.tolist(), pool.map(
-            lambda t: _build_segment(lo, hi, cent, buf, seg_s[t], seg_e[t], LEAF_SIZE,
+            lambda t: _build_segment(lo, hi, cent, buf, rec, seg_s[t], seg_e[t], LEAF_SIZE,
                                      TRAVERSAL_COST, BINS), order.tolist())))
     # Stitch, depth first: each top node, or a task's subtree with its numbers shifted.
     parts_lo, parts_hi, parts_a, parts_n, parts_axis, parts_items = [], [], [], [], [], []
