@@ -416,42 +416,67 @@ def _binned_split(rec, buf, s0, e0, leaf_size, traversal_cost, bins, node_lo, no
 
 
 @jit_alloc
-def _binned_top(rec, buf, leaf_size, traversal_cost, bins, task_size):
+def _top_split(rec, buf, s0, e0, bounds, leaf_size, traversal_cost, bins):
+    """A node of the top of a threaded binned build (`build_binned`), split as
+    _build_segment splits it, with scratch of its own, so that the nodes of a level are
+    split on several threads at once: (cut, axis, box lo, box hi, the children's bounds)."""
+    scratch = _binned_scratch(bins)
+    node_lo, node_hi = np.empty((1, 3)), np.empty((1, 3))
+    cut, axis = _binned_split(rec, buf, s0, e0, leaf_size, traversal_cost, bins, node_lo,
+                              node_hi, 0, bounds, scratch)
+    return cut, axis, node_lo[0].copy(), node_hi[0].copy(), scratch[-1].copy()
+
+
+@jit_alloc
+def _all_bounds(rec):
+    out = np.empty((1, N_BOUNDS))
+    _segment_bounds(rec, 0, rec.shape[0], out, 0)
+    return out[0]
+
+
+def _binned_top(rec, buf, task_size, pool):
     """The top of the binned build, the same decisions as _build_segment, until a node
     has at most `task_size` items: those become tasks (subtrees built on their own, in
-    parallel). Returns per top node, depth first: bounds, right child, axis, and its kind
-    (0 split, 1 leaf, 2 task) with its segment of buf."""
-    count = rec.shape[0]
-    cap = 2 * count + 1  # (splits may peel off a few items at a time: no tighter bound)
-    node_lo, node_hi = np.empty((cap, 3)), np.empty((cap, 3))
-    node_a, node_axis = np.zeros(cap, np.int64), np.zeros(cap, np.int64)
-    kind, seg_s, seg_e = np.zeros(cap, np.int64), np.zeros(cap, np.int64), np.zeros(cap, np.int64)
-    scratch = _binned_scratch(bins)
-    st_s, st_e, st_p = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap, np.int64)
-    st_b = np.empty((cap, N_BOUNDS))
-    st_s[0], st_e[0], st_p[0] = 0, count, -1
-    _segment_bounds(rec, 0, count, st_b, 0)
-    sp, nodes = 1, 0
-    while sp > 0:
-        sp -= 1
-        a0, b0, parent = st_s[sp], st_e[sp], st_p[sp]
-        me = nodes
-        nodes += 1
-        if parent >= 0:
-            node_a[parent] = me
-        seg_s[me], seg_e[me] = a0, b0
-        if b0 - a0 <= task_size:
-            kind[me] = 2
-            continue
-        cut, axis = _binned_split(rec, buf, a0, b0, leaf_size, traversal_cost, bins, node_lo,
-                                  node_hi, me, st_b[sp], scratch)
-        if cut <= 0:
-            kind[me] = 1
-            continue
-        node_axis[me] = axis
-        sp = _push_children(st_s, st_e, st_p, st_b, sp, a0, a0 + cut, b0, me, scratch[-1])
-    return (node_lo[:nodes], node_hi[:nodes], node_a[:nodes], node_axis[:nodes],
-            kind[:nodes], seg_s[:nodes], seg_e[:nodes])
+    parallel). Level by level, a level's nodes split at once on the pool's threads, where
+    one thread split them all in turn while the other waited. Returns per top node, depth first: bounds, right child, axis, and its kind (0 split,
+    1 leaf, 2 task) with its segment of buf."""
+    root = {"s": 0, "e": rec.shape[0], "b": _all_bounds(rec)}
+    level = [root]
+    while level:
+        todo = []
+        for node in level:
+            if node["e"] - node["s"] <= task_size:
+                node["kind"] = 2
+            else:
+                todo.append(node)
+        split = (lambda node: _top_split(rec, buf, node["s"], node["e"], node["b"], LEAF_SIZE,
+                                         TRAVERSAL_COST, BINS))
+        level = []
+        for node, (cut, axis, box_lo, box_hi, kids) in zip(todo, pool.map(split, todo)):
+            node["lo"], node["hi"], node["axis"] = box_lo, box_hi, axis
+            if cut <= 0:
+                node["kind"] = 1
+                continue
+            node["kind"] = 0
+            middle = node["s"] + cut
+            node["kids"] = ({"s": node["s"], "e": middle, "b": kids[0]},
+                            {"s": middle, "e": node["e"], "b": kids[1]})
+            level += node["kids"]
+    order, stack = [], [root]  # depth first, left child first
+    while stack:
+        node = stack.pop()
+        node["at"] = len(order)
+        order.append(node)
+        if node["kind"] == 0:
+            stack += [node["kids"][1], node["kids"][0]]
+    unset = np.zeros(3)
+    return (np.array([n.get("lo", unset) for n in order]).reshape(-1, 3),
+            np.array([n.get("hi", unset) for n in order]).reshape(-1, 3),
+            np.array([n["kids"][1]["at"] if n["kind"] == 0 else 0 for n in order], np.int64),
+            np.array([n["axis"] if n["kind"] == 0 else 0 for n in order], np.int64),
+            np.array([n["kind"] for n in order], np.int64),
+            np.array([n["s"] for n in order], np.int64),
+            np.array([n["e"] for n in order], np.int64))
 
 
 def build_binned(lo, hi, threads: int | None = None):
@@ -466,10 +491,10 @@ def build_binned(lo, hi, threads: int | None = None):
     cent = np.empty((0, 3))  # (the binned build reads the records only)
     buf = np.arange(count)
     rec = records(lo, hi)
-    t_lo, t_hi, t_a, t_axis, kind, seg_s, seg_e = _binned_top(
-        rec, buf, LEAF_SIZE, TRAVERSAL_COST, BINS, max(count // (4 * threads), 1))
-    tasks = np.flatnonzero(kind == 2)
     with ThreadPoolExecutor(threads) as pool:
+        t_lo, t_hi, t_a, t_axis, kind, seg_s, seg_e = _binned_top(
+            rec, buf, max(count // (4 * threads), 1), pool)
+        tasks = np.flatnonzero(kind == 2)
         # Largest first, so that no thread is left with a big one at the end.
         order = tasks[np.argsort(seg_s[tasks] - seg_e[tasks], kind="stable")]
         built = dict(zip(order.tolist(), pool.map(
