@@ -317,7 +317,7 @@ def _binned_split(rec, buf, s0, e0, leaf_size, traversal_cost, bins, node_lo, no
     n = e0 - s0
     if n <= leaf_size:
         return -1, -1
-    # No more bins than items: most nodes are small, and clearing and sweeping 32 bins a
+    # No more bins than items: most nodes are small, and clearing and sweeping 32 bins an
     # axis was most of their cost (a million triangles built in 0.85 of the time, SAH cost
     # within 0.01 %).
     bins = min(bins, n)
