@@ -322,7 +322,7 @@ Shape = Union[Sphere, Plane, Box, Cylinder, Cone, Disc, Torus, Triangle, SmoothT
               Csg]
 
 # Each primitive's block: its parameter keywords and the form of the value after each.
-# The grammar's shape rules (lang/_parser.py `shape_rules`), the fast reader's table
+# The grammar's shape rules (lang/_parser.py `grammar`), the fast reader's table
 # (lang/descent.py), the keyword lists and the feature names all come from here, so a new
 # kind is its dataclass above, its entries here and in `_KIND_OF`, and its builder.
 ONE, THREE, FLAG, LIST, STRING = "e", "e3", "b", "list", "string"  # (descent's codes)
