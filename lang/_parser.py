@@ -15,7 +15,8 @@ from lark.parsers.lalr_analysis import Shift
 
 from lang import descent
 from lang.errors import Diagnostic, SceneError, clip, quote, source_line
-from lang.ir import FLAG, LIGHT_KINDS, LIST, ONE, SHAPE_PARAMS, STRING, THREE, Pos
+from lang.ir import (FLAG, LIGHT_KINDS, LIGHT_SYNTAX, LIST, ONE, SHAPE_PARAMS, STRING, THREE,
+                     TWO, Pos)
 from lang.syntax import Block, Expr, Param, Stmt
 
 GRAMMAR = Path(__file__).with_name("scene.lark")
@@ -97,20 +98,24 @@ class _WholeWords:
 
 
 # How each form of SHAPE_PARAMS value follows its keyword in the grammar.
-_FORM_RULES = {ONE: "expr", THREE: 'expr "," expr "," expr', FLAG: "[BOOL]",
+_FORM_RULES = {ONE: "expr", TWO: "expr expr", THREE: 'expr "," expr "," expr', FLAG: "[BOOL]",
                LIST: '"{" [expr ("," expr)*] "}"', STRING: "STRING"}
 
 
 def grammar() -> str:
-    """scene.lark with the primitives' rules made from SHAPE_PARAMS, and the light kinds."""
+    """scene.lark with the primitives' rules made from SHAPE_PARAMS, and the light kinds and
+    parameters from LIGHT_KINDS and LIGHT_SYNTAX."""
+    def items(params):
+        return " | ".join(f'"{word}" {_FORM_RULES[form]}' for word, form in params.items())
+
     rules = []
     for kind, params in SHAPE_PARAMS.items():
         rules.append(f'{kind}: "{kind}" "{{" ({kind}_item | _object_item)* "}}"')
-        rules.append(f"!{kind}_item: " + " | ".join(f'"{word}" {_FORM_RULES[form]}'
-                                                     for word, form in params.items()))
+        rules.append(f"!{kind}_item: " + items(params))
     return (GRAMMAR.read_text().replace("%%SHAPE_KINDS%%", " | ".join(SHAPE_PARAMS))
             .replace("%%SHAPE_RULES%%", "\n".join(rules))
-            .replace("%%LIGHT_KINDS%%", "|".join(LIGHT_KINDS)))
+            .replace("%%LIGHT_KINDS%%", "|".join(LIGHT_KINDS))
+            .replace("%%LIGHT_ITEM%%", "!light_item: " + items(LIGHT_SYNTAX)))
 
 
 @lru_cache(maxsize=1)

@@ -17,7 +17,7 @@ it one (the keywords the parser state accepts there), and a value followed by `-
 
 from __future__ import annotations
 
-from lang.ir import FLAG, LIGHT_KINDS, ONE, SHAPE_PARAMS, THREE, Pos
+from lang.ir import FLAG, LIGHT_KINDS, LIGHT_SYNTAX, ONE, SHAPE_PARAMS, THREE, TWO, Pos
 from lang.syntax import Block, Expr, Param, Stmt
 from lang.tokens import positions, tokens
 
@@ -40,16 +40,14 @@ _LIGHT_KINDS = frozenset(LIGHT_KINDS)
 
 # What follows each parameter keyword: E one value, E2 two values, E3 three separated by
 # commas, B an optional on/off, OPT_E an optional value, NONE nothing, and the special forms.
-E, E2, E3, B, OPT_E, NONE = ONE, "e2", THREE, FLAG, "opt_e", "none"
+E, E2, E3, B, OPT_E, NONE = ONE, TWO, THREE, FLAG, "opt_e", "none"
 _PARAMS = {
     "settings": {"image": E2, "width": E, "height": E, "antialias": "antialias",
                  "max_trace_level": E, "adc_bailout": E, "background": E, "ambient_light": E},
     "antialias": {"method": "method", "samples": E, "threshold": E, "depth": E},
     "camera": {"perspective": NONE, "orthographic": NONE, "location": E, "look_at": E,
                "angle": E, "up": E, "right": E, "sky": E, "direction": E},
-    "light": {"location": E, "color": E, "colour": E, "point_at": E, "radius": E,
-              "falloff": E, "tightness": E, "axis1": E, "axis2": E, "samples": E2, "jitter": B,
-              "seed": E, "shadowless": B, "fade_distance": E, "fade_power": E},
+    "light": LIGHT_SYNTAX,
     "finish": {"ambient": E, "emission": E, "diffuse": E, "brilliance": E, "phong": E,
                "phong_size": E, "specular": E, "roughness": E, "metallic": OPT_E,
                "reflection": "reflection", "conserve_energy": B},

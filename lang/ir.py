@@ -325,7 +325,7 @@ Shape = Union[Sphere, Plane, Box, Cylinder, Cone, Disc, Torus, Triangle, SmoothT
 # The grammar's shape rules (lang/_parser.py `grammar`), the fast reader's table
 # (lang/descent.py), the keyword lists and the feature names all come from here, so a new
 # kind is its dataclass above, its entries here and in `_KIND_OF`, and its builder.
-ONE, THREE, FLAG, LIST, STRING = "e", "e3", "b", "list", "string"  # (descent's codes)
+ONE, TWO, THREE, FLAG, LIST, STRING = "e", "e2", "e3", "b", "list", "string"  # (descent's codes)
 SHAPE_PARAMS = {
     "sphere": {"center": ONE, "radius": ONE},
     "plane": {"normal": ONE, "offset": ONE},
@@ -504,6 +504,13 @@ class Camera:
 
 
 LIGHT_KINDS = ("point", "spot", "parallel", "area")
+# Every light parameter keyword (of any kind: lang/build.py LIGHT_PARAMS says which kind
+# takes which) and the form of its value, as SHAPE_PARAMS: the grammar's `light_item` and
+# the fast reader's table are made from it.
+LIGHT_SYNTAX = {"location": ONE, "color": ONE, "colour": ONE, "point_at": ONE, "radius": ONE,
+                "falloff": ONE, "tightness": ONE, "axis1": ONE, "axis2": ONE, "samples": TWO,
+                "jitter": FLAG, "seed": ONE, "shadowless": FLAG, "fade_distance": ONE,
+                "fade_power": ONE}
 
 
 @dataclass(frozen=True, slots=True)

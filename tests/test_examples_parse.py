@@ -109,5 +109,9 @@ def test_a_new_kind_needs_only_its_dataclass_table_entry_and_builder():
 
 
 def test_the_kind_tables_agree():
-    from lang.ir import _KIND_OF, PRIMITIVE_KINDS, SHAPE_PARAMS
+    from lang.build import LIGHT_PARAMS
+    from lang.ir import _KIND_OF, LIGHT_KINDS, LIGHT_SYNTAX, PRIMITIVE_KINDS, SHAPE_PARAMS
     assert sorted(_KIND_OF.values()) == sorted(PRIMITIVE_KINDS) == sorted(SHAPE_PARAMS)
+    assert sorted(LIGHT_PARAMS) == sorted(LIGHT_KINDS)
+    # every keyword the grammar takes in a light is some kind's (colour: color's spelling)
+    assert {w for names in LIGHT_PARAMS.values() for w in names} | {"colour"} == set(LIGHT_SYNTAX)
