@@ -162,9 +162,8 @@ def _shape_params(shape) -> list[str]:
     """The parameters of a shape, one a line. A shape whose block keywords are its IR
     fields, in order, each a vector, a number or an on/off flag (sphere, plane, box,
     cylinder, cone, disc, torus, and a new kind written that way) needs no code here."""
-    special = _SPECIAL_SHAPES.get(type(shape))
-    if special is not None:
-        return special(shape)
+    if isinstance(shape, (Triangle, SmoothTriangle, Prism, Mesh)):  # keywords not fields
+        return _special_params(shape)
     return [f"{f.name} {_value(getattr(shape, f.name))}" for f in fields(shape)
             if f.name != "pos"]
 
@@ -196,10 +195,6 @@ def _special_params(shape) -> list[str]:
     if shape.normals:
         lines.append("normals { " + ", ".join(vec(n) for n in shape.normals) + " }")
     return lines + flat
-
-
-# Shapes whose keywords are not their fields one to one.
-_SPECIAL_SHAPES = {kind: _special_params for kind in (Triangle, SmoothTriangle, Prism, Mesh)}
 
 
 def _object(obj: Object, depth: int) -> list[str]:

@@ -305,8 +305,8 @@ def _binned_split(rec, buf, s0, e0, leaf_size, traversal_cost, bins, node_lo, no
                   bounds, scratch):
     """Node `me` over buf[s0:e0] (records rec[s0:e0]), whose bounds (N_BOUNDS) are
     `bounds`: its box into node_lo/node_hi[me], and the best binned split: (items going
-    left, axis), buf[s0:e0] and rec[s0:e0] partitioned accordingly and the two sides' bounds in the scratch's last array; (-1, -1)
-    for a leaf. One pass bins the items on all three axes, one partitions them and gathers
+    left, axis), buf[s0:e0] and rec[s0:e0] partitioned accordingly and the two sides'
+    bounds in the scratch's last array; (-1, -1) for a leaf. One pass bins the items on all three axes, one partitions them and gathers
     the sides' bounds (the same numbers as a pass over each side: min and max are exact),
     where a pass for the bounds and one per axis read every item five times."""
     b_n, b_lo, b_hi, r_area, r_n, nb, kids = scratch
@@ -402,7 +402,8 @@ def _binned_split(rec, buf, s0, e0, leaf_size, traversal_cost, bins, node_lo, no
             buf[i], buf[j] = buf[j], buf[i]
             for k in range(N_REC):  # (row i's values are in the scalars above)
                 rec[i, k] = rec[j, k]
-            rec[j, 0], rec[j, 1], rec[j, 2], rec[j, 3], rec[j, 4], rec[j, 5] = l0, l1, l2, h0, h1, h2
+            rec[j, 0], rec[j, 1], rec[j, 2] = l0, l1, l2
+            rec[j, 3], rec[j, 4], rec[j, 5] = h0, h1, h2
             rec[j, 6], rec[j, 7], rec[j, 8] = m0, m1, m2
             j -= 1
     left = (a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11)
@@ -438,8 +439,13 @@ def _binned_top(rec, buf, task_size, pool):
     """The top of the binned build, the same decisions as _build_segment, until a node
     has at most `task_size` items: those become tasks (subtrees built on their own, in
     parallel). Level by level, a level's nodes split at once on the pool's threads, where
-    one thread split them all in turn while the other waited. Returns per top node, depth first: bounds, right child, axis, and its kind (0 split,
-    1 leaf, 2 task) with its segment of buf."""
+    one thread split them all in turn while the other waited. Returns per top node, depth
+    first: bounds, right child, axis, and its kind (0 split, 1 leaf, 2 task) with its
+    segment of buf."""
+    def split(node):
+        return _top_split(rec, buf, node["s"], node["e"], node["b"], LEAF_SIZE, TRAVERSAL_COST,
+                          BINS)
+
     root = {"s": 0, "e": rec.shape[0], "b": _all_bounds(rec)}
     level = [root]
     while level:
@@ -449,8 +455,6 @@ def _binned_top(rec, buf, task_size, pool):
                 node["kind"] = 2
             else:
                 todo.append(node)
-        split = (lambda node: _top_split(rec, buf, node["s"], node["e"], node["b"], LEAF_SIZE,
-                                         TRAVERSAL_COST, BINS))
         level = []
         for node, (cut, axis, box_lo, box_hi, kids) in zip(todo, pool.map(split, todo)):
             node["lo"], node["hi"], node["axis"] = box_lo, box_hi, axis

@@ -50,9 +50,9 @@ triangle { corners <0, 0, 0>, <1, 0, 0>, <0, 1, 0> }
 prism { height1 0 height2 1 points { <0, 0>, <1, 0>, <0, 1>, <0, 0> } conic_sweep open }
 """
     scene = lang.parse_text(text)
-    again = lang.parse_text(format_scene(scene))
-    assert again == scene
-    assert "open on" in format_scene(scene) and "hole_radius 0.5" in format_scene(scene)
+    out = format_scene(scene)
+    assert lang.parse_text(out) == scene
+    assert "open on" in out and "hole_radius 0.5" in out
 
 
 NEW_KIND = """
