@@ -143,6 +143,13 @@ def _piece_code(piece: str) -> int:
     return ord(piece) if piece in "+-." else _C_WORD
 
 
+def _within(at: np.ndarray, a: list, b: list) -> np.ndarray:
+    """Which offsets `at` lie in one of the spans [a[i], b[i]) (sorted, not overlapping)."""
+    a, b = np.array(a, np.int64), np.array(b, np.int64)
+    i = np.searchsorted(a, at, side="right") - 1
+    return (i >= 0) & (at < b[np.maximum(i, 0)])
+
+
 def _fast(text: str):
     """tokens() with numpy, or None where the regular expression must decide (a text that
     holds a character no terminal matches, outside its comments and strings: a character
@@ -185,15 +192,16 @@ def _fast(text: str):
     if not simple.all():
         # The rest, piece by piece: where one ends in an exponent's 'e' before a sign and a
         # digit, the number goes on through them, so the piece does too.
-        hidden = np.zeros(n + 1, np.int32)  # +1 at a piece's start, -1 after its end
-        starts_of = {a: b for a, b in zip(rs.tolist(), re_.tolist())}
+        # (A scene's few such pieces are looked up, not the text marked character by
+        # character: one exponent in 100,000 objects cost 1.3 s that way.)
+        piece_a, piece_b = [], []  # the pieces' spans, in order, not overlapping
         end = 0
         for a, b in zip(rs[~simple].tolist(), re_[~simple].tolist()):
             if a < end:
                 continue  # already inside the piece before
             while (text[b - 1] in "eE" and b + 1 < n and text[b] in "+-"
                    and text[b + 1] in "0123456789"):
-                b = starts_of[b + 1]
+                b = int(re_[np.searchsorted(rs, b + 1)])  # (a digit starts a run there)
             p = a
             while p < b:
                 q = _PIECE.match(text, p).end()
@@ -202,13 +210,11 @@ def _fast(text: str):
                 p = q
             if p != b:
                 return None  # (cannot happen: the regular expression decides)
-            hidden[a] += 1
-            hidden[b] -= 1
+            piece_a.append(a), piece_b.append(b)
             end = b
-        inside = np.cumsum(hidden[:n]) > 0
-        keep = simple & ~inside[rs]
+        keep = simple & ~_within(rs, piece_a, piece_b)
         rs, re_, codes = rs[keep], re_[keep], codes[keep]
-        punct = punct[~inside[punct]]
+        punct = punct[~_within(punct, piece_a, piece_b)]
     starts = np.concatenate((rs, punct, np.array(extra_s, np.int64)))
     order = np.argsort(starts, kind="stable")
     starts = starts[order]
@@ -218,6 +224,9 @@ def _fast(text: str):
     del order, rs, re_, punct, codes
     depth = max(int(np.cumsum(steps[kinds], dtype=np.int64).max(initial=0))
                 for steps in _STEPS)
+    split = _split_values(chars, kinds, starts, ends)
+    if split is not None:
+        return (*split, array("q", starts.tobytes()), depth)
     # The lists in pieces (whole, their Python ints would cost 200 MB for 100,000 spheres at
     # the peak). A punctuation token's value is its kind; words, numbers and strings are cut
     # out, each word once (a scene repeats its few words: 33 MB less there).
@@ -235,3 +244,40 @@ def _fast(text: str):
         kinds_list += kinds_piece
         values += v.tolist()
     return kinds_list, values, array("q", starts.tobytes()), depth
+
+
+_KINDS = np.array(_KIND_OF_CODE, dtype=object)  # token code -> kind (a one-character str)
+
+
+def _split_values(chars, kinds, starts, ends):
+    """(kinds, values) as `_fast` makes them, for an ASCII text whose words and numbers are
+    each set apart from the next one: the text with every other character blanked out is
+    split at once by str.split, not sliced token by token (a third of the time); None where
+    two of them touch (`2x`: the pieces of a run) or the text is not ASCII."""
+    if chars.dtype != np.uint8:
+        return None
+    cut = np.flatnonzero((kinds == _C_WORD) | (kinds == _C_NUMBER))
+    s, e = starts[cut], ends[cut]
+    if len(cut) > 1 and np.any(e[:-1] >= s[1:]):
+        return None
+    edge = np.zeros(len(chars) + 1, np.int8)
+    edge[s] = 1
+    edge[e] -= 1
+    kept = np.where(np.cumsum(edge[:-1], dtype=np.int8) > 0, chars, np.uint8(32))
+    parts = np.array(kept.tobytes().decode("ascii").split(), dtype=object)
+    del kept, edge
+    if len(parts) != len(cut):
+        return None  # (cannot happen: every such token is letters, digits and dots)
+    words = {}  # each word once (a scene repeats its few words: 33 MB less for 100,000 spheres)
+    is_word = kinds[cut] == _C_WORD
+    ws = parts[is_word].tolist()
+    parts[is_word] = list(map(words.setdefault, ws, ws))
+    values = _KINDS[kinds]
+    kinds_list = values.tolist()
+    values[cut] = parts
+    strings = np.flatnonzero(kinds == _C_STRING)
+    if len(strings):  # (which may hold blanks: cut out one by one)
+        text = chars.tobytes().decode("ascii")
+        values[strings] = [text[a:b] for a, b in zip(starts[strings].tolist(),
+                                                     ends[strings].tolist())]
+    return kinds_list, values.tolist()

@@ -76,3 +76,25 @@ def test_fuzzed_inputs_split_alike():
             continue
         fast += split_alike(text)
     assert fast > 50  # (most fuzzed scenes are ASCII: the fast split was exercised)
+
+
+def test_values_are_split_at_once_unless_two_touch(monkeypatch):
+    """Words and numbers set apart are split from the blanked text at once (`_split_values`);
+    where two touch (`2x`, the pieces of a run), or the text is not ASCII, they are cut out
+    one by one. Both ways give the regular expression's tokens."""
+    used = []
+    real = tokens._split_values
+    monkeypatch.setattr(tokens, "_split_values",
+                        lambda *a: used.append(real(*a) is not None) or real(*a))
+    for text in ('sphere { center <1.5, 0, -2e-3> radius .25 } // x\n"a b" v.x',
+                 "2x + 1e-5e", "// é\n<1, 2>"):
+        assert split_alike(text)
+    assert used == [True, False, False]
+
+
+def test_one_exponent_among_many_objects_splits_alike():
+    """A number with an exponent is read piece by piece; the rest of a large text is not
+    marked character by character for it (it cost 1.3 s in 100,000 objects)."""
+    lines = [f"sphere {{ center <{i}, 0, 1> radius 0.5 }}" for i in range(3000)]
+    lines[1500] = "sphere { center <1.668e-05, 0, 1> radius 0.5 }"
+    assert split_alike("\n".join(lines))
