@@ -6,6 +6,8 @@ POV-Ray composes in the order written (row vectors, p' = p * A * B); here that i
 from __future__ import annotations
 
 import math
+from itertools import chain
+from operator import attrgetter, itemgetter
 
 from lang.ir import Matrix, Rotate, Scale, Transform, Translate
 
@@ -75,20 +77,28 @@ def compose_stack(transform_lists):
 
     out = np.empty((len(transform_lists), 4, 4))
     groups: dict[tuple, list[int]] = {}
-    for i, ts in enumerate(transform_lists):
-        groups.setdefault(tuple(map(_kind_of, ts)), []).append(i)
-    for kinds, rows in groups.items():
-        m = np.broadcast_to(np.array(IDENTITY), (len(rows), 4, 4))
-        for at, kind in enumerate(kinds):
-            m = _matmul_stack(_matrix_stack(kind, [transform_lists[i][at] for i in rows]), m)
-        out[rows] = m
+    for i, ts in enumerate(transform_lists):  # (by type: a call each per transform cost more)
+        groups.setdefault(tuple(map(type, ts)), []).append(i)
+    for types, rows in groups.items():
+        lists = [transform_lists[i] for i in rows]
+        values = []
+        for at, t in enumerate(types):  # (flattened: numpy reads a list of tuples slowly)
+            width = 12 if t is Matrix else 3
+            each = map(attrgetter("m" if t is Matrix else "v"), map(itemgetter(at), lists))
+            values.append(np.fromiter(chain.from_iterable(each), float, len(rows) * width)
+                          .reshape(len(rows), width))
+        # each rotation by the axes it turns about (matrix_of's test, v != 0): a digit each
+        code = np.zeros(len(rows), np.int64)
+        for t, v in zip(types, values):
+            if t is Rotate:
+                code = code * 8 + ((v[:, 0] != 0.0) + 2 * (v[:, 1] != 0.0) + 4 * (v[:, 2] != 0.0))
+        for c in np.unique(code).tolist():
+            sub = np.flatnonzero(code == c)
+            m = np.broadcast_to(np.array(IDENTITY), (len(sub), 4, 4))
+            for t, v in zip(types, values):
+                m = _matmul_stack(_matrix_stack(t, v[sub]), m)
+            out[np.asarray(rows)[sub]] = m
     return out
-
-
-def _kind_of(t: Transform):
-    if type(t) is Rotate:
-        return ("rotate", tuple(axis for axis in range(3) if t.v[axis] != 0.0))
-    return type(t).__name__
 
 
 def _matmul_stack(a, b):
@@ -97,32 +107,33 @@ def _matmul_stack(a, b):
             + a[:, :, 2, None] * b[:, None, 2, :] + a[:, :, 3, None] * b[:, None, 3, :])
 
 
-def _matrix_stack(kind, ts: list):
-    """`matrix_of` of transforms of one kind, (n, 4, 4)."""
+def _matrix_stack(kind, v):
+    """`matrix_of` of transforms of one type, (n, 4, 4), from their values v (n, 3), or
+    (n, 12) for matrices; rotations all about the same axes (those of v's first row)."""
     import numpy as np
 
-    m = np.zeros((len(ts), 4, 4))
+    m = np.zeros((len(v), 4, 4))
     m[:, 3, 3] = 1.0
-    if kind == "Translate" or kind == "Scale":
-        v = np.array([t.v for t in ts], float)
-        if kind == "Translate":
-            m[:, 0, 0] = m[:, 1, 1] = m[:, 2, 2] = 1.0
-            m[:, :3, 3] = v
-        else:
-            m[:, 0, 0], m[:, 1, 1], m[:, 2, 2] = v[:, 0], v[:, 1], v[:, 2]
+    if kind is Translate:
+        m[:, 0, 0] = m[:, 1, 1] = m[:, 2, 2] = 1.0
+        m[:, :3, 3] = v
         return m
-    if kind == "Matrix":
-        r = np.array([t.m for t in ts], float)  # row-major 4x3 row vectors, transposed
-        m[:, :3, :] = r.reshape(-1, 4, 3).transpose(0, 2, 1)
+    if kind is Scale:
+        m[:, 0, 0], m[:, 1, 1], m[:, 2, 2] = v[:, 0], v[:, 1], v[:, 2]
+        return m
+    if kind is Matrix:  # row-major 4x3 row vectors, transposed
+        m[:, :3, :] = v.reshape(-1, 4, 3).transpose(0, 2, 1)
         return m
     m[:, 0, 0] = m[:, 1, 1] = m[:, 2, 2] = 1.0
-    for axis in kind[1]:  # as matrix_of: x first, then y, then z, each onto the last
-        r = np.zeros((len(ts), 4, 4))
+    for axis in range(3):  # as matrix_of: x first, then y, then z, each onto the last
+        if len(v) == 0 or not v[0, axis] != 0.0:
+            continue
+        r = np.zeros((len(v), 4, 4))
         r[:, 0, 0] = r[:, 1, 1] = r[:, 2, 2] = r[:, 3, 3] = 1.0
         i, j = [(1, 2), (2, 0), (0, 1)][axis]
-        rad = [math.radians(t.v[axis]) for t in ts]
-        c = np.array([math.cos(x) for x in rad])
-        s = np.array([math.sin(x) for x in rad])
+        rad = list(map(math.radians, v[:, axis].tolist()))
+        c = np.array(list(map(math.cos, rad)))
+        s = np.array(list(map(math.sin, rad)))
         r[:, i, i], r[:, i, j], r[:, j, i], r[:, j, j] = c, -s, s, c
         m = _matmul_stack(r, m)
     return m

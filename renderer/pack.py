@@ -822,9 +822,13 @@ class _Packer:
         first_interior, first_pattern = len(self.interiors), len(self.patterns)
         framed = []  # (row, its canonical frame), for the kinds packed in a frame
         by_kind: dict[int, list[int]] = {}
+        seen: dict[int, int] = {}  # material row by the IR node's identity (objects share one)
         for r, (_, obj) in enumerate(run):
             material = obj.material if obj.material is not None else MATERIAL
-            mat[r] = self.material(material)
+            m = seen.get(id(material))
+            if m is None:
+                m = seen[id(material)] = self.material(material)
+            mat[r] = m
             self.interiors.append(material.interior.ior)
             flags[r] = ((FLAG_NO_SHADOW if obj.no_shadow else 0)
                         | (FLAG_INVERSE if obj.inverse else 0))
@@ -1086,11 +1090,14 @@ def instance_placements(objects) -> dict[int, int]:
         return out
 
     total: dict[int, int] = {}
-    for _, obj in numbered(objects):
-        if type(obj) is not ir.SphereRun:  # (spheres: nothing to count)
-            for k, n in count(obj.shape).items():
+    for part in getattr(objects, "parts", objects):  # (a SphereRun's spheres: nothing to count)
+        if type(part) is ir.Object and type(part.shape) in _PLACED:
+            for k, n in count(part.shape).items():
                 total[k] = total.get(k, 0) + n
     return total
+
+
+_PLACED = (ir.Mesh, ir.Csg)  # (what instance_placements counts; neither has subclasses)
 
 
 def instanceable(shape: ir.Csg, memo: dict[int, bool]) -> bool:
