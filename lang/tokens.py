@@ -252,32 +252,42 @@ _KINDS = np.array(_KIND_OF_CODE, dtype=object)  # token code -> kind (a one-char
 def _split_values(chars, kinds, starts, ends):
     """(kinds, values) as `_fast` makes them, for an ASCII text whose words and numbers are
     each set apart from the next one: the text with every other character blanked out is
-    split at once by str.split, not sliced token by token (a third of the time); None where
-    two of them touch (`2x`: the pieces of a run) or the text is not ASCII."""
+    split by str.split, not sliced token by token (a third of the time), a piece of
+    _PIECE_TOKENS tokens at a time (for the peak memory); None where two of them touch
+    (`2x`: the pieces of a run) or the text is not ASCII."""
     if chars.dtype != np.uint8:
         return None
-    cut = np.flatnonzero((kinds == _C_WORD) | (kinds == _C_NUMBER))
-    s, e = starts[cut], ends[cut]
-    if len(cut) > 1 and np.any(e[:-1] >= s[1:]):
+    is_cut = (kinds == _C_WORD) | (kinds == _C_NUMBER)
+    cut = np.flatnonzero(is_cut)
+    if len(cut) > 1 and np.any(ends[cut[:-1]] >= starts[cut[1:]]):
         return None
-    edge = np.zeros(len(chars) + 1, np.int8)
-    edge[s] = 1
-    edge[e] -= 1
-    kept = np.where(np.cumsum(edge[:-1], dtype=np.int8) > 0, chars, np.uint8(32))
-    parts = np.array(kept.tobytes().decode("ascii").split(), dtype=object)
-    del kept, edge
-    if len(parts) != len(cut):
-        return None  # (cannot happen: every such token is letters, digits and dots)
+    kinds_list, values_list = [], []
     words = {}  # each word once (a scene repeats its few words: 33 MB less for 100,000 spheres)
-    is_word = kinds[cut] == _C_WORD
-    ws = parts[is_word].tolist()
-    parts[is_word] = list(map(words.setdefault, ws, ws))
-    values = _KINDS[kinds]
-    kinds_list = values.tolist()
-    values[cut] = parts
-    strings = np.flatnonzero(kinds == _C_STRING)
-    if len(strings):  # (which may hold blanks: cut out one by one)
-        text = chars.tobytes().decode("ascii")
-        values[strings] = [text[a:b] for a, b in zip(starts[strings].tolist(),
-                                                     ends[strings].tolist())]
-    return kinds_list, values.tolist()
+    text = None
+    for at in range(0, len(kinds), _PIECE_TOKENS):
+        k = kinds[at:at + _PIECE_TOKENS]
+        s, e = starts[at:at + _PIECE_TOKENS], ends[at:at + _PIECE_TOKENS]
+        values = _KINDS[k]
+        kinds_list += values.tolist()
+        cut = np.flatnonzero(is_cut[at:at + _PIECE_TOKENS])
+        if len(cut):
+            lo = int(s[cut[0]])
+            edge = np.zeros(int(e[cut[-1]]) - lo + 1, np.int8)
+            edge[s[cut] - lo] = 1
+            edge[e[cut] - lo] -= 1
+            kept = np.where(np.cumsum(edge[:-1], dtype=np.int8) > 0, chars[lo:lo + len(edge) - 1],
+                            np.uint8(32))
+            parts = np.array(kept.tobytes().decode("ascii").split(), dtype=object)
+            if len(parts) != len(cut):
+                return None  # (cannot happen: every such token is letters, digits and dots)
+            is_word = k[cut] == _C_WORD
+            ws = parts[is_word].tolist()
+            parts[is_word] = list(map(words.setdefault, ws, ws))
+            values[cut] = parts
+        strings = np.flatnonzero(k == _C_STRING)
+        if len(strings):  # (which may hold blanks: cut out one by one)
+            text = chars.tobytes().decode("ascii") if text is None else text
+            values[strings] = [text[a:b] for a, b in zip(s[strings].tolist(),
+                                                         e[strings].tolist())]
+        values_list += values.tolist()
+    return kinds_list, values_list
