@@ -10,9 +10,12 @@ Each mesh is a finely tessellated, slightly perturbed unit sphere written as a p
              and the same on one thread
   pack       renderer.pack.pack of the parsed scene (the build included), best of 3
   whitted    whole `whitted render` at --width x --height (warm kernel cache: one untimed run
-             first), median of --runs, and its render phase per camera ray (`--stats-json`)
+             first), median of --runs, and its render phase per camera ray (`--stats-json`):
+             in a process of its own (WHITTED_SERVER=0), and served by a warm server
+             (lang/warm.py, started and confirmed before the timed runs), as a user's renders
+             are after the first
   povray     whole `povray` on the translation (`whitted pov`, done once, untimed), median
-             of --runs, run in turn with whitted's; the ratio whitted / povray
+             of --runs, run in turn with whitted's; the ratios whitted / povray
 
     python bench/bench_mesh.py                       # 1k, 10k, 100k, 1M triangles
     python bench/bench_mesh.py --sizes 1000 100000 --runs 1
@@ -36,6 +39,9 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "bench"))
+
+from bench_startup import env_for, served_ready  # noqa: E402
 
 
 def sphere_obj(path: Path, triangles: int, seed: int = 0) -> int:
@@ -104,20 +110,29 @@ def one_size(tmp: Path, triangles: int, width: int, height: int, runs: int) -> d
         raise SystemExit(pov.stderr)
     theirs = ["povray", "+Is.pov", "+Otheirs.png", f"+W{width}", f"+H{height}", "-D", "-P",
               "-V", "+FN", "-A", "+WT2"]
-    subprocess.run(ours, cwd=folder, capture_output=True, check=True)  # warm
-    w, p, per_ray = [], [], []
+    own, served = env_for("own"), env_for("served")
+    subprocess.run(ours, cwd=folder, capture_output=True, check=True, env=own)  # warm
+    subprocess.run(ours, cwd=folder, capture_output=True, check=True, env=served)  # its server
+    for _ in range(100):
+        if served_ready(served):
+            break
+        time.sleep(0.1)
+    else:
+        raise SystemExit("the warm server did not start")
+    w, ws, p, per_ray = [], [], [], []
     for _ in range(runs):
-        t0 = time.perf_counter()
-        subprocess.run(ours, cwd=folder, capture_output=True, check=True)
-        w.append(time.perf_counter() - t0)
+        for env, times in ((own, w), (served, ws)):
+            t0 = time.perf_counter()
+            subprocess.run(ours, cwd=folder, capture_output=True, check=True, env=env)
+            times.append(time.perf_counter() - t0)
         stats = json.loads((folder / "stats.json").read_text())
         per_ray.append(stats["times"]["render"] / max(1, stats["rays"]["camera"]))
         t0 = time.perf_counter()
         subprocess.run(theirs, cwd=folder, capture_output=True, check=True)
         p.append(time.perf_counter() - t0)
     return dict(triangles=made, read=read, build=build, build1=build1, pack=pk,
-                whitted=statistics.median(w), povray=statistics.median(p),
-                per_ray=statistics.median(per_ray))
+                whitted=statistics.median(w), served=statistics.median(ws),
+                povray=statistics.median(p), per_ray=statistics.median(per_ray))
 
 
 def main(argv=None) -> int:
@@ -135,8 +150,9 @@ def main(argv=None) -> int:
             print(f"{r['triangles']:>9,} triangles: read {r['read']:.2f} s, build "
                   f"{r['build']:.3f} s ({r['build'] / r['triangles'] * 1e6:.2f} s per 1M; "
                   f"one thread {r['build1'] / r['triangles'] * 1e6:.2f} s per 1M), "
-                  f"pack {r['pack']:.2f} s; whole process whitted {r['whitted']:.2f} s, "
-                  f"povray {r['povray']:.2f} s, ratio {r['whitted'] / r['povray']:.2f}; "
+                  f"pack {r['pack']:.2f} s; whole process whitted {r['whitted']:.2f} s "
+                  f"(served {r['served']:.2f} s), povray {r['povray']:.2f} s, ratio "
+                  f"{r['whitted'] / r['povray']:.2f} (served {r['served'] / r['povray']:.2f}); "
                   f"render {r['per_ray'] * 1e9:.0f} ns a camera ray", flush=True)
     if len(rows) > 1:
         print(f"per camera ray, {rows[-1]['triangles']:,} against {rows[0]['triangles']:,} "
