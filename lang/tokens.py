@@ -224,7 +224,7 @@ def _fast(text: str):
     del order, rs, re_, punct, codes
     depth = max(int(np.cumsum(steps[kinds], dtype=np.int64).max(initial=0))
                 for steps in _STEPS)
-    split = _split_values(chars, kinds, starts, ends)
+    split = _split_values(text, chars, kinds, starts, ends)
     if split is not None:
         return (*split, array("q", starts.tobytes()), depth)
     # The lists in pieces (whole, their Python ints would cost 200 MB for 100,000 spheres at
@@ -249,7 +249,7 @@ def _fast(text: str):
 _KINDS = np.array(_KIND_OF_CODE, dtype=object)  # token code -> kind (a one-character str)
 
 
-def _split_values(chars, kinds, starts, ends):
+def _split_values(text, chars, kinds, starts, ends):
     """(kinds, values) as `_fast` makes them, for an ASCII text whose words and numbers are
     each set apart from the next one: the text with every other character blanked out is
     split by str.split, not sliced token by token (a third of the time), a piece of
@@ -263,7 +263,6 @@ def _split_values(chars, kinds, starts, ends):
         return None
     kinds_list, values_list = [], []
     words = {}  # each word once (a scene repeats its few words: 33 MB less for 100,000 spheres)
-    text = None
     for at in range(0, len(kinds), _PIECE_TOKENS):
         k = kinds[at:at + _PIECE_TOKENS]
         s, e = starts[at:at + _PIECE_TOKENS], ends[at:at + _PIECE_TOKENS]
@@ -275,8 +274,8 @@ def _split_values(chars, kinds, starts, ends):
             edge = np.zeros(int(e[cut[-1]]) - lo + 1, np.int8)
             edge[s[cut] - lo] = 1
             edge[e[cut] - lo] -= 1
-            kept = np.where(np.cumsum(edge[:-1], dtype=np.int8) > 0, chars[lo:lo + len(edge) - 1],
-                            np.uint8(32))
+            kept = np.where(np.cumsum(edge[:-1], dtype=np.int8) > 0,
+                            chars[lo:lo + len(edge) - 1], np.uint8(32))
             parts = np.array(kept.tobytes().decode("ascii").split(), dtype=object)
             if len(parts) != len(cut):
                 return None  # (cannot happen: every such token is letters, digits and dots)
@@ -286,7 +285,6 @@ def _split_values(chars, kinds, starts, ends):
             values[cut] = parts
         strings = np.flatnonzero(k == _C_STRING)
         if len(strings):  # (which may hold blanks: cut out one by one)
-            text = chars.tobytes().decode("ascii") if text is None else text
             values[strings] = [text[a:b] for a, b in zip(s[strings].tolist(),
                                                          e[strings].tolist())]
         values_list += values.tolist()

@@ -87,13 +87,13 @@ def compose_stack(transform_lists):
             each = map(attrgetter("m" if t is Matrix else "v"), map(itemgetter(at), lists))
             values.append(np.fromiter(chain.from_iterable(each), float, len(rows) * width)
                           .reshape(len(rows), width))
-        # each rotation by the axes it turns about (matrix_of's test, v != 0): a digit each
-        code = np.zeros(len(rows), np.int64)
-        for t, v in zip(types, values):
-            if t is Rotate:
-                code = code * 8 + ((v[:, 0] != 0.0) + 2 * (v[:, 1] != 0.0) + 4 * (v[:, 2] != 0.0))
-        for c in np.unique(code).tolist():
-            sub = np.flatnonzero(code == c)
+        # each rotation by the axes it turns about (matrix_of's test, v != 0): a column each
+        axes = np.stack([(v[:, 0] != 0.0) + 2 * (v[:, 1] != 0.0) + 4 * (v[:, 2] != 0.0)
+                         for t, v in zip(types, values) if t is Rotate]
+                        or [np.zeros(len(rows), np.int64)], axis=1)
+        _, group = np.unique(axes, axis=0, return_inverse=True)
+        for g in range(int(group.max()) + 1):
+            sub = np.flatnonzero(group.reshape(-1) == g)
             m = np.broadcast_to(np.array(IDENTITY), (len(sub), 4, 4))
             for t, v in zip(types, values):
                 m = _matmul_stack(_matrix_stack(t, v[sub]), m)

@@ -258,3 +258,18 @@ def test_compose_stack_gives_the_bits_of_compose():
 
     lists = [tuple(transform() for _ in range(rng.randrange(0, 5))) for _ in range(3000)]
     assert compose_stack(lists).tobytes() == np.array([compose(ts) for ts in lists]).tobytes()
+
+
+def test_compose_stack_tells_apart_long_lists_of_rotations():
+    """Lists of the same types are grouped by the axes each rotation turns about, however
+    many rotations a list has (25 here: more than a packed number of them could tell)."""
+    from lang.ir import Rotate, Translate
+    from lang.transform import compose, compose_stack
+    rng = random.Random(4)
+    rest = [Rotate((rng.choice([0.0, 30.0]), rng.choice([0.0, -0.0, 45.0]),
+                    rng.choice([0.0, 10.0]))) for _ in range(24)]
+    # (the lists differ in their first rotation's axes alone)
+    lists = [tuple([Rotate(v)] + rest + [Translate((1.0, 2.0, 3.0))])
+             for v in [(30.0, 0.0, 0.0), (0.0, 30.0, 0.0), (0.0, 0.0, 30.0), (30.0, 30.0, 0.0),
+                       (0.0, -0.0, 30.0), (30.0, 30.0, 30.0)]]
+    assert compose_stack(lists).tobytes() == np.array([compose(ts) for ts in lists]).tobytes()
