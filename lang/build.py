@@ -278,6 +278,7 @@ class _Builder:
         self.filename = filename
         self.stream = stream
         self.main = None  # the main file's statements, while they stream
+        self.streams: list = []  # and the included files' streams
         self.sources: dict[str, str] = {}
         self.diagnostics: list[Diagnostic] = []
         self.env: dict[str, _Binding] = {}
@@ -334,9 +335,10 @@ class _Builder:
         try:
             self.run(text)
         except _Stop:
-            if self.main is not None:  # the rest must read, or its syntax errors come first
+            # the rest must read, or its syntax errors come first (an include's first)
+            for stream in reversed(self.streams + ([self.main] if self.main else [])):
                 try:
-                    for _ in self.main:
+                    for _ in stream:
                         pass
                 except StreamStopped:
                     raise _Restart from None
@@ -550,8 +552,20 @@ class _Builder:
                 if p.what == "not found":
                     self.fail(stmt.pos, f"include file not found: {quote(name)}")
                 self.fail(stmt.pos, f"include file {quote(name)} {p.what}")
+            if self.stream:
+                # Streamed as the main file is, its literal objects read with the names
+                # defined by then (a syntax error restarts the build from whole parses, as
+                # in the main file); run again, it is parsed whole then.
+                self.parsed[path] = (display, _STREAMED)
+                self.sources[display] = text
+                stream = stream_syntax(text, display, self.literal)
+                self.streams.append(stream)
+                return _Frame(stream, display, path)
             self.parsed[path] = (display, self.parse(text, display))
         display, statements = self.parsed[path]
+        if statements is _STREAMED:
+            statements = self.parse(self.sources[display], display)
+            self.parsed[path] = (display, statements)
         if statements is None:
             return None
         return _Frame(iter(statements), display, path)
@@ -1381,6 +1395,7 @@ def _no_name(name: str) -> None:
 
 
 _NO_NAMES = Names(_no_name, _no_name)
+_STREAMED = object()  # (Builder.parsed: a file streamed once, parsed whole when run again)
 
 
 def _joined(parts):

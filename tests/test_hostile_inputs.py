@@ -384,16 +384,21 @@ def test_a_file_included_exponentially_often_stops_within_seconds(tmp_path, leaf
         assert len(lines) == 6
 
 
-def test_a_file_included_many_times_is_parsed_once(tmp_path, monkeypatch):
+def test_a_file_included_many_times_is_parsed_once_whole(tmp_path, monkeypatch):
+    """Each file is streamed the first time it runs (as the main file is) and parsed whole
+    once when it runs again, however many times it is included: 2 ** 8 runs of the last
+    file, 2 parses."""
     import lang.build
-    calls = []
-    for parse in ("parse_syntax", "stream_syntax"):  # (the main file streams)
+    calls = {"parse_syntax": [], "stream_syntax": []}
+    for parse in calls:
         real = getattr(lang.build, parse)
-        monkeypatch.setattr(lang.build, parse, lambda text, name, *rest, real=real:
-                            calls.append(name) or real(text, name, *rest))
+        monkeypatch.setattr(lang.build, parse, lambda text, name, *rest, real=real,
+                            log=calls[parse]: log.append(name) or real(text, name, *rest))
     scene = lang.parse_file(_diamond(tmp_path / "d", 8, SPHERE))
     assert len(scene.objects) == 2 ** 8  # including a file again still places its objects
-    assert len(calls) == 9 and len(set(calls)) == 9
+    streamed, whole = calls["stream_syntax"], calls["parse_syntax"]
+    assert len(streamed) == 9 and len(set(streamed)) == 9  # the main file and f0..f7
+    assert len(whole) == len(set(whole)) == 8  # each included file, run again
 
 
 def test_errors_are_capped_with_a_count_of_the_rest():

@@ -351,3 +351,66 @@ def _built(path):
         return dump(build.build_file(path))
     except SceneError as e:
         return ("errors", tuple((str(d.pos), d.message, d.source_line) for d in e.diagnostics))
+
+
+def test_an_included_file_streams_its_named_objects_fast(tmp_path, monkeypatch):
+    """An included file runs as the main file does, the first time: its objects that name a
+    material defined before them (in it, or in the file that includes it) are read by the
+    fast path, and the scene, positions and errors are those of a build from whole parses
+    (`stream=False`)."""
+    body = "".join(f"box {{ corner1 -0.5 corner2 0.5 material {'mA' if i % 2 else 'mB'} "
+                   f"scale {0.1 + i * 1e-3:.4f} rotate <{i % 360}, 30, 0> "
+                   f"translate <{i * 0.01:.2f}, 0, {-i * 0.02:.2f}> }}\n" for i in range(300))
+    (tmp_path / "body.inc").write_text("material mB { pigment rgb 0.5 }\n" + body)
+    main = ("camera { location <0, 2, -9> look_at 0 }\nmaterial mA { pigment rgb 1 }\n"
+            'include "body.inc"\n')
+    variants = {"ok": main,
+                "twice": main + 'include "body.inc"\n',  # (mB defined twice: errors)
+                "after": main + "sphere { center 0 radius -1 }\n"}
+    counter = {True: 0, False: 0}
+    real = build._Builder.literal
+
+    def counting(self, *args):
+        got = real(self, *args)
+        counter[got is not None] += len(got[0]) if got is not None else 1
+        return got
+    for name, text in variants.items():
+        path = tmp_path / f"{name}.scene"
+        path.write_text(text)
+        with monkeypatch.context() as m:
+            m.setattr(build._Builder, "literal", counting)
+            fast = _built(path)
+        try:
+            whole = dump(build._Builder(str(path)).build(text))
+        except SceneError as e:
+            whole = ("errors", tuple((str(d.pos), d.message, d.source_line)
+                                     for d in e.diagnostics))
+        assert fast == whole, name
+        if name == "ok":
+            assert counter[True] >= 300  # (the included boxes, read fast)
+    assert _built(tmp_path / "twice.scene")[0] == "errors"
+
+
+def test_a_syntax_error_in_an_included_file_is_reported_as_from_a_whole_parse(tmp_path):
+    """A stream that stops (a syntax error in the included file, before or after a fatal
+    error) builds again from whole parses: the same diagnostics as that build."""
+    line = "sphere { center 0 radius 1 material m }\n"
+    too_many = 'include "leaf.inc"\n' * (build.MAX_INCLUDES + 1)  # (a fatal error)
+    cases = {"plain": line * 5 + "sphere { center 0 radius }\n" + line,
+             "after a stop": line * 3 + too_many + "sphere { radius ]\n",
+             "a stop alone": line * 3 + too_many + line}
+    for name, inc in cases.items():
+        folder = tmp_path / name.replace(" ", "_")
+        folder.mkdir()
+        (folder / "body.inc").write_text(inc)
+        (folder / "leaf.inc").write_text("// nothing\n")
+        text = "material m { pigment rgb 1 }\ninclude \"body.inc\"\n"
+        (folder / "s.scene").write_text(text)
+        got = _built(folder / "s.scene")
+        try:
+            build._Builder(str(folder / "s.scene")).build(text)
+            raise AssertionError("no error")
+        except SceneError as e:
+            whole = ("errors", tuple((str(d.pos), d.message, d.source_line)
+                                     for d in e.diagnostics))
+        assert got == whole and got[0] == "errors", name
