@@ -41,7 +41,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
-from bench_startup import env_for, served_ready  # noqa: E402
+from bench_startup import env_for, wait_served  # noqa: E402
 
 
 def sphere_obj(path: Path, triangles: int, seed: int = 0) -> int:
@@ -113,12 +113,7 @@ def one_size(tmp: Path, triangles: int, width: int, height: int, runs: int) -> d
     own, served = env_for("own"), env_for("served")
     subprocess.run(ours, cwd=folder, capture_output=True, check=True, env=own)  # warm
     subprocess.run(ours, cwd=folder, capture_output=True, check=True, env=served)  # its server
-    for _ in range(100):
-        if served_ready(served):
-            break
-        time.sleep(0.1)
-    else:
-        raise SystemExit("the warm server did not start")
+    wait_served(served)
     w, ws, p, per_ray = [], [], [], []
     for _ in range(runs):
         for env, times in ((own, w), (served, ws)):

@@ -66,6 +66,16 @@ def served_ready(env) -> bool:
     return r.stdout.strip() not in ("", "None")
 
 
+def wait_served(env, tries: int = 100) -> None:
+    """Wait until the warm server that renders under `env` use listens (a render started
+    it), or stop the benchmark."""
+    for _ in range(tries):
+        if served_ready(env):
+            return
+        time.sleep(0.1)
+    raise SystemExit("the warm server did not start")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", type=int, default=7)
@@ -118,12 +128,7 @@ def main(argv=None) -> int:
         timed(whitted_cmd(path, work / f"{name}.png", W, H, T), env_for("own"))
     timed(whitted_cmd(scenes["tiny" if "tiny" in scenes else next(iter(scenes))],
                       work / "first.png", W, H, T), served_env)
-    for _ in range(100):
-        if served_ready(served_env):
-            break
-        time.sleep(0.1)
-    else:
-        raise SystemExit("the warm server did not start")
+    wait_served(served_env)
 
     print(f"whole process, {W}x{H}, no anti-aliasing, {T} threads, median of {args.runs} "
           f"runs in turn; {os.cpu_count()} cores")
