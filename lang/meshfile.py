@@ -79,12 +79,26 @@ def _load(path: str, mtime_ns: int, size: int) -> MeshData:
     return MeshData(v, faces, n, nf, dropped)
 
 
+_CHUNK = 1 << 16  # triangles a step: the temporaries stay in cache and are not fresh memory
+
+
 def _degenerate(v, faces) -> np.ndarray:
-    """Triangles with a repeated corner, or of zero area (all corners on one line)."""
-    a, b, c = v[faces[:, 0]], v[faces[:, 1]], v[faces[:, 2]]
-    area = np.linalg.norm(np.cross(b - a, c - a), axis=1)
-    return ((faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2])
-            | (faces[:, 0] == faces[:, 2]) | ~(area > 0))
+    """Triangles with a repeated corner, or of zero area (all corners on one line): the
+    squared length of the edges' cross product (np.cross's products and differences,
+    np.linalg.norm's sum, so the same floats) is not above 0."""
+    out = np.empty(len(faces), bool)
+    vx, vy, vz = (np.ascontiguousarray(v[:, k]) for k in range(3))
+    with np.errstate(over="ignore", invalid="ignore"):  # inf or NaN: not above 0, dropped
+        for lo in range(0, len(faces), _CHUNK):
+            f = faces[lo:lo + _CHUNK]
+            i, j, k = f[:, 0], f[:, 1], f[:, 2]
+            ax, ay, az = vx[i], vy[i], vz[i]
+            ux, uy, uz = vx[j] - ax, vy[j] - ay, vz[j] - az
+            wx, wy, wz = vx[k] - ax, vy[k] - ay, vz[k] - az
+            cx, cy, cz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+            out[lo:lo + _CHUNK] = ((i == j) | (j == k) | (i == k)
+                                   | ~(cx * cx + cy * cy + cz * cz > 0))
+    return out
 
 
 def vertex_normals(v: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -103,7 +117,10 @@ def vertex_normals(v: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 # -------------------------------------------------------------------------------- OBJ
 def _read_obj(data: bytes, name: str):
-    fast = _read_obj_plain(data) if data.isascii() else None
+    # (A carriage return not before a newline ends a line for the line reader, as
+    # str.splitlines says, and is a blank for the fast readers: such files go to the first.)
+    fast = ((_read_obj_blocks(data) or _read_obj_plain(data))
+            if data.isascii() and data.count(b"\r") == data.count(b"\r\n") else None)
     if fast is not None:
         return fast
     try:
@@ -172,6 +189,91 @@ def _read_obj_plain(data: bytes):
             return None
     if len(v) != 3 * n_v or len(f) != 3 * n_f:
         return None
+    v, f = v.reshape(-1, 3), f.reshape(-1, 3) - 1
+    if f.min() < 0 or f.max() >= len(v):
+        return None
+    return v, f, None, None
+
+
+# The plainest OBJ of all, which most exporters and scanners write: a header, one block of
+# `v x y z` lines and one of `f i j k` lines, one space between tokens. Each block is
+# checked with bytes methods (C loops, no array per byte: the plain reader's masks over
+# every byte are most of its time on a million triangles, and fresh memory is slow on these
+# machines) and read by numpy's parser straight from the file's bytes (`_plain_block`
+# says how a block's lines are known to be a letter and three tokens each). What is not
+# of this form goes to the plain reader. The text around
+# the blocks is held to the plain reader's rules (comments, blank lines, groups), so this
+# reads a subset of what it reads, into the same arrays (tested).
+_V_BYTES, _F_BYTES = b"0123456789.+-eE", b"0123456789"
+_LETTER_TO_BLANK = {c: bytes.maketrans(c, b" ") for c in (b"v", b"f")}
+
+
+def _block(data: bytes, letter: bytes, start: int):
+    """(first, end) of the lines from the first one at or after `start` that begins with
+    `letter` and a space to the end of the last such line in the file, or None."""
+    prefix = letter + b" "
+    if data.startswith(prefix, start):
+        first = start
+    else:
+        first = data.find(b"\n" + prefix, start) + 1
+        if first == 0:
+            return None
+    last = data.rfind(b"\n" + prefix, start) + 1
+    return first, data.find(b"\n", max(first, last)) + 1
+
+
+def _plain_block(block: bytes, letter: bytes, token_bytes: bytes) -> int:
+    """The number of lines of `block` if each is `letter`, a space and three spaces and runs
+    of `token_bytes` characters in any order, else 0. (Each line then has three tokens
+    exactly when it has no blank at its end and no two blanks in a row, which the caller
+    sees as three numbers a line: numpy reads a run as one number or fails.)"""
+    lines = block.count(b"\n")
+    if (block.translate(None, letter + token_bytes + b" \n")
+            or block.count(letter) != lines or block.count(b"\n" + letter + b" ") != lines - 1
+            or block.translate(None, letter + token_bytes) != b"   \n" * lines):
+        return 0
+    return lines
+
+
+def _skippable(text: bytes) -> bool:
+    """Whether every line of `text` is one the plain reader passes over: blank, a comment,
+    or a group, object, smoothing or material statement."""
+    if any(c in text for c in (b"\x0b", b"\x0c", b"\x1c", b"\x1d", b"\x1e")):
+        return False
+    lines = text.split(b"\n")
+    if len(lines) > _MAX_SKIPPED:
+        return False
+    for line in lines:
+        words = line.split(None, 1)
+        if words and (line[:1] in (b" ", b"\t", b"\r")
+                      or not (line.startswith(b"#") or words[0] in _SKIP_WORDS)):
+            return False
+    return True
+
+
+def _read_obj_blocks(data: bytes):
+    """(vertices, faces, None, None) of an ASCII OBJ of a header, a block of vertices and
+    one of triangles, or None."""
+    if not data.endswith(b"\n"):
+        data += b"\n"
+    vs = _block(data, b"v", 0)
+    fs = vs and _block(data, b"f", vs[1])
+    if not fs or not (_skippable(data[:vs[0]]) and _skippable(data[vs[1]:fs[0]])
+                      and _skippable(data[fs[1]:])):
+        return None
+    vb, fb = data[vs[0]:vs[1]], data[fs[0]:fs[1]]
+    n_v, n_f = _plain_block(vb, b"v", _V_BYTES), _plain_block(fb, b"f", _F_BYTES)
+    if not (n_v and n_f):
+        return None
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy warns (and stops) at text it cannot read
+        try:
+            v = np.fromstring(vb.translate(_LETTER_TO_BLANK[b"v"]), sep=" ")
+            f = np.fromstring(fb.translate(_LETTER_TO_BLANK[b"f"]), dtype=np.int64, sep=" ")
+        except (ValueError, DeprecationWarning, OverflowError):
+            return None
+    if len(v) != 3 * n_v or len(f) != 3 * n_f:
+        return None  # fewer than three tokens on a line (see _plain_block)
     v, f = v.reshape(-1, 3), f.reshape(-1, 3) - 1
     if f.min() < 0 or f.max() >= len(v):
         return None

@@ -247,7 +247,43 @@ PLAIN_CASES = {
     "unknown statement": "v 0 0 0\nv 1 0 0\nv 0 1 0\nbogus 1\nf 1 2 3\n",
     "texture coordinates": "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1 2 3\n",
     "a face index with a sign": "v 0 0 0\nv 1 0 0\nv 0 1 0\nf +1 2 3\n",
+    "a lone carriage return": "# a\rv 9 9 9\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    "a lone carriage return before faces": "v 0 0 0\nv 1 0 0\nv 0 1 0\n# x\rf 1 2 2\nf 1 2 3\n",
 }
+
+# Texts of one block of vertices and one of faces, the form the block reader
+# (_read_obj_blocks) takes, and near misses of it that it must leave to the others.
+BLOCK = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\n"
+BLOCK_CASES = {
+    "blocks": BLOCK,
+    "a header and blank lines": "####\n# made by hand\n\n" + BLOCK.replace("f 1 2", "\n# 2 faces\n\nf 1 2", 1) + "\n",
+    "groups around the blocks": "o a\ng b\n" + BLOCK.replace("f 1 2", "s off\nusemtl m\nf 1 2", 1),
+    "exponents and signs": "v -1e-3 +2.5E2 .5\nv 1. 0 -0\nv 0 1 0\nf 1 2 3\n",
+    "two blanks in a row": BLOCK.replace("v 1 0 0", "v 1  0 0"),
+    "two tokens and two blanks": BLOCK.replace("v 1 0 0", "v 1  0"),
+    "a blank at a line's end": BLOCK.replace("v 1 0 0", "v 1 0 0 "),
+    "two tokens and a blank at the end": BLOCK.replace("v 1 0 0", "v 1 0 "),
+    "a token of two numbers": BLOCK.replace("v 1 0 0", "v 1-2 0"),
+    "a token that is no number": BLOCK.replace("v 1 0 0", "v 1 e 0"),
+    "a dot for a number": BLOCK.replace("v 1 0 0", "v 1 . 0"),
+    "a comment inside the vertices": BLOCK.replace("v 1 0 0", "# c\nv 1 0 0"),
+    "a blank line inside the faces": BLOCK.replace("f 1 3 4", "\nf 1 3 4"),
+    "a face before the vertices": "f 1 2 3\n" + BLOCK,
+    "a vertex after the faces": BLOCK + "v 1 1 1\n",
+    "a letter glued to its token": BLOCK.replace("v 1 0 0", "v1 0 0"),
+    "four tokens": BLOCK.replace("v 1 0 0", "v 1 0 0 1"),
+    "a tab": BLOCK.replace("v 1 0 0", "v\t1 0 0"),
+    "crlf": BLOCK.replace("\n", "\r\n"),
+    "an unknown line between": BLOCK.replace("f 1 2", "bogus\nf 1 2", 1),
+    "an index past the end": BLOCK.replace("f 1 3 4", "f 1 3 5"),
+    "an index of zero": BLOCK.replace("f 1 3 4", "f 0 3 4"),
+    "a huge index": BLOCK.replace("f 1 3 4", "f 1 3 99999999999999999999999"),
+    "a huge coordinate": BLOCK.replace("v 1 0 0", "v 1e999 0 0"),
+    "no faces": BLOCK.split("f")[0],
+    "no final newline": BLOCK[:-1],
+}
+TAKEN_AS_BLOCKS = ("blocks", "a header and blank lines", "groups around the blocks",
+                   "exponents and signs", "no final newline", "a huge coordinate")
 
 
 def _read_both(data: bytes):
@@ -260,9 +296,9 @@ def _read_both(data: bytes):
             attempt(lambda: meshfile._read_obj_lines(data.decode(), "m.obj")))
 
 
-@pytest.mark.parametrize("name", sorted(PLAIN_CASES))
+@pytest.mark.parametrize("name", sorted(PLAIN_CASES) + sorted(BLOCK_CASES))
 def test_the_plain_obj_reader_reads_what_the_line_reader_reads(name):
-    fast, lines = _read_both(PLAIN_CASES[name].encode())
+    fast, lines = _read_both({**PLAIN_CASES, **BLOCK_CASES}[name].encode())
     if isinstance(lines, str):
         assert fast == lines
     else:
@@ -277,6 +313,55 @@ def test_the_plain_obj_reader_takes_plain_files():
         assert meshfile._read_obj_plain(PLAIN_CASES[name].encode()) is not None, name
     for name in ("slashes", "a quad", "negative", "a vertex after a face", "leading blank"):
         assert meshfile._read_obj_plain(PLAIN_CASES[name].encode()) is None, name
+
+
+def test_the_block_reader_takes_blocks_and_leaves_the_rest():
+    """(The cases above would pass with every file sent to the plain reader.)"""
+    for name, text in BLOCK_CASES.items():
+        taken = meshfile._read_obj_blocks(text.encode()) is not None
+        assert taken == (name in TAKEN_AS_BLOCKS), name
+    for name in ("plain", "no final newline"):
+        assert meshfile._read_obj_blocks(PLAIN_CASES[name].encode()) is not None, name
+
+
+def test_the_block_reader_reads_what_the_line_reader_reads_on_mutated_texts():
+    """Random edits of block texts (characters of the form and of its near misses put in,
+    taken out, doubled): whatever the block reader takes, the line reader reads the same."""
+    rng = np.random.default_rng(7)
+    alphabet = list("0123456789 \n.-+eEvf#\t") + ["\r\n", "  ", "1e", "g x"]
+    base = "# head\n" + "".join(f"v {x:.3g} {y:.3g} {z:.3g}\n" for x, y, z in
+                                 rng.normal(size=(6, 3))) + "f 1 2 3\nf 2 3 4\nf 4 5 6\n"
+    taken = 0
+    for _ in range(3000):
+        text = base
+        for _ in range(rng.integers(1, 4)):
+            at = int(rng.integers(0, len(text)))
+            edit = rng.integers(0, 3)
+            if edit == 0:
+                text = text[:at] + alphabet[rng.integers(0, len(alphabet))] + text[at:]
+            elif edit == 1:
+                text = text[:at] + text[at + 1:]
+            else:
+                text = text[:at] + text[at:at + 3] + text[at:]
+        got = meshfile._read_obj_blocks(text.encode())
+        if got is None:
+            continue
+        taken += 1
+        lines = meshfile._read_obj_lines(text, "m.obj")
+        assert all((a is None and b is None) or np.array_equal(a, b)
+                   for a, b in zip(got, lines)), repr(text)
+    assert taken > 300  # the edits leave many texts of the block form
+
+
+@needs_models
+@pytest.mark.parametrize("name", ["cow.obj", "nefertiti.obj", "stanford-bunny.obj",
+                                  "teapot.obj"])
+def test_the_block_reader_takes_the_plain_models(name):
+    data = (SHARED / name).read_bytes()
+    got = meshfile._read_obj_blocks(data)
+    assert got is not None
+    lines = meshfile._read_obj_lines(data.decode(), name)
+    assert all(np.array_equal(a, b) for a, b in zip(got[:2], lines[:2]))
 
 
 @needs_models
@@ -295,3 +380,23 @@ def test_check_counts_a_file_mesh_s_triangles(tmp_path):
     from lang.summary import summarize
     text = summarize(lang.parse_file(tmp_path / "s.scene"))
     assert "2 (2 mesh), 3 mesh triangles" in text  # the file's two and the inline one
+
+
+def test_degenerate_triangles_are_those_of_zero_cross_product():
+    """The chunked test drops exactly the triangles np.cross and np.linalg.norm find of no
+    area, or with a repeated corner, at scales where squares underflow or overflow."""
+    rng = np.random.default_rng(3)
+    for scale in (1.0, 1e-160, 1e-200, 1e155, 1e160, 1e300):
+        v = rng.normal(size=(300, 3)) * scale
+        v[::7] = v[1::7]              # coinciding corners
+        v[3] = 2 * v[2] - v[1]        # three on a line
+        faces = rng.integers(0, 300, (3 * meshfile._CHUNK // 2, 3))
+        faces[::13, 1] = faces[::13, 0]
+        faces[::17] = (1, 2, 3)
+        a, b, c = v[faces[:, 0]], v[faces[:, 1]], v[faces[:, 2]]
+        with np.errstate(over="ignore", invalid="ignore"):
+            area = np.linalg.norm(np.cross(b - a, c - a), axis=1)
+        expected = ((faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2])
+                    | (faces[:, 0] == faces[:, 2]) | ~(area > 0))
+        assert np.array_equal(meshfile._degenerate(v, faces), expected), scale
+        assert 0 < expected.sum() < len(faces) or scale != 1.0
