@@ -12,6 +12,24 @@ import sys
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
+def _small_pages() -> None:
+    """numpy asks Linux for huge pages for every array of 4 MiB or more (madvise). Where the
+    kernel has none free, as on the machines whitted is measured on (2 cores, 24 GiB; no
+    huge page in use: /proc/meminfo's AnonHugePages 0 kB), each fault of such an array first
+    tries to compact memory: 400 MB of fresh np.zeros filled in 0.8-2.4 s, against 0.2 s
+    without the request, and a million-triangle mesh (344 MB of primitive rows) rendered
+    1.36 times as long (whole process, median of 5 pairs; system time 2.2 s against 0.9 s).
+    So whitted's commands do not ask, unless NUMPY_MADVISE_HUGEPAGE (numpy's own setting,
+    read when numpy loads) says otherwise."""
+    if "NUMPY_MADVISE_HUGEPAGE" in os.environ:
+        return
+    import numpy as np
+    core = getattr(np, "_core", None) or np.core  # (numpy 2; 1.26 names it np.core)
+    set_madvise = getattr(core.multiarray, "_set_madvise_hugepage", None)
+    if set_madvise is not None:
+        set_madvise(False)
+
+
 # Subcommands that other modules add: command -> module with a `register(subparsers)`.
 # Only the module of the command being run is imported, so `whitted render` does not pay
 # for scipy (compare) or POV-Ray's translator.
@@ -111,6 +129,7 @@ def main(argv=None) -> int:
 def _main(argv):
     """(exit code, whether the process may end without the interpreter's teardown)."""
     argv = sys.argv[1:] if argv is None else list(argv)
+    _small_pages()
     command = (argv[0] if argv and (argv[0] in PLUGINS or argv[0] in LANG_COMMANDS)
                else None)
     parser = build_parser(command)

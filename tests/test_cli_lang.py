@@ -1,6 +1,7 @@
 """The `whitted` command line: check, ir and fmt, exit codes, help, and no tracebacks."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -89,3 +90,21 @@ def test_check_warns_about_pov_ray_pitfalls(tmp_path):
     assert ":2:1: area-light jitter" in lines[1]
     assert ":4:3: interior fade_distance without fade_power" in lines[2]
     assert whitted("check", tmp_path.parent / "none.scene").returncode == 1
+
+
+@pytest.mark.parametrize("setting, expected", [(None, "False"), ("1", "True")])
+def test_commands_do_not_ask_for_huge_pages_unless_numpy_is_told_to(tmp_path, setting,
+                                                                    expected):
+    """(lang/cli.py _small_pages: huge page requests made fresh arrays 4x slower to fill
+    on the machines whitted is measured on.) NUMPY_MADVISE_HUGEPAGE, numpy's own setting,
+    is left to numpy."""
+    (tmp_path / "s.scene").write_text("sphere { center <0, 0, 0> radius 1 }\n")
+    env = {k: v for k, v in os.environ.items() if k != "NUMPY_MADVISE_HUGEPAGE"}
+    if setting is not None:
+        env["NUMPY_MADVISE_HUGEPAGE"] = setting
+    code = ("import sys; from lang import cli; from numpy._core import multiarray as m; "
+            "cli.main(['check', sys.argv[1]]); print(m._get_madvise_hugepage())")
+    out = subprocess.run([sys.executable, "-c", code, str(tmp_path / "s.scene")], env=env,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split()[-1] == expected
