@@ -9,6 +9,9 @@ Each mesh is a finely tessellated, slightly perturbed unit sphere written as a p
              from BINNED_FROM triangles on), best of 3, with seconds per million triangles;
              and the same on one thread
   pack       renderer.pack.pack of the parsed scene (the build included), best of 3
+  got in     the parse and pack phases (the file read, the hierarchy built) of the whole
+             renders in a process of their own (`--stats-json`), median: the mesh loaded
+             and built as a user meets it
   whitted    whole `whitted render` at --width x --height (warm kernel cache: one untimed run
              first), median of --runs, and its render phase per camera ray (`--stats-json`):
              in a process of its own (WHITTED_SERVER=0), and served by a warm server
@@ -114,19 +117,22 @@ def one_size(tmp: Path, triangles: int, width: int, height: int, runs: int) -> d
     subprocess.run(ours, cwd=folder, capture_output=True, check=True, env=own)  # warm
     subprocess.run(ours, cwd=folder, capture_output=True, check=True, env=served)  # its server
     wait_served(served)
-    w, ws, p, per_ray = [], [], [], []
+    w, ws, p, per_ray, got_in = [], [], [], [], []
     for _ in range(runs):
         for env, times in ((own, w), (served, ws)):
             t0 = time.perf_counter()
             subprocess.run(ours, cwd=folder, capture_output=True, check=True, env=env)
             times.append(time.perf_counter() - t0)
-        stats = json.loads((folder / "stats.json").read_text())
+            stats = json.loads((folder / "stats.json").read_text())
+            if env is own:
+                got_in.append(stats["times"]["parse"] + stats["times"]["pack"])
         per_ray.append(stats["times"]["render"] / max(1, stats["rays"]["camera"]))
         t0 = time.perf_counter()
         subprocess.run(theirs, cwd=folder, capture_output=True, check=True)
         p.append(time.perf_counter() - t0)
     return dict(triangles=made, read=read, build=build, build1=build1, pack=pk,
-                whitted=statistics.median(w), served=statistics.median(ws),
+                got_in=statistics.median(got_in), whitted=statistics.median(w),
+                served=statistics.median(ws),
                 povray=statistics.median(p), per_ray=statistics.median(per_ray))
 
 
@@ -137,6 +143,8 @@ def main(argv=None) -> int:
     ap.add_argument("--height", type=int, default=240)
     ap.add_argument("--runs", type=int, default=3)
     args = ap.parse_args(argv)
+    from lang.cli import _small_pages
+    _small_pages()  # (as whitted's commands do, for the columns measured in this process)
     rows = []
     with tempfile.TemporaryDirectory(prefix="bench_mesh_") as tmp:
         for n in args.sizes:
@@ -145,7 +153,8 @@ def main(argv=None) -> int:
             print(f"{r['triangles']:>9,} triangles: read {r['read']:.2f} s, build "
                   f"{r['build']:.3f} s ({r['build'] / r['triangles'] * 1e6:.2f} s per 1M; "
                   f"one thread {r['build1'] / r['triangles'] * 1e6:.2f} s per 1M), "
-                  f"pack {r['pack']:.2f} s; whole process whitted {r['whitted']:.2f} s "
+                  f"pack {r['pack']:.2f} s; in the render's own process parse + pack "
+                  f"{r['got_in']:.2f} s; whole process whitted {r['whitted']:.2f} s "
                   f"(served {r['served']:.2f} s), povray {r['povray']:.2f} s, ratio "
                   f"{r['whitted'] / r['povray']:.2f} (served {r['served'] / r['povray']:.2f}); "
                   f"render {r['per_ray'] * 1e9:.0f} ns a camera ray", flush=True)

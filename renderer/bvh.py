@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from renderer.config import SLAB_PAD, jit, jit_alloc
+from renderer.config import SLAB_PAD, jit, jit_alloc, load_cached
 
 LEAF_SIZE = 4          # a node with at most this many items is always a leaf
 TRAVERSAL_COST = 1.0   # SAH cost of visiting a node, relative to one primitive test
@@ -582,3 +582,18 @@ def slab(o, d, inv, lo, hi, tmax):
             if not t0 <= t1:
                 return False, t0
     return True, t0
+
+
+def load_builders() -> int:
+    """The builders' machine code loaded from Numba's cache, for the types the builds call
+    them with, compiling nothing (a builder never compiled here stays so): what a warm
+    server (lang/warm.py) does before it forks, so that its children do not (0.2-0.25 s of
+    a first build, measured in fresh processes). How many were loaded."""
+    n = 64
+    lo = np.arange(3 * n, dtype=np.float64).reshape(n, 3)
+    hi, buf, i0 = lo + 0.5, np.arange(n), np.int64(0)
+    calls = [(_build_compiled, lo, hi, LEAF_SIZE, TRAVERSAL_COST), (records, lo, hi),
+             (_all_bounds, lo), (_top_split, lo, buf, i0, i0, lo[0], LEAF_SIZE,
+                                 TRAVERSAL_COST, BINS),
+             (_build_segment, lo, hi, lo, buf, lo, i0, i0, LEAF_SIZE, TRAVERSAL_COST, BINS)]
+    return sum(load_cached(*call) for call in calls)

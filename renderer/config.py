@@ -49,6 +49,24 @@ _NO_WRAPPERS = dict(no_cpython_wrapper=True, no_cfunc_wrapper=True)
 jit_internal = functools.partial(numba.njit, _nrt=False, **_NO_WRAPPERS, **JIT_FLAGS)
 jit_alloc_internal = functools.partial(numba.njit, **_NO_WRAPPERS, **JIT_FLAGS)
 
+
+def load_cached(fn, *args) -> bool:
+    """Load jitted `fn`'s machine code for these arguments' types from Numba's cache, as its
+    first call would, but compile nothing: whether it is loaded. (Through the dispatcher's
+    own steps of `Dispatcher.compile`; where a Numba lacks them, nothing is loaded.)"""
+    try:
+        sig = tuple(fn.typeof_pyval(a) for a in args)
+        if sig in fn.overloads:
+            return True
+        cres = fn._cache.load_overload(sig, fn.targetctx)
+        if cres is None:
+            return False
+        fn.targetctx.insert_user_function(cres.entry_point, cres.fndesc, [cres.library])
+        fn.add_overload(cres)
+    except AttributeError:
+        return False
+    return True
+
 # ------------------------------------------------------------------------------ tolerances
 # Secondary-ray origins move this far along the geometric normal, relative to the offsets'
 # floor (pack.S_OFFSET_FLOOR: the scene's unit, min(1, its size), + the camera's distance

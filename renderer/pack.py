@@ -250,7 +250,7 @@ class _Block:
 
     start: int
     kind: np.ndarray | int
-    params: np.ndarray  # (n, 18)
+    params: np.ndarray  # (n, 18), or a mesh's _MeshParams
     lo: np.ndarray      # (n, 3)
     hi: np.ndarray
     mat: np.ndarray | int
@@ -920,23 +920,29 @@ class _Packer:
     def item_boxes(self):
         """(lo, hi) of every item (n, 3) each, in scene order: its surfaces' bounds, infinite
         where it has none."""
-        parts = []
+        los, his = [], []
         run: list = []
+
+        def flush():
+            boxes = np.array(run, float).reshape(-1, 2, 3)
+            los.append(boxes[:, 0])
+            his.append(boxes[:, 1])
+            run.clear()
+
         for it in self.items:
             if isinstance(it, _Block):
                 if run:
-                    parts.append(np.array(run, float).reshape(-1, 2, 3))
-                    run = []
-                parts.append(np.stack([it.lo, it.hi], axis=1))
+                    flush()
+                los.append(it.lo)
+                his.append(it.hi)
             elif it[0] in (ITEM_PRIM, ITEM_INSTANCE):
                 p = self.prims[it[1]]
                 run.append((p["lo"], p["hi"]) if p["lo"] is not None else INF3)
             else:
                 run.append(self.node_bounds(it[1], surface=True))
-        if run or not parts:
-            parts.append(np.array(run, float).reshape(-1, 2, 3))
-        boxes = np.concatenate(parts)
-        return boxes[:, 0], boxes[:, 1]
+        if run or not los:
+            flush()
+        return np.concatenate(los), np.concatenate(his)  # (each contiguous)
 
     # ---- bounds
     def node_bounds(self, n, surface=False):
@@ -1035,22 +1041,60 @@ class _Packer:
         return out
 
 
+_MESH_CHUNK = 1 << 16  # triangles gathered a step: the temporaries stay small and warm
+
+
+class _MeshParams:
+    """A mesh's triangle rows (n, 18): corners, then the corners' normals (smooth) or
+    zeros. Made as they are written into the primitive array (`write`), a chunk at a time,
+    not kept as an array of their own (144 MB for a million triangles, written twice)."""
+
+    def __init__(self, v, faces, n, nfaces):
+        self.v, self.faces, self.n, self.nfaces = v, faces, n, nfaces
+
+    def __len__(self) -> int:
+        return len(self.faces)
+
+    def __getitem__(self, k: int) -> np.ndarray:
+        row = np.zeros(18)
+        row[:9] = self.v[self.faces[k]].reshape(9)
+        if self.n is not None:
+            row[9:] = self.n[self.nfaces[k]].reshape(9)
+        return row
+
+    def write(self, out: np.ndarray) -> None:
+        """Into out (n, >= 18) rows, zeroed where a flat triangle has no normals."""
+        for lo in range(0, len(self.faces), _MESH_CHUNK):
+            part = out[lo:lo + _MESH_CHUNK]
+            part[:, :9] = self.v[self.faces[lo:lo + _MESH_CHUNK]].reshape(-1, 9)
+            if self.n is not None:
+                part[:, 9:18] = self.n[self.nfaces[lo:lo + _MESH_CHUNK]].reshape(-1, 9)
+
+
+def _write_params(out: np.ndarray, params) -> None:
+    if isinstance(params, _MeshParams):
+        params.write(out)
+    else:
+        out[:, :18] = params
+
+
 def _mesh_rows(v, faces, nrm, nfaces, m):
-    """(kind, params (n, 18), lo, hi) of a mesh's triangles under the transform m: vertices
-    moved, normals by its inverse transpose."""
+    """(kind, params (n, 18) as _MeshParams, lo, hi) of a mesh's triangles under the
+    transform m: vertices moved, normals by its inverse transpose."""
     v = v @ m[:3, :3].T + m[:3, 3]
-    params = np.zeros((len(faces), 18))
-    params[:, :9] = v[faces].reshape(-1, 9)
-    kind = CODE["triangle"]
+    kind, n = CODE["triangle"], None
     if nrm is not None:
         kind = CODE["smooth_triangle"]
         n = nrm @ np.linalg.inv(m[:3, :3])
         n /= np.linalg.norm(n, axis=1, keepdims=True)
-        params[:, 9:] = n[nfaces].reshape(-1, 9)
-    corners = params[:, :9].reshape(-1, 3, 3)
-    los = np.minimum(np.minimum(corners[:, 0], corners[:, 1]), corners[:, 2])
-    his = np.maximum(np.maximum(corners[:, 0], corners[:, 1]), corners[:, 2])
-    return kind, params, los, his
+    los, his = np.empty((len(faces), 3)), np.empty((len(faces), 3))
+    for lo in range(0, len(faces), _MESH_CHUNK):
+        corners = v[faces[lo:lo + _MESH_CHUNK]]
+        los[lo:lo + _MESH_CHUNK] = np.minimum(np.minimum(corners[:, 0], corners[:, 1]),
+                                              corners[:, 2])
+        his[lo:lo + _MESH_CHUNK] = np.maximum(np.maximum(corners[:, 0], corners[:, 1]),
+                                              corners[:, 2])
+    return kind, _MeshParams(v, faces, n, nfaces), los, his
 
 
 def numbered(objects):
@@ -1162,7 +1206,7 @@ def scene_scale(scene: ir.Scene, pk: _Packer) -> float:
             else loc + np.array(scene.camera.direction, float))
     size = float(np.linalg.norm(look - loc))
     boxes = [(p["lo"], p["hi"]) for p in pk.prims.values() if p["lo"] is not None]
-    boxes += [(b.lo.min(axis=0), b.hi.max(axis=0)) for b in pk.blocks if b.placed]
+    boxes += [(_columns(np.min, b.lo), _columns(np.max, b.hi)) for b in pk.blocks if b.placed]
     if boxes:
         lo = np.min([b[0] for b in boxes], axis=0)
         hi = np.max([b[1] for b in boxes], axis=0)
@@ -1308,6 +1352,12 @@ def _rows_all(m: np.ndarray) -> np.ndarray:
     return m[:, 0] & m[:, 1] & m[:, 2]
 
 
+def _columns(reduce, m: np.ndarray) -> np.ndarray:
+    """reduce(m, axis=0) of an (n, 3) array, column by column (the same values, 15x faster
+    for a million rows)."""
+    return np.array([reduce(m[:, k]) for k in range(3)])
+
+
 def _near_camera(item_kind, box_lo, box_hi, p) -> np.ndarray:
     """Per item: whether a primitive item's bounds hold point p; the exact inside test (a
     Python call per item) runs only there. Other items: True. (An infinite bound makes its
@@ -1323,8 +1373,11 @@ def _unresolved(lo: np.ndarray, hi: np.ndarray) -> tuple[int, float]:
     from the origin; the smallest such size / distance, or 1)."""
     if not len(lo):
         return 0, 1.0
-    size = np.sqrt(((hi - lo) ** 2).sum(axis=1))
-    far = np.maximum(np.abs(lo).max(axis=1), np.abs(hi).max(axis=1))
+    # (by columns, the same sums and maxima: numpy reduces 3-wide rows slowly)
+    d = [(hi[:, k] - lo[:, k]) ** 2 for k in range(3)]
+    size = np.sqrt(d[0] + d[1] + d[2])
+    far = np.maximum.reduce([np.abs(lo[:, k]) for k in range(3)]
+                            + [np.abs(hi[:, k]) for k in range(3)])
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(far > 0.0, size / far, np.inf)
     small = (ratio < RESOLVE_REL) & (size > 0.0)
@@ -1385,10 +1438,10 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     box_lo, box_hi = pk.item_boxes()
     finite_lo = _rows_all(np.isfinite(box_lo))
     ok = finite_lo & _rows_all(np.isfinite(box_hi)) & _rows_all(box_lo <= box_hi)
-    tiny, tiny_ratio = _unresolved(box_lo[ok], box_hi[ok])
+    lo, hi = box_lo[ok], box_hi[ok]
+    tiny, tiny_ratio = _unresolved(lo, hi)
     empty = finite_lo & _rows_all(box_lo > box_hi)  # an empty intersection: dropped
     bounded, unbounded = np.flatnonzero(ok).tolist(), np.flatnonzero(~ok & ~empty).tolist()
-    lo, hi = box_lo[ok], box_hi[ok]
     if len(bounded) <= DIRECT_ITEMS and not pk.definitions:
         # The hierarchy would be one leaf: its single box decides little for a few items and
         # costs about a primitive test per ray, so they are tested one by one instead.
@@ -1526,7 +1579,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
                 prim_f[i, X_SCALE] = scale(p["p"]) if scale else 0.0
     for b in pk.blocks:
         rows = slice(b.start, b.start + len(b.params))
-        prim_f[rows, :18] = b.params
+        _write_params(prim_f[rows], b.params)
         prim_f[rows, X_OFW:X_OFW + 12] = EYE_ROWS if b.ofw is None else b.ofw
         prim_f[rows, X_WFO:X_WFO + 12] = EYE_ROWS if b.wfo is None else b.wfo
         prim_f[rows, X_SCALE] = np.maximum.reduce([np.abs(b.lo[:, k]) for k in range(3)]

@@ -3,6 +3,11 @@ rule that a scene of a few finite items gets no hierarchy."""
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -267,3 +272,35 @@ def test_rays_at_a_mesh_s_shared_edges_and_vertices_never_miss(hierarchy, monkey
     img = render(sc, kernel="all")
     assert inside.sum() > 3000
     assert np.all(img.object_ids[inside] >= 0)
+
+
+_LOAD = """
+import json, sys
+import numpy as np
+from renderer import bvh
+loaded = bvh.load_builders()
+names = ("records", "_build_segment", "_top_split", "_all_bounds", "_build_compiled")
+before = [len(getattr(bvh, f).signatures) for f in names]
+if sys.argv[1] == "build":
+    rng = np.random.default_rng(0)
+    for n in (40000, 3000):  # the threaded binned build and the compiled sweep
+        lo = rng.random((n, 3))
+        bvh.build(lo, lo + 0.01)
+print(json.dumps([loaded, before, [len(getattr(bvh, f).signatures) for f in names]]))
+"""
+
+
+def test_a_warm_server_loads_the_builders_for_the_types_builds_use(tmp_path):
+    """bvh.load_builders (lang/warm.py's server calls it before it forks) loads each builder
+    from Numba's cache for exactly the types the builds then call it with (no builder gets a
+    second signature), and with an empty cache compiles nothing."""
+    def run(mode, env=None):
+        out = subprocess.run([sys.executable, "-c", _LOAD, mode], capture_output=True,
+                             text=True, timeout=600, env=env)
+        assert out.returncode == 0, out.stderr
+        return json.loads(out.stdout.splitlines()[-1])
+    run("build")  # (fills the cache where it is cold)
+    loaded, before, after = run("build")
+    assert loaded == 5 and before == [1] * 5 and after == [1] * 5
+    empty = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
+    assert run("none", empty) == [0, [0] * 5, [0] * 5]
