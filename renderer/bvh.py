@@ -45,9 +45,18 @@ def build(lo: np.ndarray, hi: np.ndarray):
     if count >= BINNED_FROM:
         lo, hi = np.ascontiguousarray(lo, np.float64), np.ascontiguousarray(hi, np.float64)
         return build_binned(lo, hi)
-    if count >= COMPILED_FROM:
+    # (Fewer items too where its machine code is in this process already, as in a warm
+    # server's children (`load_builders`): the same tree, without the numpy sweep's 60 ms
+    # for a thousand items.)
+    if count >= COMPILED_FROM or (count > LEAF_SIZE and _build_compiled.signatures):
         lo, hi = np.ascontiguousarray(lo, np.float64), np.ascontiguousarray(hi, np.float64)
         return _build_compiled(lo, hi, LEAF_SIZE, TRAVERSAL_COST)
+    return build_swept(lo, hi)
+
+
+def build_swept(lo: np.ndarray, hi: np.ndarray):
+    """`build`'s exact sweep in numpy (the reference the compiled one is tested against)."""
+    count = len(lo)
     node_lo, node_hi, node_a, node_n, node_axis = [], [], [], [], []
     items_out: list[int] = []
     if count == 0:

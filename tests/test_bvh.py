@@ -145,19 +145,21 @@ def item_boxes(kind: str, n: int, seed: int):
     return np.ascontiguousarray(c - r), np.ascontiguousarray(c + r)
 
 
+@pytest.mark.parametrize("count", [5, 37, 300, 3000])
 @pytest.mark.parametrize("kind", ["random", "ties", "grid"])
-def test_the_compiled_builder_gives_the_python_builders_tree(kind, monkeypatch):
-    """bvh._build_compiled runs from COMPILED_FROM items: the same sweeps, ties and order as
-    the numpy builder, so the same tree, array for array."""
+def test_the_compiled_builder_gives_the_python_builders_tree(kind, count):
+    """bvh._build_compiled runs from COMPILED_FROM items, and for fewer once it is loaded:
+    the same sweeps, ties and order as the numpy builder, so the same tree, array for
+    array."""
     from renderer import bvh
-    lo, hi = item_boxes(kind, 3000, 7)
-    compiled = bvh.build(lo, hi)
-    monkeypatch.setattr(bvh, "COMPILED_FROM", 10**9)
-    reference = bvh.build(lo, hi)
+    lo, hi = item_boxes(kind, count, 7)
+    compiled = bvh._build_compiled(lo, hi, bvh.LEAF_SIZE, bvh.TRAVERSAL_COST)
+    reference = bvh.build_swept(lo, hi)
     assert len(compiled) == len(reference) == 6
     for a, b in zip(compiled, reference):
         assert a.dtype == b.dtype and np.array_equal(a, b)
-    assert len(reference[0]) > 100  # a real tree, not one leaf
+    assert len(reference[0]) > count // 30  # a real tree, not one leaf
+    assert all(np.array_equal(a, b) for a, b in zip(bvh.build(lo, hi), reference))
 
 
 def _check_tree(tree, lo, hi, leaf_max):
