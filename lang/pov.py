@@ -114,8 +114,13 @@ def nums(values: np.ndarray) -> list[str]:
     values = np.asarray(values, np.float64).ravel()
     if not np.all(np.isfinite(values)):
         return [num(x) for x in values.tolist()]  # num raises at the first one
-    texts = [t[:-2] if t.endswith(".0") else t for t in map(repr, values.tolist())]
-    return ["0" if t == "-0" else t for t in texts]
+    if not len(values):
+        return []
+    # One string of every repr, each ended by a newline: a trailing ".0" is one replace
+    # over it, where a test per string cost 0.6 microseconds each. Zeros of either sign are
+    # made +0.0 first (num writes both as 0).
+    text = "\n".join(map(repr, np.where(values == 0.0, 0.0, values).tolist())) + "\n"
+    return text.replace(".0\n", "\n")[:-1].split("\n")
 
 
 def vecs(rows: np.ndarray) -> list[str]:
@@ -285,7 +290,7 @@ class _Writer:
                 TEXTURE_PREFIX + name, INTERIOR_PREFIX + name, m, f"material {name}"))
         for mesh, name in self.declared_meshes.values():
             declares += self.guarded(mesh.pos, "mesh", lambda: (
-                [f"// a mesh placed more than once"]
+                ["// a mesh placed more than once"]
                 + block(f"#declare {name} = mesh2", self.mesh(mesh))))
         for name, obj in self.declared_objects.items():
             declares += self.guarded(obj.pos, f"object '{name}'", lambda: (
@@ -605,8 +610,8 @@ class _Writer:
 
 def _counted(head: str, items: list[str]) -> list[str]:
     """A mesh2 section: the count, then one item per line."""
-    lines = [f"{len(items)},"] + [x + "," for x in items[:-1]] + items[-1:]
-    return [head + " {"] + [INDENT + x for x in lines] + ["}"]
+    return ([head + " {", f"{INDENT}{len(items)},"] + [INDENT + x + "," for x in items[:-1]]
+            + [INDENT + x for x in items[-1:]] + ["}"])
 
 
 def _meshes_in(shape) -> list[int]:
