@@ -299,7 +299,8 @@ class _Builder:
         self.lights: list[Light] = []
         self.objects: list[Object] = []
         self.materials: list[Material] = []
-        self.names = Names(self.named_material, self.named_value)  # (for lang.literal)
+        self.names = Names(self.named_material, self.named_value,
+                           self.named_object)  # (for lang.literal)
 
     # ------------------------------------------------------------------ reporting
     def error(self, pos: Pos, message: str) -> None:
@@ -414,6 +415,10 @@ class _Builder:
     def named_material(self, name: str) -> Material | None:
         b = self.env.get(name)
         return b.value if b is not None and b.kind == "material" else None
+
+    def named_object(self, name: str) -> Object | None:
+        b = self.env.get(name)
+        return b.value if b is not None and b.kind == "object" else None
 
     def named_value(self, name: str):
         """A name's value for lang.literal: a float or a tuple of floats (a vector), or

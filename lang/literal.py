@@ -494,24 +494,32 @@ class Names(NamedTuple):
 
     material: Callable
     value: Callable
+    object: Callable = lambda name: None  # the Object of that name or None (for `use`)
 
 
 def literal_object(k, v, at, pos, names: Names):
     """The Object of the statement at token `at` and the index after it, when the statement
     is a literal object this module reads; None otherwise. `pos(i)` is token i's position."""
-    if k[at] != "w" or k[at + 1] != "{":
+    base = None
+    if k[at] == "w" and v[at] == "use" and k[at + 1] == "w" and k[at + 2] == "{":
+        base = names.object(v[at + 1])  # (a placement of a named object)
+        if base is None:
+            return None
+        readers, make, first = _USE, None, at + 3
+    elif k[at] != "w" or k[at + 1] != "{":
         return None
-    spec = SHAPES.get(v[at])
-    if spec is None:
-        return None
-    readers, make = spec
+    else:
+        spec = SHAPES.get(v[at])
+        if spec is None:
+            return None
+        (readers, make), first = spec, at + 2
     ps = {}
     transforms = []
     inverse = no_shadow = None
     material = None
     pigment = finish = None
     first_override = None
-    i = at + 2
+    i = first
     while k[i] != "}":
         if k[i] != "w":
             return None
@@ -563,14 +571,25 @@ def literal_object(k, v, at, pos, names: Names):
         else:
             return None
     here = pos(at)
-    shape = make(ps, here)
-    if shape is None:
-        return None
+    name = None
+    if base is not None:  # as the builder's `use`: the named object's, then these
+        shape, name = base.shape, v[at + 1]
+        material = base.material if material is None else material
+        transforms = list(base.transforms) + transforms
+        inverse = base.inverse != bool(inverse)
+        no_shadow = base.no_shadow if no_shadow is None else no_shadow
+    else:
+        shape = make(ps, here)
+        if shape is None:
+            return None
     if first_override is not None:
         material = _changed(material or defaults.MATERIAL, pigment, finish,
                             pos(first_override), pos)
-    return Object(shape, material, tuple(transforms), bool(inverse), bool(no_shadow), None,
+    return Object(shape, material, tuple(transforms), bool(inverse), bool(no_shadow), name,
                   pos=here), i + 1
+
+
+_USE: dict = {}  # a placement has no parameters of its own
 
 
 # ---------------------------------------------------------------------------------- runs

@@ -525,9 +525,12 @@ class _Packer:
         return self.tex_ids[p.file]
 
     # ---- objects
-    def walk(self, obj: ir.Object, parent_m, inherited, parent_node, top, flags):
+    def walk(self, obj: ir.Object, parent_m, inherited, parent_node, top, flags,
+             composed=None):
         m = parent_m
-        if obj.transforms:  # (at the top, the composed matrix itself: `primitives` has it)
+        if composed is not None:  # (a top-level object's transforms, composed already)
+            m = composed
+        elif obj.transforms:  # (at the top, the composed matrix itself: `primitives` has it)
             m = _np(compose(obj.transforms))
             m = m if parent_m is EYE4 else parent_m @ m
         if obj.material is not None:
@@ -709,7 +712,7 @@ class _Packer:
             self.n_prims += len(params)
             self.blocks.append(block)
             self.definitions[id(shape)] = (shape, block, los.min(axis=0), his.max(axis=0))
-        self.placement(shape, m, mat, owner, top, flags, self.placed_bounds(shape, m))
+        self.placement(shape, m, mat, owner, top, flags)
 
     def union_instance(self, shape: ir.Csg, m, mat, owner, top, flags) -> bool:
         """A placement of an instanced union (`instanceable`), as `mesh_instance`: its
@@ -731,7 +734,7 @@ class _Packer:
         placed = self.placed_bounds(shape, m)
         if np.all(placed[1] <= self.camera) and np.all(self.camera <= placed[2]):
             return False
-        self.placement(shape, m, mat, owner, top, flags, placed)
+        self.placement(shape, m, mat, owner, top, flags)
         return True
 
     def define(self, shape: ir.Csg, m, mat, top):
@@ -753,19 +756,25 @@ class _Packer:
         identity = m is EYE4 or _is_identity(m)
         return (identity, lo, hi) if identity else (identity, *_world_bounds(m, lo, hi))
 
-    def placement(self, shape, m, mat, owner, top, flags, placed):
-        """One item placing instanced `shape` (its definition packed) under m, with
-        `placed_bounds`."""
-        definition = self.definitions[id(shape)][1]
-        identity, lo, hi = placed
-        if not identity and np.linalg.det(m[:3, :3]) == 0.0:
-            raise error_at(shape.pos, "singular transform (a scale of zero?)")
-        prim = dict(kind=definition.kind, p=np.zeros(18), hasx=0 if identity else 1,
-                    ofw=EYE_ROWS if identity else _rows(np.linalg.inv(m)),
-                    wfo=EYE_ROWS if identity else _rows(m), mat=mat, interior=owner[0],
-                    pattern=owner[1], object=top, flags=flags, node=-1, lo=lo, hi=hi,
-                    definition=definition)
+    def placements(self, run: list) -> None:
+        """Top-level placements of instanced shapes with transforms, (number, Object) each,
+        walked in order, their transforms composed at once (`compose_stack`: the same bits
+        as `compose`, where one by one cost 55 microseconds a placement)."""
+        stack = compose_stack([obj.transforms for _, obj in run])
+        for (top, obj), m in zip(run, stack):
+            self.walk(obj, EYE4, None, None, top, 0, composed=m)
+
+    def placement(self, shape, m, mat, owner, top, flags):
+        """One item placing instanced `shape` (its definition packed) under m. Its frame,
+        as a primitive's, is left to `frames` (the identity test, the rows, the inverse and
+        the world bounds of every placement at once: 0.1 ms a placement one by one)."""
+        _, definition, lo, hi = self.definitions[id(shape)]
+        prim = dict(kind=definition.kind, p=np.zeros(18), hasx=0, ofw=EYE_ROWS, wfo=EYE_ROWS,
+                    mat=mat, interior=owner[0], pattern=owner[1], object=top, flags=flags,
+                    node=-1, lo=lo, hi=hi, definition=definition)
         pi = self.n_prims
+        if m is not EYE4:
+            self.framed.append((prim, m, shape.pos, pi))
         self.prims[pi] = prim
         self.n_prims += 1
         self.add_item(ITEM_INSTANCE, pi, flags)
@@ -1415,7 +1424,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
         if type(obj) is ir.SphereRun:
             this = pk.spheres
         elif type(obj.shape) not in _BLOCK_TYPES:
-            this = None
+            this = pk.placements if obj.transforms and id(obj.shape) in pk.instanced else None
         elif (type(obj.shape) is ir.Sphere and not obj.transforms and not obj.inverse
               and packer != pk.primitives):  # (plain spheres: in a run of primitives, with it)
             this = pk.spheres

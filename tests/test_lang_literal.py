@@ -90,11 +90,14 @@ def test_an_exporter_s_lines_take_the_fast_path(monkeypatch):
         "cone { base 0 base_radius 1 cap <0, 2, 0> cap_radius 0 rotate <0, 45, 0> no_shadow }",
         "torus { major 1 minor 0.25 finish { phong 0.9 phong_size 60 reflection 0.2 } }",
         "triangle { corners <0, 0, 0>, <1, 0, 0>, <0, 1, 0> pigment <1, 0.5, 0> inverse off }",
+        "use pot { rotate <0, 48.4, 0> translate <-20, 0, -20> pigment { color rgb <0.85, 0.76, 0.26> } }",
+        "use pot { translate <1, 0, 0> material paint inverse no_shadow off }",
     ]
-    text = "material paint { pigment rgb 1 }\n" + "\n".join(lines) + "\n"
+    text = ("material paint { pigment rgb 1 }\nobject pot = union { sphere { center 0 radius 1 } "
+            "sphere { center 1 radius 1 } no_shadow }\n" + "\n".join(lines) + "\n")
     counter = {True: 0, False: 0}
     agree(text, monkeypatch, counter)
-    assert counter == {True: len(lines), False: 1}  # (the material statement: declined)
+    assert counter == {True: len(lines), False: 2}  # (the material and object statements)
 
 
 # Pieces of object statements, right and wrong, drawn at random below.
@@ -139,6 +142,9 @@ let C = rgb <1, 0, 0>
 let B = on
 let V2 = <1, 2>
 material paint { pigment rgb <0.8, 0.3, 0.2> finish { phong 0.5 } }
+object thing = sphere { center <0, 1, 0> radius 0.5 material paint rotate <0, 30, 0> inverse no_shadow }
+object thing2 = box { corner1 <0, 0, 0> corner2 <1, 1, 1> translate <1, 0, 0> }
+object toy = union { sphere { center <0, 0, 0> radius 1 } box { corner1 -1 corner2 0 pigment rgb 0.3 } scale 2 }
 """
 
 
@@ -178,7 +184,14 @@ def item(rng, kind: str) -> str:
     return f"{name} {rng.choice(values)}"
 
 
+USE_NAMES = ["thing", "toy", "nosuch", "paint", "R", "thing2"]
+
+
 def statement(rng) -> str:
+    if rng.random() < 0.2:  # a placement of a named object (or of a name of something else)
+        parts = [item(rng, "sphere") for _ in range(rng.randrange(4))]
+        parts = [p for p in parts if not p.startswith(("center", "radius"))]
+        return f"use {rng.choice(USE_NAMES)} {{ {' '.join(parts)} }}"
     kind = rng.choice(list(SHAPES))
     parts = []
     for name, values in SHAPES[kind]:
