@@ -53,18 +53,20 @@ jit_alloc_internal = functools.partial(numba.njit, **_NO_WRAPPERS, **JIT_FLAGS)
 def load_cached(fn, *args) -> bool:
     """Load jitted `fn`'s machine code for these arguments' types from Numba's cache, as its
     first call would, but compile nothing: whether it is loaded. (Through the dispatcher's
-    own steps of `Dispatcher.compile`; where a Numba lacks them, nothing is loaded.)"""
+    own steps of `Dispatcher.compile`, private to Numba: where they fail, nothing is.)"""
+    from numba.core.compiler_lock import global_compiler_lock
     try:
         sig = tuple(fn.typeof_pyval(a) for a in args)
-        if sig in fn.overloads:
-            return True
-        cres = fn._cache.load_overload(sig, fn.targetctx)
-        if cres is None:
-            return False
-        fn.targetctx.insert_user_function(cres.entry_point, cres.fndesc, [cres.library])
-        fn.add_overload(cres)
-    except AttributeError:
-        return False
+        with global_compiler_lock:  # (as Dispatcher.compile holds it)
+            if sig in fn.overloads:
+                return True
+            cres = fn._cache.load_overload(sig, fn.targetctx)
+            if cres is None:
+                return False
+            fn.targetctx.insert_user_function(cres.entry_point, cres.fndesc, [cres.library])
+            fn.add_overload(cres)
+    except Exception:  # (a Numba without these steps, an unreadable cache entry: a preload
+        return False   # is an optimisation only; the first call loads or compiles as ever)
     return True
 
 # ------------------------------------------------------------------------------ tolerances
