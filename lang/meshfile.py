@@ -223,10 +223,10 @@ def _block(data: bytes, letter: bytes, start: int):
 
 
 def _plain_block(block: bytes, letter: bytes, token_bytes: bytes) -> int:
-    """The number of lines of `block` if each is `letter`, a space and three spaces and runs
-    of `token_bytes` characters in any order, else 0. (Each line then has three tokens
-    exactly when it has no blank at its end and no two blanks in a row, which the caller
-    sees as three numbers a line: numpy reads a run as one number or fails.)"""
+    """The number of lines of `block` if each line is `letter`, a space, then nothing but
+    spaces and runs of `token_bytes` characters, three spaces in all; else 0. (Such a line
+    has three tokens exactly when it has no blank at its end and no two in a row, which the
+    caller sees as three numbers a line: numpy reads a run as one number or fails.)"""
     lines = block.count(b"\n")
     if (block.translate(None, letter + token_bytes + b" \n")
             or block.count(letter) != lines or block.count(b"\n" + letter + b" ") != lines - 1

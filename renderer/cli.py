@@ -70,7 +70,7 @@ def warm() -> None:
     cpu_target.target_context.refresh()
     cpu_target.typing_context.refresh()
     from renderer import bvh
-    bvh.load_builders()  # (no thread: each builder called on this one)
+    bvh.load_builders()  # (from Numba's cache only: nothing compiled, no thread started)
     # OpenImageIO reads its colour configuration on the first write that names a colour
     # space (30 ms); this reads it and starts no thread (an EXR output would start
     # OpenEXR's pool, which a fork must not inherit).
