@@ -82,33 +82,45 @@ def _load(path: str, mtime_ns: int, size: int) -> MeshData:
 _CHUNK = 1 << 16  # triangles a step: the temporaries stay in cache and are not fresh memory
 
 
-def _degenerate(v, faces) -> np.ndarray:
-    """Triangles with a repeated corner, or of zero area (all corners on one line): the
-    squared length of the edges' cross product (np.cross's products and differences,
-    np.linalg.norm's sum, so the same floats) is not above 0."""
-    out = np.empty(len(faces), bool)
+def _face_cross(v, faces):
+    """Per triangle, the cross product of its edges from the first corner, (b - a) x
+    (c - a), as three columns: np.cross's products and differences, so the same floats,
+    found in chunks of _CHUNK (np.cross of a million rows took 0.12 s)."""
+    n = len(faces)
+    out = np.empty((3, n))
     vx, vy, vz = (np.ascontiguousarray(v[:, k]) for k in range(3))
-    with np.errstate(over="ignore", invalid="ignore"):  # inf or NaN: not above 0, dropped
-        for lo in range(0, len(faces), _CHUNK):
+    with np.errstate(over="ignore", invalid="ignore"):  # (inf or NaN: the callers' concern)
+        for lo in range(0, n, _CHUNK):
             f = faces[lo:lo + _CHUNK]
             i, j, k = f[:, 0], f[:, 1], f[:, 2]
             ax, ay, az = vx[i], vy[i], vz[i]
             ux, uy, uz = vx[j] - ax, vy[j] - ay, vz[j] - az
             wx, wy, wz = vx[k] - ax, vy[k] - ay, vz[k] - az
-            cx, cy, cz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
-            out[lo:lo + _CHUNK] = ((i == j) | (j == k) | (i == k)
-                                   | ~(cx * cx + cy * cy + cz * cz > 0))
+            out[0, lo:lo + _CHUNK] = uy * wz - uz * wy
+            out[1, lo:lo + _CHUNK] = uz * wx - ux * wz
+            out[2, lo:lo + _CHUNK] = ux * wy - uy * wx
     return out
+
+
+def _degenerate(v, faces) -> np.ndarray:
+    """Triangles with a repeated corner, or of zero area (all corners on one line): the
+    squared length of the edges' cross product (np.linalg.norm's sum, so the same floats
+    as before) is not above 0 (inf or NaN: not above 0, dropped)."""
+    cx, cy, cz = _face_cross(v, faces)
+    with np.errstate(over="ignore", invalid="ignore"):
+        area2 = cx * cx + cy * cy + cz * cz
+    return ((faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2])
+            | (faces[:, 0] == faces[:, 2]) | ~(area2 > 0))
 
 
 def vertex_normals(v: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Smooth unit normals per vertex: the sum of the normals of the triangles around it,
     each weighted by its area (a vertex on no triangle gets +y, never used)."""
-    fn = np.cross(v[faces[:, 1]] - v[faces[:, 0]], v[faces[:, 2]] - v[faces[:, 0]])
+    fn = _face_cross(v, faces)
     # Corner k of every face, then k + 1: one bincount a component sums in the order
     # np.add.at would, corner by corner (the same floats), several times faster.
     corners = faces.T.reshape(-1)
-    acc = np.stack([np.bincount(corners, np.tile(fn[:, c], 3), minlength=len(v))
+    acc = np.stack([np.bincount(corners, np.tile(fn[c], 3), minlength=len(v))
                     for c in range(3)], axis=1)
     length = np.linalg.norm(acc, axis=1)
     acc[length == 0] = (0.0, 1.0, 0.0)

@@ -400,3 +400,20 @@ def test_degenerate_triangles_are_those_of_zero_cross_product():
                     | (faces[:, 0] == faces[:, 2]) | ~(area > 0))
         assert np.array_equal(meshfile._degenerate(v, faces), expected), scale
         assert 0 < expected.sum() < len(faces) or scale != 1.0
+
+
+def test_vertex_normals_are_the_area_weighted_sums_of_face_normals():
+    """The chunked cross products and bincount sums give, bit for bit, what np.cross and
+    np.add.at give, corner by corner."""
+    rng = np.random.default_rng(5)
+    for scale in (1.0, 1e-100, 1e50):
+        v = rng.normal(size=(400, 3)) * scale
+        faces = rng.integers(0, 400, (3 * meshfile._CHUNK // 2, 3))
+        fn = np.cross(v[faces[:, 1]] - v[faces[:, 0]], v[faces[:, 2]] - v[faces[:, 0]])
+        acc = np.zeros((len(v), 3))
+        for k in range(3):
+            np.add.at(acc, faces[:, k], fn)
+        length = np.linalg.norm(acc, axis=1)
+        acc[length == 0] = (0.0, 1.0, 0.0)
+        expected = acc / np.where(length > 0, length, 1.0)[:, None]
+        assert meshfile.vertex_normals(v, faces).tobytes() == expected.tobytes(), scale
