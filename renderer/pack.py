@@ -1447,15 +1447,19 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     box_lo, box_hi = pk.item_boxes()
     finite_lo = _rows_all(np.isfinite(box_lo))
     ok = finite_lo & _rows_all(np.isfinite(box_hi)) & _rows_all(box_lo <= box_hi)
-    lo, hi = box_lo[ok], box_hi[ok]
+    bounded = np.flatnonzero(ok)
+    if len(bounded) and bounded[-1] - bounded[0] + 1 == len(bounded):  # (one run: a view)
+        lo, hi = box_lo[bounded[0]:bounded[-1] + 1], box_hi[bounded[0]:bounded[-1] + 1]
+    else:
+        lo, hi = box_lo[ok], box_hi[ok]
     tiny, tiny_ratio = _unresolved(lo, hi)
     empty = finite_lo & _rows_all(box_lo > box_hi)  # an empty intersection: dropped
-    bounded, unbounded = np.flatnonzero(ok).tolist(), np.flatnonzero(~ok & ~empty).tolist()
+    unbounded = np.flatnonzero(~ok & ~empty).tolist()
     if len(bounded) <= DIRECT_ITEMS and not pk.definitions:
         # The hierarchy would be one leaf: its single box decides little for a few items and
         # costs about a primitive test per ray, so they are tested one by one instead.
         # (Not with instances: their meshes' trees follow the top-level tree, node 0 on.)
-        unbounded, bounded, lo, hi = unbounded + bounded, [], lo[:0], hi[:0]
+        unbounded, bounded, lo, hi = unbounded + bounded.tolist(), bounded[:0], lo[:0], hi[:0]
     # The untransformed spheres and planes among the items outside the BVH get loops of their
     # own in the kernel, the kind known (no dispatch per item: 15 % of the classic scene's
     # time): direct_f holds their parameters (centre and radius; unit normal and offset),
@@ -1472,7 +1476,7 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
     unbounded = rest
     direct_items = direct[K_SPHERE] + direct[K_PLANE]
     b_lo, b_hi, b_a, b_n, b_axis, b_items = bvh.build(lo, hi)
-    bvh_items = np.array(bounded, np.int32)[b_items] if len(bounded) else np.zeros(0, np.int32)
+    bvh_items = bounded.astype(np.int32)[b_items] if len(bounded) else np.zeros(0, np.int32)
     # Each instanced mesh's tree, over its triangles in its own space, after the top-level
     # one: child and item numbers shifted, leaves listing primitives. An instance's row
     # names its root in I_NODE.
