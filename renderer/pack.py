@@ -1371,8 +1371,11 @@ def _near_camera(item_kind, box_lo, box_hi, p) -> np.ndarray:
     """Per item: whether a primitive item's bounds hold point p; the exact inside test (a
     Python call per item) runs only there. Other items: True. (An infinite bound makes its
     margin infinite too: that axis holds every point.)"""
-    pad = BOUNDS_MARGIN_REL * (np.abs(box_lo) + np.abs(box_hi) + np.abs(p))
-    held = _rows_all((box_lo - pad <= p) & (p <= box_hi + pad))
+    held = np.empty(len(box_lo), bool)
+    for at in range(0, len(box_lo), _MESH_CHUNK):  # (in chunks, as _unresolved)
+        lo, hi = box_lo[at:at + _MESH_CHUNK], box_hi[at:at + _MESH_CHUNK]
+        pad = BOUNDS_MARGIN_REL * (np.abs(lo) + np.abs(hi) + np.abs(p))
+        held[at:at + _MESH_CHUNK] = _rows_all((lo - pad <= p) & (p <= hi + pad))
     return held | (item_kind != ITEM_PRIM)
 
 
@@ -1380,17 +1383,21 @@ def _near_camera(item_kind, box_lo, box_hi, p) -> np.ndarray:
 def _unresolved(lo: np.ndarray, hi: np.ndarray) -> tuple[int, float]:
     """(how many of these boxes are smaller, across, than RESOLVE_REL of their distance
     from the origin; the smallest such size / distance, or 1)."""
-    if not len(lo):
-        return 0, 1.0
-    # (by columns, the same sums and maxima: numpy reduces 3-wide rows slowly)
-    d = [(hi[:, k] - lo[:, k]) ** 2 for k in range(3)]
-    size = np.sqrt(d[0] + d[1] + d[2])
-    far = np.maximum.reduce([np.abs(lo[:, k]) for k in range(3)]
-                            + [np.abs(hi[:, k]) for k in range(3)])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(far > 0.0, size / far, np.inf)
-    small = (ratio < RESOLVE_REL) & (size > 0.0)
-    return int(small.sum()), float(ratio[small].min()) if small.any() else 1.0
+    count, smallest = 0, np.inf
+    for at in range(0, len(lo), _MESH_CHUNK):  # (in chunks: small temporaries, kept warm)
+        a, b = lo[at:at + _MESH_CHUNK], hi[at:at + _MESH_CHUNK]
+        # (by columns, the same sums and maxima: numpy reduces 3-wide rows slowly)
+        d = [(b[:, k] - a[:, k]) ** 2 for k in range(3)]
+        size = np.sqrt(d[0] + d[1] + d[2])
+        far = np.maximum.reduce([np.abs(a[:, k]) for k in range(3)]
+                                + [np.abs(b[:, k]) for k in range(3)])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(far > 0.0, size / far, np.inf)
+        small = (ratio < RESOLVE_REL) & (size > 0.0)
+        if small.any():
+            count += int(small.sum())
+            smallest = min(smallest, float(ratio[small].min()))
+    return count, (smallest if count else 1.0)
 
 
 def texture_arrays(textures) -> tuple[np.ndarray, np.ndarray]:
@@ -1595,13 +1602,15 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
         _write_params(prim_f[rows], b.params)
         prim_f[rows, X_OFW:X_OFW + 12] = EYE_ROWS if b.ofw is None else b.ofw
         prim_f[rows, X_WFO:X_WFO + 12] = EYE_ROWS if b.wfo is None else b.wfo
-        prim_f[rows, X_SCALE] = np.maximum.reduce([np.abs(b.lo[:, k]) for k in range(3)]
-                                                  + [np.abs(b.hi[:, k]) for k in range(3)])
-        prim_i[rows] = np.stack([b.column("kind"), b.column("hasx") if b.hasx is not None
-                                 else np.zeros(len(b.params)),
-                                 b.column("mat"), b.column("interior"), b.column("object"),
-                                 b.column("flags"), b.column("pattern"),
-                                 np.full(len(b.params), -1)], axis=1)
+        for at in range(0, len(b.params), _MESH_CHUNK):  # (in chunks, as _unresolved)
+            lo, hi = b.lo[at:at + _MESH_CHUNK], b.hi[at:at + _MESH_CHUNK]
+            prim_f[b.start + at:b.start + at + len(lo), X_SCALE] = np.maximum.reduce(
+                [np.abs(lo[:, k]) for k in range(3)] + [np.abs(hi[:, k]) for k in range(3)])
+        columns = (b.column("kind"), b.column("hasx") if b.hasx is not None else 0,
+                   b.column("mat"), b.column("interior"), b.column("object"),
+                   b.column("flags"), b.column("pattern"), -1)
+        for c, column in enumerate(columns):  # (I_KIND .. I_NODE, a column at a time)
+            prim_i[rows, c] = column
     nodes = pk.pig_nodes  # (column by column: row by row cost 4 microseconds a pigment)
     pig_f = np.zeros((len(nodes), N_PIG_F))
     pig_f[:, PG_COLOR:PG_COLOR + 5] = np.array([g["color"] for g in nodes], float).reshape(-1, 5)
