@@ -25,6 +25,7 @@ Both renderers run on 2 threads.
 from __future__ import annotations
 
 import argparse
+import os
 import json
 import random
 import statistics
@@ -132,6 +133,9 @@ def main(argv=None) -> int:
             flat = whitted_command() + ["render", "flat.scene", "-o", "flat.png", *size]
             theirs = ["povray", "+Iinst.pov", "+Otheirs.png", f"+W{args.width}",
                       f"+H{args.height}", "-D", "-P", "-V", "+FN", "-A", "+WT2"]
+            for cmd in (ours, flat):  # each scene's own kernel compiled first (see measure)
+                subprocess.run(cmd + ["--kernel", "exact"], cwd=tmp, capture_output=True,
+                               env=dict(os.environ, WHITTED_SERVER="0"))
             a = measure(ours, tmp, args.runs, tmp / "inst.json")
             c = measure(theirs, tmp, args.runs)
             b = measure(flat, tmp, args.runs) if n * triangles <= LIMIT else None

@@ -114,7 +114,10 @@ def one_size(tmp: Path, triangles: int, width: int, height: int, runs: int) -> d
     theirs = ["povray", "+Is.pov", "+Otheirs.png", f"+W{width}", f"+H{height}", "-D", "-P",
               "-V", "+FN", "-A", "+WT2"]
     own, served = env_for("own"), env_for("served")
-    subprocess.run(ours, cwd=folder, capture_output=True, check=True, env=own)  # warm
+    # Warm: the scene's own kernel compiled (background compiles are off, so a kernel with
+    # more features would otherwise serve every run, after a probe).
+    subprocess.run(ours + ["--kernel", "exact"], cwd=folder, capture_output=True, check=True,
+                   env=own)
     subprocess.run(ours, cwd=folder, capture_output=True, check=True, env=served)  # its server
     wait_served(served)
     w, ws, p, per_ray, got_in = [], [], [], [], []

@@ -123,9 +123,12 @@ def main(argv=None) -> int:
         povs[name] = work / f"{name}.pov"
         povs[name].write_text(text, encoding="ascii", errors="replace")
     served_env = env_for("served")
-    # Warm the kernel caches, and start the server (the first render starts it).
+    # Warm the kernel caches (each scene's own kernel: with background compiles off, a
+    # kernel with more features would otherwise serve every run after a probe), and start
+    # the server (the first render starts it).
     for name, path in scenes.items():
-        timed(whitted_cmd(path, work / f"{name}.png", W, H, T), env_for("own"))
+        timed(whitted_cmd(path, work / f"{name}.png", W, H, T) + ["--kernel", "exact"],
+              env_for("own"))
     timed(whitted_cmd(scenes["tiny" if "tiny" in scenes else next(iter(scenes))],
                       work / "first.png", W, H, T), served_env)
     wait_served(served_env)
