@@ -285,9 +285,10 @@ names = ("records", "_build_segment", "_top_split", "_all_bounds", "_build_compi
 before = [len(getattr(bvh, f).signatures) for f in names]
 if sys.argv[1] == "build":
     rng = np.random.default_rng(0)
-    for n in (40000, 3000):  # the threaded binned build and the compiled sweep
-        lo = rng.random((n, 3))
-        bvh.build(lo, lo + 0.01)
+    lo = rng.random((40000, 3))
+    bvh.build_binned(lo, lo + 0.01, 2)  # the threaded binned build (on any machine)
+    lo = lo[:3000]
+    bvh.build(lo, lo + 0.01)  # the compiled sweep
 print(json.dumps([loaded, before, [len(getattr(bvh, f).signatures) for f in names]]))
 """
 

@@ -102,7 +102,8 @@ def test_commands_do_not_ask_for_huge_pages_unless_numpy_is_told_to(tmp_path, se
     env = {k: v for k, v in os.environ.items() if k != "NUMPY_MADVISE_HUGEPAGE"}
     if setting is not None:
         env["NUMPY_MADVISE_HUGEPAGE"] = setting
-    code = ("import sys; from lang import cli; from numpy._core import multiarray as m; "
+    code = ("import sys; import numpy as np; from lang import cli; "
+            "m = (getattr(np, '_core', None) or np.core).multiarray; "
             "cli.main(['check', sys.argv[1]]); print(m._get_madvise_hugepage())")
     out = subprocess.run([sys.executable, "-c", code, str(tmp_path / "s.scene")], env=env,
                          capture_output=True, text=True, timeout=120)
