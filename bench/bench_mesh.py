@@ -13,10 +13,10 @@ Each mesh is a finely tessellated, slightly perturbed unit sphere written as a p
              renders in a process of their own (`--stats-json`), median: the mesh loaded
              and built as a user meets it
   whitted    whole `whitted render` at --width x --height (warm kernel cache: one untimed run
-             first), median of --runs, and its render phase per camera ray (`--stats-json`):
-             in a process of its own (WHITTED_SERVER=0), and served by a warm server
-             (lang/warm.py, started and confirmed before the timed runs), as a user's renders
-             are after the first
+             first), median of --runs: in a process of its own (WHITTED_SERVER=0), and served
+             by a warm server (lang/warm.py, started and confirmed before the timed runs), as
+             a user's renders are after the first; the served render's phase per camera ray
+             (`--stats-json`)
   povray     whole `povray` on the translation (`whitted pov`, done once, untimed), median
              of --runs, run in turn with whitted's; the ratios whitted / povray
 
@@ -129,7 +129,8 @@ def one_size(tmp: Path, triangles: int, width: int, height: int, runs: int) -> d
             stats = json.loads((folder / "stats.json").read_text())
             if env is own:
                 got_in.append(stats["times"]["parse"] + stats["times"]["pack"])
-        per_ray.append(stats["times"]["render"] / max(1, stats["rays"]["camera"]))
+            else:  # (the served render's phase: no thread pool or first call in it)
+                per_ray.append(stats["times"]["render"] / max(1, stats["rays"]["camera"]))
         t0 = time.perf_counter()
         subprocess.run(theirs, cwd=folder, capture_output=True, check=True)
         p.append(time.perf_counter() - t0)

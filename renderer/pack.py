@@ -1367,6 +1367,13 @@ def _columns(reduce, m: np.ndarray) -> np.ndarray:
     return np.array([reduce(m[:, k]) for k in range(3)])
 
 
+def _reach(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Per box (n, 3 each), the largest absolute coordinate of its corners, column by
+    column (numpy reduces 3-wide rows slowly)."""
+    return np.maximum.reduce([np.abs(lo[:, k]) for k in range(3)]
+                             + [np.abs(hi[:, k]) for k in range(3)])
+
+
 def _near_camera(item_kind, box_lo, box_hi, p) -> np.ndarray:
     """Per item: whether a primitive item's bounds hold point p; the exact inside test (a
     Python call per item) runs only there. Other items: True. (An infinite bound makes its
@@ -1389,8 +1396,7 @@ def _unresolved(lo: np.ndarray, hi: np.ndarray) -> tuple[int, float]:
         # (by columns, the same sums and maxima: numpy reduces 3-wide rows slowly)
         d = [(b[:, k] - a[:, k]) ** 2 for k in range(3)]
         size = np.sqrt(d[0] + d[1] + d[2])
-        far = np.maximum.reduce([np.abs(a[:, k]) for k in range(3)]
-                                + [np.abs(b[:, k]) for k in range(3)])
+        far = _reach(a, b)
         with np.errstate(divide="ignore", invalid="ignore"):
             ratio = np.where(far > 0.0, size / far, np.inf)
         small = (ratio < RESOLVE_REL) & (size > 0.0)
@@ -1602,10 +1608,10 @@ def pack(scene: ir.Scene, width: int | None = None, height: int | None = None,
         _write_params(prim_f[rows], b.params)
         prim_f[rows, X_OFW:X_OFW + 12] = EYE_ROWS if b.ofw is None else b.ofw
         prim_f[rows, X_WFO:X_WFO + 12] = EYE_ROWS if b.wfo is None else b.wfo
+        scale = prim_f[rows, X_SCALE]  # (a view)
         for at in range(0, len(b.params), _MESH_CHUNK):  # (in chunks, as _unresolved)
-            lo, hi = b.lo[at:at + _MESH_CHUNK], b.hi[at:at + _MESH_CHUNK]
-            prim_f[b.start + at:b.start + at + len(lo), X_SCALE] = np.maximum.reduce(
-                [np.abs(lo[:, k]) for k in range(3)] + [np.abs(hi[:, k]) for k in range(3)])
+            part = slice(at, at + _MESH_CHUNK)
+            scale[part] = _reach(b.lo[part], b.hi[part])
         columns = (b.column("kind"), b.column("hasx") if b.hasx is not None else 0,
                    b.column("mat"), b.column("interior"), b.column("object"),
                    b.column("flags"), b.column("pattern"), -1)
