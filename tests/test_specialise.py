@@ -138,7 +138,10 @@ def test_no_called_kernel_function_gets_a_literal_bool_or_int():
     """Numba compiles a called (not inlined) function again for every literal bool or int
     it is passed: `sample_call(..., False)` and `(..., True)` made the adaptive pass compile
     the whole trace twice (classic's adaptive kernel 28-30 s, 16-19 s with typed booleans).
-    So no call in the kernel package passes a bare literal to such a function."""
+    So no call in the kernel package passes a bare literal to such a function: a constant,
+    a negated one, or a module constant by its upper-case name (typed as a literal too: the
+    shadow pass's `SLOT_SHADOW` and `-1` compiled the all-features kernel's closest hit
+    twice). A function whose inlining is a name (flags.INLINE_LARGE) may be a call."""
     decorators = ("internal", "internal_alloc", "jit", "jit_alloc")
     called, calls = set(), []
     for path in sorted((RENDERER / "kernel").glob("*.py")):
@@ -148,14 +151,32 @@ def test_no_called_kernel_function_gets_a_literal_bool_or_int():
                 continue
             for d in node.decorator_list:
                 name = getattr(d.func if isinstance(d, ast.Call) else d, "id", None)
-                inlined = isinstance(d, ast.Call) and any(k.arg == "inline"
-                                                          for k in d.keywords)
+                inlined = isinstance(d, ast.Call) and any(
+                    k.arg == "inline" and isinstance(k.value, ast.Constant)
+                    and k.value.value == "always" for k in d.keywords)
                 if name in decorators and not inlined:
                     called.add(node.name)
         calls += [(path.name, n) for n in ast.walk(tree) if isinstance(n, ast.Call)
                   and isinstance(n.func, ast.Name)]
-    assert {"sample_call", "push_ray", "csg_hits"} <= called
+    assert {"sample_call", "push_ray", "csg_hits", "closest_hit", "shade_local"} <= called
+
+    def literal(a):
+        if isinstance(a, ast.UnaryOp) and isinstance(a.op, (ast.USub, ast.UAdd)):
+            a = a.operand
+        return (isinstance(a, ast.Constant) and isinstance(a.value, (bool, int))
+                or isinstance(a, ast.Name) and a.id.isupper() and len(a.id) > 1)
     bad = [f"{name}:{n.lineno} {n.func.id}" for name, n in calls if n.func.id in called
-           and any(isinstance(a, ast.Constant) and isinstance(a.value, (bool, int))
-                   for a in n.args)]
+           and any(literal(a) for a in n.args)]
     assert bad == []
+
+
+def test_only_the_all_features_kernel_splits_its_largest_routines(tmp_path, monkeypatch):
+    """flags.INLINE_LARGE: the all-features kernel calls its closest hit and local shading
+    (it compiled in 179 s with them inlined); every other kernel inlines them."""
+    monkeypatch.setenv("WHITTED_CACHE_DIR", str(tmp_path))
+    assert "SPLIT_CALLS = True\n" in specialise._block(specialise.ALL_FLAGS)
+    fewer = dict(specialise.ALL_FLAGS, F_CSG=False)
+    assert "SPLIT_CALLS = False\n" in specialise._block(fewer)
+    for flags, inline in ((specialise.ALL_FLAGS, "never"), (fewer, "always")):
+        K = specialise.kernel_module(flags)
+        assert sys.modules[f"{K.__name__}.flags"].INLINE_LARGE == inline

@@ -39,12 +39,21 @@ F_CONSERVE = True
 F_CHECKER = True
 F_GRADIENT = True
 F_IMAGE_MAP = True
+SPLIT_CALLS = True
 PYTHON_CALLS = True
 # --- FEATURE FLAGS END ---
 
 # F_SPHERE, F_PLANE, ...: a flag per kind of the registry, from KINDS (the kernel's dispatch
 # over kinds, dispatch.py, is generated for those kinds).
 globals().update({_flag(s): KINDS is None or s.NAME in KINDS for s in SHAPES})
+
+# The all-features kernel (SPLIT_CALLS: every flag on) makes its two largest routines, the
+# closest hit and the local shading, real calls. Inlined, they made one function so large
+# that LLVM's passes over it (InstCombine, LCSSA, GVN, loop rotation) took 122 of its 179 s
+# of compiling; as calls it compiles in about a third of that, and renders at 0.9-2.2 times
+# the time (README, "Which kernel renders a scene"). It serves only renders too short to
+# repay a compile of their own kernel, and every other kernel keeps them inlined.
+INLINE_LARGE = "never" if SPLIT_CALLS else "always"
 
 # Functions only the kernel calls are compiled without Python wrappers (config.jit_internal),
 # except in the copy that tests call into (PYTHON_CALLS; this template has it on).

@@ -66,8 +66,8 @@ def shadow_filter(S, l, prim0, P, ng, L, dist, ilist0, nint0, W, cnt):
             ilist[k] = ilist0[k]
     for _ in range(SHADOW_CROSSINGS):
         cnt[C_SHADOW] += 1
-        t, prim = closest_hit(S, o, L, 0.0, remaining, int(S.settings[S_SKIP_SHADOW]), -1, W,
-                              cnt, SLOT_SHADOW)
+        t, prim = closest_hit(S, o, L, 0.0, remaining, int(S.settings[S_SKIP_SHADOW]),
+                              np.int64(-1), W, cnt, np.int64(SLOT_SHADOW))
         if prim < 0:
             return f
         if not F_TRANSPARENCY:

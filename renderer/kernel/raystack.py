@@ -101,7 +101,8 @@ def trace(S, o, d, W, cnt, id_only):
         elif kind == R_TRANSMITTED:
             cnt[C_TRANSMITTED] += 1
         t, prim = closest_hit(S, o, d, 0.0, S.settings[S_MAX_DIST],
-                              int(S.settings[S_SKIP_CAMERA]), origin, W, cnt, SLOT_CLOSEST)
+                              int(S.settings[S_SKIP_CAMERA]), np.int64(origin), W, cnt,
+                              np.int64(SLOT_CLOSEST))
         if prim < 0:
             if kind == R_CAMERA and st[S_ALPHA] != 0.0:
                 continue  # transparent black where the camera sees nothing (+UA)

@@ -17,10 +17,10 @@ from renderer.pack import (I_MAT, LF_SHADOWLESS, LI_KIND, L_AREA, M_AMBIENT, M_B
 from renderer.vec import add, dot, hadamard, madd, max3, mul, sub
 
 from .flags import (F_AREA, F_BRILLIANCE, F_EMISSION, F_FRESNEL, F_METALLIC, F_PHONG,
-                    F_SHADOWLESS, F_SPECULAR, internal)
+                    F_SHADOWLESS, F_SPECULAR, INLINE_LARGE, internal)
 from .lights import area_shadow, interior_index, light_ray, shadow_filter
 
-@internal(inline='always')
+@internal(inline=INLINE_LARGE)  # a call in the all-features kernel only (see flags)
 def shade_local(S, prim, P, ng, N, V, pig, ilist, nint, W, cnt):
     """Ambient, emission and every light's diffuse and highlights at P (docs/pov-semantics.md 3.3):
     highlights are not multiplied by the pigment (unless metallic) nor by opacity, and a

@@ -21,7 +21,7 @@ from renderer.vec import hadamard, max3
 
 from .csg import NEAR, csg_closest, csg_hits, csg_keep, csg_keep_near, csg_scene
 from .flags import (F_BVH, F_CSG, F_GENERIC, F_INSTANCE, F_NO_SHADOW, F_PLANE, F_SPHERE,
-                    F_TRANSPARENCY, internal)
+                    F_TRANSPARENCY, INLINE_LARGE, internal)
 from .pigments import pigment_at
 from .primitives import hit_point, prim_hits, ray_to_object
 from .scratch import (BVH_STACK, MESH_STACK_AT, SLOT_SHADOW, W_BVH_STACK, W_HIT_PRIM,
@@ -131,13 +131,14 @@ def bvh_step(S, node, o, d, inv, tmax, stack, at, sp, ordered):
     return near, sp, 0, -1
 
 
-@internal(inline='always')
+@internal(inline=INLINE_LARGE)
 def closest_hit(S, o, d, tmin, tmax, skip, origin, W, cnt, slot):
     """Nearest hit along the ray in (tmin, tmax): (t, prim), prim -1 on a miss. Items with
     any of the flags `skip` are ignored (shadow rays skip `no_shadow` objects), and so is the
     direct primitive `origin` the ray leaves and cannot meet again (`leaving`; -1 for none).
-    Inlined (see `trace`). A hit on an instanced mesh is returned as this thread's slot row
-    `slot` (scratch.SLOT_CLOSEST or SLOT_SHADOW), filled by `instance_slot`."""
+    Inlined (see `trace`), but for the all-features kernel (flags.INLINE_LARGE). A hit on
+    an instanced mesh is returned as this thread's slot row `slot` (scratch.SLOT_CLOSEST or
+    SLOT_SHADOW), filled by `instance_slot`."""
     best_t, best_p = direct_closest(S.direct_f, S.direct_i, S.direct_n, o, d, np.float64(tmin),
                                     np.float64(tmax), np.int64(skip), np.int64(origin), cnt)
     best_it = -1  # the item of the hit (instances only)
@@ -198,8 +199,9 @@ def instance_slot(pf, pi, inst, p, row):
     for c in range(18):
         pf[row, c] = pf[p, c]
     if pi[p, I_HASX]:
-        compose_rows(pf, row, X_WFO, pf, inst, X_WFO, pf, p, X_WFO)
-        compose_rows(pf, row, X_OFW, pf, p, X_OFW, pf, inst, X_OFW)
+        wfo, ofw = np.int64(X_WFO), np.int64(X_OFW)  # typed, not literals: one compile
+        compose_rows(pf, row, wfo, pf, inst, wfo, pf, p, wfo)
+        compose_rows(pf, row, ofw, pf, p, ofw, pf, inst, ofw)
         pf[row, X_SCALE] = pf[inst, X_SCALE]
         pi[row, I_HASX] = 1
     else:
