@@ -416,13 +416,14 @@ def compile_in_background(flags: dict[str, bool] | None, group: str) -> bool:
 
 def _spawn_detached(argv: list[str]) -> None:
     """Start argv as a daemon: forked twice, so it belongs to init (no zombie, nothing for
-    this process to wait for), in a session of its own, at low priority, stdio on null."""
+    this process to wait for), in a session of its own, at the lowest priority, stdio on
+    null."""
     pid = os.fork()
     if pid == 0:  # child: never returns into the caller's code
         try:
             os.setsid()
             if os.fork() == 0:
-                os.nice(10)
+                _lowest_priority()
                 null = os.open(os.devnull, os.O_RDWR)
                 for fd in (0, 1, 2):
                     os.dup2(null, fd)
@@ -430,6 +431,16 @@ def _spawn_detached(argv: list[str]) -> None:
         finally:
             os._exit(0)
     os.waitpid(pid, 0)
+
+
+def _lowest_priority() -> None:
+    """Run this process only on a core nothing else wants (Linux's SCHED_IDLE), so that a
+    background compile takes no time from the render that started it: at nice 10 it still
+    had about a tenth of a core the render's threads wanted. Elsewhere, nice 19."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
+    except (AttributeError, OSError):
+        os.nice(19)
 
 
 def write_dispatch() -> Path:

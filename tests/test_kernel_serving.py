@@ -106,3 +106,14 @@ def test_background_compiles_are_off_in_tests_and_can_be_turned_off():
                         "print(specialise.background_enabled())"], capture_output=True,
                        text=True, env={**os.environ, "WHITTED_BACKGROUND_COMPILE": "off"})
     assert r.stdout.strip() == "False"
+
+
+@pytest.mark.skipif(not hasattr(os, "SCHED_IDLE"), reason="SCHED_IDLE is Linux's")
+def test_a_background_compile_runs_only_on_idle_cores():
+    """specialise._lowest_priority, as the detached compile calls it: Linux's SCHED_IDLE, so
+    the render that started it keeps both cores."""
+    code = ("import os; from renderer.specialise import _lowest_priority; _lowest_priority(); "
+            "print(os.sched_getscheduler(0) == os.SCHED_IDLE)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       cwd=ROOT, timeout=120)
+    assert r.returncode == 0 and r.stdout.strip() == "True", r.stderr
