@@ -12,14 +12,14 @@ from renderer.optics import cubic_spline, fade, interior_fade, power, transmitte
 from renderer.pack import (I_INTERIOR, I_MAT, LF_AXIS1, LF_AXIS2, LF_COLOR, LF_COS_FALLOFF,
                            LF_COS_RADIUS, LF_DIR, LF_FADE_DIST, LF_FADE_POWER, LF_POS,
                            LF_TIGHTNESS, LI_JITTER, LI_KIND, LI_SEED, LI_SIZE1, LI_SIZE2,
-                           LI_WEIGHTS, L_PARALLEL, L_SPOT, M_FADE_COLOR, M_FADE_DIST,
+                           LI_WEIGHTS, L_AREA, L_PARALLEL, L_SPOT, M_FADE_COLOR, M_FADE_DIST,
                            M_FADE_POWER, M_OPAQUE, S_ORDERED_SHADOWS, S_SHADOW_CACHE, S_SHADOW_TOL,
                            S_SKIP_SHADOW)
 from renderer.stats import C_SHADOW
 from renderer.vec import dot, hadamard, madd, max3, mul, neg, sub
 
-from .flags import (F_CSG, F_INTERIOR_FADE, F_JITTER, F_LIGHT_FADE, F_PARALLEL, F_SPOT,
-                    F_TRANSPARENCY, internal)
+from .flags import (F_AREA, F_CSG, F_INTERIOR_FADE, F_JITTER, F_LIGHT_FADE, F_PARALLEL,
+                    F_SPOT, F_TRANSPARENCY, internal)
 from .pigments import pigment_at
 from .primitives import hit_frame, leaving, offset_origin
 from .scratch import SHADOW_CACHE_AT, SLOT_SHADOW, W_INTERIORS
@@ -113,26 +113,38 @@ def hash_uniform(seed, a, b, c):
 
 
 @internal(inline='always')
-def area_shadow(S, l, prim, P, ng, ilist, nint, W, cnt):
-    """POV-Ray's area light: the shadow fraction over its n1 x n2 samples with its recursive
-    averaging weights (precomputed in pack); jitter from a hash of the seed, the sample and
-    the shading point, so it is the same on every run and with any thread count."""
-    lf = S.light_f
-    n1, n2 = S.light_i[l, LI_SIZE1], S.light_i[l, LI_SIZE2]
-    base = S.light_i[l, LI_WEIGHTS]
-    c = (lf[l, LF_POS], lf[l, LF_POS + 1], lf[l, LF_POS + 2])
-    a1 = (lf[l, LF_AXIS1], lf[l, LF_AXIS1 + 1], lf[l, LF_AXIS1 + 2])
-    a2 = (lf[l, LF_AXIS2], lf[l, LF_AXIS2 + 1], lf[l, LF_AXIS2 + 2])
+def light_shadow(S, l, prim, P, ng, L, dist, ilist, nint, W, cnt):
+    """The light fraction reaching P from light l (at `dist` along L): its shadow_filter, or
+    for an area light POV-Ray's sum over its n1 x n2 samples with their recursive averaging
+    weights (precomputed in pack); jitter from a hash of the seed, the sample and the
+    shading point, so it is the same on every run and with any thread count. One call site
+    of shadow_filter for both: each inlined copy of it (a BVH walk, a closest hit) cost
+    compile time."""
+    area = F_AREA and S.light_i[l, LI_KIND] == L_AREA
+    n, n1, n2, base, hp = 1, 1, 1, 0, 0
+    c = a1 = a2 = (0.0, 0.0, 0.0)
+    jitter = False
+    if area:
+        lf = S.light_f
+        n1, n2 = S.light_i[l, LI_SIZE1], S.light_i[l, LI_SIZE2]
+        n = n1 * n2
+        base = S.light_i[l, LI_WEIGHTS]
+        c = (lf[l, LF_POS], lf[l, LF_POS + 1], lf[l, LF_POS + 2])
+        a1 = (lf[l, LF_AXIS1], lf[l, LF_AXIS1 + 1], lf[l, LF_AXIS1 + 2])
+        a2 = (lf[l, LF_AXIS2], lf[l, LF_AXIS2 + 1], lf[l, LF_AXIS2 + 2])
+        jitter = F_JITTER and S.light_i[l, LI_JITTER] != 0
+        if jitter:
+            hp = (int(P[0] * 1e9) ^ (int(P[1] * 1e9) << 1)) ^ (int(P[2] * 1e9) << 2)
     total = (0.0, 0.0, 0.0)
-    hp = (int(P[0] * 1e9) ^ (int(P[1] * 1e9) << 1)) ^ (int(P[2] * 1e9) << 2) \
-        if F_JITTER and S.light_i[l, LI_JITTER] else 0
-    for u in range(n1):
-        for v in range(n2):
+    for k in range(n):
+        w = 1.0
+        if area:
+            u, v = k // n2, k % n2
             w = S.area_w[base + u * n2 + v]
             if w == 0.0:
                 continue
             fu, fv = float(u), float(v)
-            if F_JITTER and S.light_i[l, LI_JITTER]:
+            if jitter:
                 fu += hash_uniform(S.light_i[l, LI_SEED], hp, u * 65536 + v, l) - 0.5
                 fv += hash_uniform(S.light_i[l, LI_SEED] + 1, hp, u * 65536 + v, l) - 0.5
             q = c
@@ -142,8 +154,11 @@ def area_shadow(S, l, prim, P, ng, ilist, nint, W, cnt):
                 q = madd(q, a2, fv / (n2 - 1) - 0.5)
             to = sub(q, P)
             dist = math.sqrt(dot(to, to))
-            f = shadow_filter(S, l, prim, P, ng, mul(to, 1.0 / dist), dist, ilist, nint, W, cnt)
-            total = madd(total, f, w)
+            L = mul(to, 1.0 / dist)
+        f = shadow_filter(S, l, prim, P, ng, L, dist, ilist, nint, W, cnt)
+        if not area:
+            return f
+        total = madd(total, f, w)
     return total
 
 

@@ -10,15 +10,15 @@ import numpy as np
 
 from renderer.config import EPSILON
 from renderer.optics import fr_dielectric, metallic_fresnel, power, reflect
-from renderer.pack import (I_MAT, LF_SHADOWLESS, LI_KIND, L_AREA, M_AMBIENT, M_BRILLIANCE,
+from renderer.pack import (I_MAT, LF_SHADOWLESS, M_AMBIENT, M_BRILLIANCE,
                            M_DIFFUSE, M_EMISSION, M_FALLOFF, M_FRESNEL, M_METALLIC, M_PHONG,
                            M_PHONG_SIZE, M_REFL_MAX, M_REFL_MIN, M_SPECULAR, M_SPEC_EXP,
                            S_AMBIENT_LIGHT)
 from renderer.vec import add, dot, hadamard, madd, max3, mul, sub
 
-from .flags import (F_AREA, F_BRILLIANCE, F_EMISSION, F_FRESNEL, F_METALLIC, F_PHONG,
+from .flags import (F_BRILLIANCE, F_EMISSION, F_FRESNEL, F_METALLIC, F_PHONG,
                     F_SHADOWLESS, F_SPECULAR, INLINE_LARGE, internal)
-from .lights import area_shadow, interior_index, light_ray, shadow_filter
+from .lights import interior_index, light_ray, light_shadow
 
 @internal(inline=INLINE_LARGE)  # a call in the all-features kernel only (see flags)
 def shade_local(S, prim, P, ng, N, V, pig, ilist, nint, W, cnt):
@@ -45,10 +45,7 @@ def shade_local(S, prim, P, ng, N, V, pig, ilist, nint, W, cnt):
             continue
         shadowless = F_SHADOWLESS and S.light_f[l, LF_SHADOWLESS] != 0.0
         if not shadowless and dist > 0.0:
-            if F_AREA and S.light_i[l, LI_KIND] == L_AREA:
-                Lc = hadamard(Lc, area_shadow(S, l, prim, P, ng, ilist, nint, W, cnt))
-            else:
-                Lc = hadamard(Lc, shadow_filter(S, l, prim, P, ng, L, dist, ilist, nint, W, cnt))
+            Lc = hadamard(Lc, light_shadow(S, l, prim, P, ng, L, dist, ilist, nint, W, cnt))
             if max3(Lc) <= 0.0:
                 continue
         # Diffuse, with brilliance.
