@@ -50,7 +50,7 @@ globals().update({_flag(s): KINDS is None or s.NAME in KINDS for s in SHAPES})
 # The all-features kernel (SPLIT_CALLS: every flag on) makes its two largest routines, the
 # closest hit and the local shading, real calls. Inlined, they made one function so large
 # that LLVM's passes over it (InstCombine, LCSSA, GVN, loop rotation) took 122 of its 179 s
-# of compiling; as calls it compiles in about a third of that, and renders at 0.9-2.2 times
+# of compiling; as calls it compiles in about a third of that, and renders in 0.8-3 times
 # the time (README, "Which kernel renders a scene"). It serves only renders too short to
 # repay a compile of their own kernel, and every other kernel keeps them inlined.
 INLINE_LARGE = "never" if SPLIT_CALLS else "always"
