@@ -158,7 +158,7 @@ def test_no_called_kernel_function_gets_a_literal_bool_or_int():
                     called.add(node.name)
         calls += [(path.name, n) for n in ast.walk(tree) if isinstance(n, ast.Call)
                   and isinstance(n.func, ast.Name)]
-    assert {"sample_call", "push_ray", "csg_hits", "closest_hit", "shade_local"} <= called
+    assert {"sample_call", "push_ray", "csg_hits", "closest_hit"} <= called
 
     def literal(a):
         if isinstance(a, ast.UnaryOp) and isinstance(a.op, (ast.USub, ast.UAdd)):
@@ -171,8 +171,8 @@ def test_no_called_kernel_function_gets_a_literal_bool_or_int():
 
 
 def test_only_the_all_features_kernel_splits_its_largest_routines(tmp_path, monkeypatch):
-    """flags.INLINE_LARGE: the all-features kernel calls its closest hit and local shading
-    (it compiled in 179 s with them inlined); every other kernel inlines them."""
+    """flags.INLINE_LARGE: the all-features kernel calls its closest hit (it compiled in
+    179 s with it inlined); every other kernel inlines it."""
     monkeypatch.setenv("WHITTED_CACHE_DIR", str(tmp_path))
     assert "SPLIT_CALLS = True\n" in specialise._block(specialise.ALL_FLAGS)
     fewer = dict(specialise.ALL_FLAGS, F_CSG=False)

@@ -47,12 +47,12 @@ PYTHON_CALLS = True
 # over kinds, dispatch.py, is generated for those kinds).
 globals().update({_flag(s): KINDS is None or s.NAME in KINDS for s in SHAPES})
 
-# The all-features kernel (SPLIT_CALLS: every flag on) makes its two largest routines, the
-# closest hit and the local shading, real calls. Inlined, they made one function so large
-# that LLVM's passes over it (InstCombine, LCSSA, GVN, loop rotation) took 122 of its 179 s
-# of compiling; as calls it compiles in about a third of that, and renders in 0.8-3 times
-# the time (README, "Which kernel renders a scene"). It serves only renders too short to
-# repay a compile of their own kernel, and every other kernel keeps them inlined.
+# The all-features kernel (SPLIT_CALLS: every flag on) makes its largest routine, the
+# closest hit, a real call. Inlined, it made one function so large that LLVM's passes over
+# it (InstCombine, LCSSA, GVN, loop rotation) took 122 of its 179 s of compiling; as a call
+# (with one shadow test site, lights.light_shadow) it compiles in a third of that (README,
+# "Which kernel renders a scene"). It serves only renders too short to repay a compile of
+# their own kernel; every other kernel keeps it inlined.
 INLINE_LARGE = "never" if SPLIT_CALLS else "always"
 
 # Functions only the kernel calls are compiled without Python wrappers (config.jit_internal),

@@ -17,10 +17,10 @@ from renderer.pack import (I_MAT, LF_SHADOWLESS, M_AMBIENT, M_BRILLIANCE,
 from renderer.vec import add, dot, hadamard, madd, max3, mul, sub
 
 from .flags import (F_BRILLIANCE, F_EMISSION, F_FRESNEL, F_METALLIC, F_PHONG,
-                    F_SHADOWLESS, F_SPECULAR, INLINE_LARGE, internal)
+                    F_SHADOWLESS, F_SPECULAR, internal)
 from .lights import interior_index, light_ray, light_shadow
 
-@internal(inline=INLINE_LARGE)  # a call in the all-features kernel only (see flags)
+@internal(inline='always')
 def shade_local(S, prim, P, ng, N, V, pig, ilist, nint, W, cnt):
     """Ambient, emission and every light's diffuse and highlights at P (docs/pov-semantics.md 3.3):
     highlights are not multiplied by the pigment (unless metallic) nor by opacity, and a
