@@ -128,7 +128,7 @@ class _Progress:
             sys.stderr.flush()
 
 
-# The all-features kernel renders the examples in 1.6-4.7 times their own kernel's time,
+# The all-features kernel renders the examples in 0.9-5.7 times their own kernel's time,
 # median 2.5 (render only, 320x240, README "Which kernel renders a scene").
 SUPERSET_SLOWDOWN = 2.5
 PROBE_ROWS = 8  # rows a superset kernel renders to estimate the whole render's time
