@@ -189,7 +189,6 @@ def _block(flags: dict[str, bool], python_calls: bool = False) -> str:
     kinds = tuple(s.NAME for s in _kinds(flags))
     return "# --- FEATURE FLAGS BEGIN (generated) ---\n" f"KINDS = {kinds!r}\n" + "".join(
         f"{k} = {bool(flags[k])}\n" for k in FLAGS if k not in SHAPE_FLAGS) + \
-        f"SPLIT_CALLS = {all(flags[k] for k in FLAGS)}\n" \
         f"PYTHON_CALLS = {python_calls}\n# --- FEATURE FLAGS END ---"
 
 

@@ -174,9 +174,9 @@ def test_only_the_all_features_kernel_splits_its_largest_routines(tmp_path, monk
     """flags.INLINE_LARGE: the all-features kernel calls its closest hit (it compiled in
     179 s with it inlined); every other kernel inlines it."""
     monkeypatch.setenv("WHITTED_CACHE_DIR", str(tmp_path))
-    assert "SPLIT_CALLS = True\n" in specialise._block(specialise.ALL_FLAGS)
     fewer = dict(specialise.ALL_FLAGS, F_CSG=False)
-    assert "SPLIT_CALLS = False\n" in specialise._block(fewer)
-    for flags, inline in ((specialise.ALL_FLAGS, "never"), (fewer, "always")):
+    no_torus = dict(specialise.ALL_FLAGS, F_TORUS=False)  # (a kind's flag counts too)
+    for flags, inline in ((specialise.ALL_FLAGS, "never"), (fewer, "always"),
+                          (no_torus, "always")):
         K = specialise.kernel_module(flags)
         assert sys.modules[f"{K.__name__}.flags"].INLINE_LARGE == inline

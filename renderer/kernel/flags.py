@@ -39,7 +39,6 @@ F_CONSERVE = True
 F_CHECKER = True
 F_GRADIENT = True
 F_IMAGE_MAP = True
-SPLIT_CALLS = True
 PYTHON_CALLS = True
 # --- FEATURE FLAGS END ---
 
@@ -47,13 +46,14 @@ PYTHON_CALLS = True
 # over kinds, dispatch.py, is generated for those kinds).
 globals().update({_flag(s): KINDS is None or s.NAME in KINDS for s in SHAPES})
 
-# The all-features kernel (SPLIT_CALLS: every flag on) makes its largest routine, the
-# closest hit, a real call. Inlined, it made one function so large that LLVM's passes over
+# The all-features kernel (every flag on) makes its largest routine, the closest hit, a
+# real call. Inlined, it made one function so large that LLVM's passes over
 # it (InstCombine, LCSSA, GVN, loop rotation) took 122 of its 179 s of compiling; as a call
 # (with one shadow test site, lights.light_shadow) it compiles in a third of that (README,
 # "Which kernel renders a scene"). It serves only renders too short to repay a compile of
 # their own kernel; every other kernel keeps it inlined.
-INLINE_LARGE = "never" if SPLIT_CALLS else "always"
+INLINE_LARGE = "never" if all(v for k, v in dict(globals()).items()
+                              if k.startswith("F_")) else "always"
 
 # Functions only the kernel calls are compiled without Python wrappers (config.jit_internal),
 # except in the copy that tests call into (PYTHON_CALLS; this template has it on).
